@@ -8,11 +8,15 @@ Rows, all measured in this process (best of ``--repeat`` runs; the machine is sh
 
 1. *physics only*: ``mj_step1``/``mj_step2`` on the drawing scene with a held torque, no
    controller, no logging — the baseline every other row is compared with;
-2. *runner + gravity hold*: ``kd.sim.simulate`` with a trivial controller (g(q) + joint PD),
-   i.e. the runner's own cost: sensors, mat, faults, logging;
-3. *nominal 1 kHz*: ``Scenario.line_drawing(force=8.0)`` with the hybrid controller at 1 kHz;
-4. *nominal 100 Hz*: the same with the controller at 100 Hz (zero-order hold of 10 steps).
+2. *runner + null controller*: ``kd.sim.simulate`` with a controller that returns one constant
+   ``ControlOutput`` (the start posture's g(q)), i.e. the runner's own cost per tick: faults,
+   the wrist sensor, reference table, command, logging, mat frames;
+3. *runner + gravity hold*: the same with the cheapest sensible controller, g(q) + joint PD
+   (one Pinocchio call and four in-place NumPy operations per tick);
+4. *nominal 1 kHz*: ``Scenario.line_drawing(force=8.0)`` with the hybrid controller at 1 kHz;
+5. *nominal 100 Hz*: the same with the controller at 100 Hz (zero-order hold of 10 steps).
 
+The arm of rows 1–3 stays above the surface (no contacts): they time the loop, not contact.
 RTF = simulated time / wall time of the loop (scene building and start-posture IK excluded).
 """
 
@@ -27,6 +31,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+import pinocchio as pin
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import kdtransfer as kd
@@ -38,18 +43,39 @@ TARGET_RTF = 10.0
 
 
 class GravityHold:
-    """g(q) + joint PD to the start posture: the cheapest sensible controller (no phases)."""
+    """g(q) + joint PD to the start posture: the cheapest sensible controller (no phases).
+
+    τ_j = 30 (q_ref,j − q_j) − 3 v_j + g_j(q), N·m, in Python floats (cheaper than NumPy calls
+    at size 6), written into a reused buffer of a reused ``ControlOutput`` (the runner copies τ
+    at once); g(q) straight from Pinocchio, without ``RobotModel.gravity``'s input checks (the
+    runner hands over finite (nv,) states).
+    """
 
     def __init__(self, robot: kd.robot.RobotModel, q_ref: np.ndarray, dt: float) -> None:
-        self.robot, self.q_ref, self.dt = robot, q_ref, dt
+        self.model, self.data = robot.model, robot.model.createData()
+        self.q_ref, self.dt = np.array(q_ref, dtype=float), dt
+        self._q_ref = self.q_ref.tolist()
         self.tau = np.zeros(robot.nv)
+        self._out = ControlOutput(self.tau, ControllerStatus.OK)
 
     def step(self, state, setpoint) -> ControlOutput:
-        np.subtract(self.q_ref, state.q, out=self.tau)
-        self.tau *= 30.0
-        self.tau -= 3.0 * state.v
-        self.tau += self.robot.gravity(state.q)
-        return ControlOutput(self.tau, ControllerStatus.OK)
+        g = pin.computeGeneralizedGravity(self.model, self.data, state.q).tolist()
+        self.tau[...] = [
+            (r - q) * 30.0 - 3.0 * v + gj
+            for r, q, v, gj in zip(self._q_ref, state.q.tolist(), state.v.tolist(), g, strict=True)
+        ]
+        return self._out
+
+
+class NullController:
+    """A constant torque (``tau``, N·m) every tick: what remains is the runner's own cost."""
+
+    def __init__(self, tau: np.ndarray, dt: float) -> None:
+        self.dt = dt
+        self._out = ControlOutput(np.array(tau, dtype=float), ControllerStatus.OK)
+
+    def step(self, state, setpoint) -> ControlOutput:
+        return self._out
 
 
 def physics_only(q0: np.ndarray, tau: np.ndarray, ticks: int) -> tuple[float, float]:
@@ -101,13 +127,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             nominal_ticks.append(res.n_ticks)
         results[f"nominal {rate:g} Hz (hybrid controller)"] = best(runs)
     ticks_hint = max(nominal_ticks)
-    hold = GravityHold(robot, q0, 1e-3)
-    runs = []
-    for _ in range(repeat):
-        res = kd.sim.simulate(scn, controller=hold, seed=0)
-        runs.append((res.n_ticks * res.dt, res.wall_time))
-    results["runner + gravity hold"] = best(runs)
     g0 = robot.gravity(q0)
+    for name, ctrl in (
+        ("runner + null controller", NullController(g0, 1e-3)),
+        ("runner + gravity hold", GravityHold(robot, q0, 1e-3)),
+    ):
+        runs = []
+        for _ in range(repeat):
+            res = kd.sim.simulate(scn, controller=ctrl, seed=0)
+            runs.append((res.n_ticks * res.dt, res.wall_time))
+        results[name] = best(runs)
     results["physics only (MuJoCo)"] = best(
         [physics_only(q0, g0, ticks_hint) for _ in range(repeat)]
     )
@@ -115,6 +144,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     base_us = results["physics only (MuJoCo)"][1] / results["physics only (MuJoCo)"][0] * 1e3
     order = [
         "physics only (MuJoCo)",
+        "runner + null controller",
         "runner + gravity hold",
         "nominal 1000 Hz (hybrid controller)",
         "nominal 100 Hz (hybrid controller)",

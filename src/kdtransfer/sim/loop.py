@@ -1,11 +1,29 @@
 """The per-tick closed loop of :func:`kdtransfer.sim.simulate` (see ``sim/runner.py`` for the
 timing of one physics tick, the reference clock and the stop rules).
 
-Everything the loop touches is bound to locals before it starts and every log row is written in
-place into the preallocated :class:`~kdtransfer.sim.result.TickLog`: no per-tick allocation but
-the controller's own. The runner reuses one :class:`RobotState` and one :class:`Setpoint` and
-overwrites their arrays in place every tick (``state.q``/``state.v`` are views of that tick's log
-rows); a controller must copy what it wants to keep.
+Everything the loop touches is bound to locals before it starts, and it allocates nothing per
+tick but what the controller and the force source return. Cost per 1 ms physics tick, measured
+with ``/work/venv/bin/python benchmarks/sim_rtf.py`` (2 cores, load ≈ 1.4, nominal 8 N stroke,
+arm held above the surface by a constant-torque controller, wrist sensor): 21.9 µs per tick
+against 10.8 µs for bare ``mj_step1``/``mj_step2``, i.e. ≈ 11 µs of runner bookkeeping (was
+≈ 36 µs before this layout). How:
+
+* **Logs** are written through flat :class:`memoryview` s of the preallocated
+  :class:`~kdtransfer.sim.result.TickLog` arrays (a slice assignment of a MuJoCo field's
+  memoryview is a plain memory copy, ≈ 3× cheaper than a NumPy row assignment). Quantities that
+  are functions of the tick index — ``t``, ``ctrl_tick``, ``mat_force`` (the latest frame's F_r)
+  and the setpoint's ``p``/``v`` (a row of the reference table, below) — are filled vectorised
+  after the last tick, still inside the timed loop.
+* **Reference**: the reference clock only takes the values ``t_hold + k·dt`` (k ticks since the
+  stroke start), so the setpoint's p, v, a and force are tabulated once per run by
+  :func:`reference_grid` (vectorised, bit-identical to ``Reference.sample_into`` at those
+  times) and a tick picks its row: ``Setpoint.p``, ``.v``, ``.a`` are read-only row views.
+* **State**: ``RobotState.q``/``.v`` are read-only views of ``MjData.qpos``/``qvel``, i.e. the
+  state of the tick being controlled; a controller must copy what it wants to keep (as before,
+  when they were views of the log rows).
+* MuJoCo's warning counters are read every ``WARNING_CHECK_TICKS`` steps through a persistent
+  view; the status/phase codes are looked up only when they change; the pen/surface contact
+  force is computed only when MuJoCo reports contacts.
 """
 
 from __future__ import annotations
@@ -17,6 +35,7 @@ import numpy as np
 
 from kdtransfer.control.types import ContactPhase, RobotState, Setpoint
 from kdtransfer.exceptions import SimulationError
+from kdtransfer.sim.command import TorqueCommand
 from kdtransfer.sim.result import NO_PHASE, PHASE_CODE, STATUS_CODE
 from kdtransfer.sim.scene import Scene
 
@@ -28,6 +47,63 @@ WARNING_NAMES = sorted(
 PROGRESS_EVERY = 200  # ticks between progress-bar updates
 FAULT_EPS_S = 1e-9  # s, tolerance of fault times against the tick grid
 WARNING_CHECK_TICKS = 10  # MuJoCo warnings are checked every 10 physics steps and at the end
+NAN_ROW = -1  # setpoint row code of a NaN-reference tick (the table's appended NaN row)
+
+
+def reference_grid(ref, t_hold: float, dt: float):
+    """The reference sampled at the clock values ``c_k = t_hold + k·dt``, k = 0 … k_end.
+
+    ``k_end`` is the first k with ``c_k ≥ ref.t1``; every later clock value samples the same
+    (clamped) last sample. The interpolation is ``Reference.sample_into``'s, element for element
+    (same index search, same weights, same ``(1 − w)·q_i + w·q_{i+1}``), so the table is
+    bit-identical to sampling tick by tick.
+
+    Returns:
+        ``(p, v, a, force, k_end)``: p, v, a (k_end + 2, 2) read-only with a last row of NaN
+        (:data:`NAN_ROW`), force a list of k_end + 1 floats.
+    """
+    tl = np.asarray(ref.t, dtype=float)
+    n = tl.shape[0]
+    t1 = float(tl[-1])
+    k_end = max(0, math.ceil((t1 - t_hold) / dt))
+    k_end += 2  # margin for the rounding of t_hold + k·dt; trimmed below
+    c = t_hold + np.arange(k_end + 1) * dt
+    k_end = int(np.argmax(c >= t1))
+    c = c[: k_end + 1]
+    idx = np.zeros(c.shape[0], dtype=np.int64)
+    w = np.zeros(c.shape[0])
+    mid = (c > tl[0]) & (c < t1)
+    cm = c[mid]
+    if cm.size:
+        if ref.dt is not None:
+            i = np.minimum(((cm - tl[0]) / ref.dt).astype(np.int64), n - 2)
+            down = cm < tl[i]
+            up = ~down & (cm >= tl[i + 1])
+            i = i - down + up
+        else:
+            i = np.searchsorted(tl, cm, side="right") - 1
+        t_i = tl[i]
+        idx[mid] = i
+        w[mid] = (cm - t_i) / (tl[i + 1] - t_i)
+    idx[c >= t1] = n - 1
+    j = np.minimum(idx + 1, n - 1)
+    u = 1.0 - w
+    exact = (w == 0.0)[:, None]
+    out = []
+    for arr in (ref.p, ref.v, ref.a):
+        arr = np.asarray(arr, dtype=float)
+        val = np.where(exact, arr[idx], u[:, None] * arr[idx] + w[:, None] * arr[j])
+        val = np.vstack([val, np.full((1, 2), np.nan)])
+        val.setflags(write=False)
+        out.append(val)
+    f = np.asarray(ref.force, dtype=float)
+    force = np.where(w == 0.0, f[idx], u * f[idx] + w * f[j]).tolist()
+    return out[0], out[1], out[2], force, k_end
+
+
+def _flat(a: np.ndarray) -> memoryview:
+    """A flat float/int memoryview of a C-contiguous array (writes go to the array)."""
+    return memoryview(a).cast("B").cast(a.dtype.char)
 
 
 class ClosedLoop:
@@ -47,6 +123,9 @@ class ClosedLoop:
         self.warning_count = 0
         self.surface_shift = 0.0
         self._seen = np.zeros(len(WARNING_NAMES), dtype=np.int64)
+        self._sp_row = np.zeros(log.capacity, dtype=np.int64)  # reference-table row per tick
+        self._table: tuple[np.ndarray, np.ndarray] | None = None
+        self._i_start: int | None = None  # tick the stroke started at
 
     def _check_warnings(self, t: float) -> None:
         num = np.asarray(self.d.warning.number[: len(WARNING_NAMES)], dtype=np.int64)
@@ -65,8 +144,25 @@ class ClosedLoop:
             raise SimulationError(f"MuJoCo warning in scenario {self.scn.name!r} at {msg}")
         self.d.time = t  # keep the clocks aligned after a reset
 
+    def _surface_faults(self, s: float, t: float, rm_at: float, step_at: float) -> float:
+        """Apply the surface faults due at stroke time ``s``; the next one's time (inf: none)."""
+        scn = self.scn
+        if s >= rm_at and "surface_removed" not in self.events:
+            self.scene.remove_surface()
+            self.events["surface_removed"] = t
+        if s >= step_at and "surface_step" not in self.events:
+            self.scene.move_surface(scn.surface_step[1])
+            self.surface_shift += scn.surface_step[1]
+            self.events["surface_step"] = t
+        pending = [
+            x
+            for x, name in ((rm_at, "surface_removed"), (step_at, "surface_step"))
+            if name not in self.events
+        ]
+        return min(pending, default=math.inf)
+
     def run(self, n_max: int, bar) -> int:
-        scn, ctrl, scene, d, source, mat, log, ref = (
+        scn, ctrl, scene, d, source, mat, log = (
             self.scn,
             self.ctrl,
             self.scene,
@@ -74,144 +170,171 @@ class ClosedLoop:
             self.source,
             self.mat,
             self.log,
-            self.ref,
         )
         m = scene.model
+        nv = m.nv
         dt = float(m.opt.timestep)
-        hold, t_hold, t1 = self.hold, self.t_hold, ref.t1
+        hold, t_hold = self.hold, self.t_hold
+        tab_p, tab_v, tab_a, tab_f, k_end = reference_grid(self.ref, t_hold, dt)
+        self._table = (tab_p, tab_v)
         step1, step2, contact_force = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_contactForce
         qpos, qvel, ctrl_in = d.qpos, d.qvel, d.ctrl
-        site_xpos, site_xmat = d.site_xpos, d.site_xmat
-        tip_site, tip_geom, surf_geom = scene.tip_site, scene.tip_geom, scene.surface_geom
+        mq, mv, mctrl = _flat(qpos), _flat(qvel), _flat(ctrl_in)
+        m_tip = _flat(d.site_xpos[scene.tip_site])
+        m_rot = _flat(d.site_xmat[scene.tip_site])
+        tip_row = d.site_xpos[scene.tip_site]
+        tip_geom, surf_geom = scene.tip_geom, scene.surface_geom
         n_real = scene.surface.normal
         o_real = scene.surface.origin
-        warn = d.warning
+        warn_num = d.warning.number  # a persistent (strided) view of the counters
         tol_t = 0.5 * dt
-        # logs
-        t_log, q_log, v_log, tau_log = log.t, log.q, log.v, log.tau
-        tick_log, status_log, phase_log = log.ctrl_tick, log.status, log.phase
-        tip_log, rot_log = log.tip_pos, log.tip_rot.reshape(-1, 9)
-        cw_log, mf_log, mt_log, mat_log = (
-            log.contact_world,
-            log.measured_force,
-            log.measured_tangential,
-            log.mat_force,
-        )
-        clock_log, spp_log, spv_log, spf_log, spt_log = (
-            log.ref_clock,
-            log.setpoint_p,
-            log.setpoint_v,
-            log.setpoint_force,
-            log.setpoint_t,
-        )
+        # logs: flat memoryviews of the preallocated arrays
+        lq, lv, ltau = _flat(log.q), _flat(log.v), _flat(log.tau)
+        ltip, lrot = _flat(log.tip_pos), _flat(log.tip_rot)
+        lstatus, lphase = _flat(log.status), _flat(log.phase)
+        lmf, lmt = _flat(log.measured_force), _flat(log.measured_tangential)
+        lcw = _flat(log.contact_world)
+        lspf, lspt = _flat(log.setpoint_force), _flat(log.setpoint_t)
+        lrow = _flat(self._sp_row)
+        tau_log = log.tau
         status_code, phase_code = STATUS_CODE, PHASE_CODE
         has_phase = hasattr(ctrl, "phase")
         step = ctrl.step
-        cmd_set = self.cmd.set
-        inner = self.cmd.inner_loop
-        actuate = self.cmd.actuate
+        cmd = self.cmd
+        cmd_set = cmd.set
+        fast_torque = type(cmd) is TorqueCommand  # inline its set: ctrl ← τ, log τ from ctrl
+        inner = cmd.inner_loop
+        actuate = cmd.actuate
         read, record = source.read, source.record
         has_tan = source.has_tangential
         mat_period, capture = mat.period, mat.capture
         nan2 = np.full(2, np.nan)
+        nan2.setflags(write=False)
         frozen_tan = np.zeros(2)
         frozen_f = 0.0
         f6 = np.zeros(6)
-        state = RobotState(q=q_log[0], v=v_log[0], force=0.0, tangential=None, t=0.0)
-        sp = Setpoint(p=np.zeros(2), v=np.zeros(2), a=np.zeros(2), force=0.0, t=0.0)
+        q_ro, v_ro = qpos.view(), qvel.view()
+        q_ro.setflags(write=False)
+        v_ro.setflags(write=False)
+        state = RobotState(q=q_ro, v=v_ro, force=0.0, tangential=None, t=0.0)
+        sp = Setpoint(p=tab_p[0], v=tab_v[0], a=tab_a[0], force=tab_f[0], t=0.0)
+        sp_row = 0  # the table row sp's arrays are views of (NAN_ROW: NaN)
         eps = FAULT_EPS_S
-        win = [
-            None if w is None else (w[0] - eps, w[1] - eps)
+        inf = math.inf
+        drop_lo, drop_hi, stale_lo, stale_hi, nan_lo, nan_hi = (
+            x
             for w in (scn.sensor_dropout, scn.stale_reference, scn.nan_reference)
-        ]
-        drop_w, stale_w, nan_w = win
+            for x in ((inf, inf) if w is None else (w[0] - eps, w[1] - eps))
+        )
         drop_nan = scn.sensor_dropout_mode == "nan"
-        fstep = None if scn.force_step is None else (scn.force_step[0] - eps, scn.force_step[1])
-        surf_step = scn.surface_step
-        surf_step = None if surf_step is None else (surf_step[0] - eps, surf_step[1])
-        rm_at = None if scn.surface_removed_at is None else scn.surface_removed_at - eps
+        freeze = scn.sensor_dropout is not None and not drop_nan
+        fstep_at, fstep_f = (inf, 0.0) if scn.force_step is None else scn.force_step
+        fstep_at -= eps
+        rm_at = inf if scn.surface_removed_at is None else scn.surface_removed_at - eps
+        step_at = inf if scn.surface_step is None else scn.surface_step[0] - eps
+        next_fault = min(rm_at, step_at)
+        fault_s = min(drop_lo, stale_lo, nan_lo, fstep_at)  # all >= -eps
+        lift, clearance, settle = ContactPhase.LIFT, scn.lift_clearance, scn.settle_time
+        approach_timeout = scn.approach_timeout
+        events = self.events
         started = False
         i_start = 0
+        k = 0  # ticks since the stroke start
         s = -1.0  # stroke clock, s (negative: not started)
         ended = False
+        t_end = inf
         dropping = False
-        last_F = 0.0
         ph = None
+        last_status, status_c = None, 0
+        last_ph, phase_c = None, NO_PHASE
+        next_ctrl = 0
+        next_warn = 0
+        next_mat = 0
         for i in range(n_max):
             t = i * dt
             if started:
-                s = (i - i_start) * dt
-                if rm_at is not None and s >= rm_at and "surface_removed" not in self.events:
-                    scene.remove_surface()
-                    self.events["surface_removed"] = t
-                if (
-                    surf_step is not None
-                    and s >= surf_step[0]
-                    and "surface_step" not in self.events
-                ):
-                    scene.move_surface(surf_step[1])
-                    self.surface_shift += surf_step[1]
-                    self.events["surface_step"] = t
+                k = i - i_start
+                s = k * dt
+                if s >= next_fault:
+                    next_fault = self._surface_faults(s, t, rm_at, step_at)
             step1(m, d)
-            if i % WARNING_CHECK_TICKS == 0 and (warn.number.any() or abs(d.time - t) > tol_t):
-                self._check_warnings(t)
-            t_log[i] = t
-            qrow = q_log[i]
-            qrow[:] = qpos
-            vrow = v_log[i]
-            vrow[:] = qvel
-            if i % hold == 0:
-                tick_log[i] = True
+            if i == next_warn:
+                next_warn += WARNING_CHECK_TICKS
+                if any(warn_num.tolist()) or abs(d.time - t) > tol_t:
+                    self._check_warnings(t)
+            a = i * nv
+            b = a + nv
+            lq[a:b] = mq
+            lv[a:b] = mv
+            if i == next_ctrl:
+                next_ctrl += hold
                 f, tan = read(i)
-                if started and drop_w is not None and drop_w[0] <= s < drop_w[1]:
+                timed = s >= fault_s  # a timed fault may be active (s < 0 before the stroke)
+                if timed and drop_lo <= s < drop_hi:
                     if not dropping:
                         dropping = True
-                        self.events.setdefault("sensor_dropout", t)
+                        events.setdefault("sensor_dropout", t)
                     if drop_nan:
                         f, tan = math.nan, (nan2 if has_tan else None)
                     else:
                         f, tan = frozen_f, (frozen_tan if has_tan else None)
                 else:
                     dropping = False
-                    frozen_f = f
-                    if tan is not None:
-                        frozen_tan[:] = tan
-                state.q, state.v, state.force, state.tangential, state.t = qrow, vrow, f, tan, t
-                clock = t_hold + s if started else t_hold
-                if started and stale_w is not None and stale_w[0] <= s < stale_w[1]:
-                    self.events.setdefault("stale_reference", t)
+                    if freeze:  # remember the last good reading for a frozen dropout
+                        frozen_f = f
+                        if tan is not None:
+                            frozen_tan[:] = tan
+                state.force, state.tangential, state.t = f, tan, t
+                if timed and stale_lo <= s < stale_hi:
+                    events.setdefault("stale_reference", t)
                 else:
-                    ref.sample_into(clock, sp)
+                    row = k if k < k_end else k_end
+                    if row != sp_row:
+                        sp.p, sp.v, sp.a = tab_p[row], tab_v[row], tab_a[row]
+                        sp_row = row
+                    sp.force = tab_f[row]
                     sp.t = t
-                    if started and clock >= t1:
+                    if started and row == k_end:  # the clock reached the reference's end
                         sp.force = 0.0
                         if not ended:
                             ended = True
-                            self.stroke_end = t
-                    elif started and fstep is not None and s >= fstep[0]:
-                        sp.force = fstep[1]
-                        self.events.setdefault("force_step", t)
-                    if started and nan_w is not None and nan_w[0] <= s < nan_w[1]:
-                        sp.p[:] = math.nan
-                        sp.v[:] = math.nan
-                        sp.a[:] = math.nan
+                            self.stroke_end = t_end = t
+                    elif timed and s >= fstep_at:
+                        sp.force = fstep_f
+                        events.setdefault("force_step", t)
+                    if timed and nan_lo <= s < nan_hi:
+                        sp.p = sp.v = sp.a = nan2
+                        sp_row = NAN_ROW
                         sp.force = math.nan
-                        self.events.setdefault("nan_reference", t)
+                        events.setdefault("nan_reference", t)
                 out = step(state, sp)
-                tau_log[i] = cmd_set(out, ctrl_in)
-                status_log[i] = status_code[out.status]
+                if fast_torque:
+                    tau = out.tau
+                    if getattr(tau, "shape", None) != (nv,):
+                        cmd_set(out, ctrl_in)  # raises with the message of TorqueCommand
+                    ctrl_in[...] = tau  # (faster than [:] for a NumPy source)
+                    ltau[a:b] = mctrl
+                else:
+                    tau_log[i] = cmd_set(out, ctrl_in)
+                st = out.status
+                if st is not last_status:
+                    last_status, status_c = st, status_code[st]
+                lstatus[i] = status_c
                 ph = ctrl.phase if has_phase else None
-                phase_log[i] = NO_PHASE if ph is None else phase_code[ph]
-                mf_log[i] = f
-                mt_log[i] = math.nan if tan is None else tan
-                clock_log[i] = clock
-                spp_log[i] = sp.p
-                spv_log[i] = sp.v
-                spf_log[i] = sp.force
-                spt_log[i] = math.nan if sp.t is None else sp.t
+                if ph is not last_ph:
+                    last_ph, phase_c = ph, (NO_PHASE if ph is None else phase_code[ph])
+                lphase[i] = phase_c
+                lmf[i] = f
+                if tan is None:
+                    lmt[2 * i] = lmt[2 * i + 1] = math.nan
+                else:
+                    lmt[2 * i], lmt[2 * i + 1] = tan.tolist()
+                lrow[i] = sp_row
+                lspf[i] = sp.force
+                lspt[i] = math.nan if sp.t is None else sp.t
                 if not started and ph not in HOLD_PHASES:
                     started = True
-                    i_start = i
+                    i_start = self._i_start = i
                     s = 0.0
                     self.stroke_start = t
             if inner:
@@ -219,47 +342,66 @@ class ClosedLoop:
             step2(m, d)
             ncon = d.ncon
             if ncon:
-                geoms = d.contact.geom.tolist()
+                con = d.contact
+                geoms = con.geom.tolist()
                 fx = fy = fz = 0.0
-                for k in range(ncon):
-                    g1, g2 = geoms[k]
+                frames = None
+                for c in range(ncon):
+                    g1, g2 = geoms[c]
                     if g1 == tip_geom and g2 == surf_geom:
                         sign = -1.0  # the contact force acts on geom2; the pen is geom1
                     elif g2 == tip_geom and g1 == surf_geom:
                         sign = 1.0
                     else:
                         continue
-                    contact_force(m, d, k, f6)
+                    contact_force(m, d, c, f6)
                     c0, c1, c2 = f6[:3].tolist()
-                    fr = d.contact.frame[k].tolist()  # rows: normal, tangent 1, tangent 2
+                    if frames is None:
+                        frames = con.frame.tolist()
+                    fr = frames[c]  # rows: normal, tangent 1, tangent 2
                     fx += sign * (c0 * fr[0] + c1 * fr[3] + c2 * fr[6])
                     fy += sign * (c0 * fr[1] + c1 * fr[4] + c2 * fr[7])
                     fz += sign * (c0 * fr[2] + c1 * fr[5] + c2 * fr[8])
-                row = cw_log[i]
-                row[0], row[1], row[2] = fx, fy, fz
+                lcw[3 * i], lcw[3 * i + 1], lcw[3 * i + 2] = fx, fy, fz
             record(i)
-            tip_log[i] = site_xpos[tip_site]
-            rot_log[i] = site_xmat[tip_site]
-            if i % mat_period == 0:
-                last_F = capture(d, t)
-            mat_log[i] = last_F
+            ltip[3 * i : 3 * i + 3] = m_tip
+            lrot[9 * i : 9 * i + 9] = m_rot
+            if i == next_mat:
+                next_mat += mat_period
+                capture(d, t)
             if bar is not None and i % PROGRESS_EVERY == 0:
                 bar.update(PROGRESS_EVERY)
             if ended:
-                h = float((tip_log[i] - o_real) @ n_real) - self.surface_shift
-                if (ph is ContactPhase.LIFT and h >= scn.lift_clearance) or (
-                    t - self.stroke_end >= scn.settle_time
-                ):
+                if ph is lift:
+                    h = float((tip_row - o_real) @ n_real) - self.surface_shift
+                    if h >= clearance:
+                        return self._finish(i + 1)
+                if t - t_end >= settle:
                     return self._finish(i + 1)
-            elif not started and t >= scn.approach_timeout:
+            elif not started and t >= approach_timeout:
                 return self._finish(i + 1)
         return self._finish(n_max)
 
     def _finish(self, n: int) -> int:
-        t = n * float(self.scene.model.opt.timestep)
-        if (
-            self.d.warning.number.any()
-            or abs(self.d.time - t) > 0.5 * self.scene.model.opt.timestep
-        ):
+        """Final warning check, then the logs that follow from the tick index."""
+        dt = float(self.scene.model.opt.timestep)
+        t = n * dt
+        if any(self.d.warning.number.tolist()) or abs(self.d.time - t) > 0.5 * dt:
             self._check_warnings(t)
+        log = self.log
+        ticks = np.arange(n)
+        log.t[:n] = ticks * dt
+        log.ctrl_tick[: n : self.hold] = True
+        frames = self.mat.frame_sum
+        log.mat_force[:n] = frames[ticks // self.mat.period]
+        # the reference clock: held at t_hold up to the stroke's first tick, then t_hold + s
+        log.ref_clock[:n] = self.t_hold
+        if self._i_start is not None and self._i_start + 1 < n:
+            k = np.arange(1, n - self._i_start)
+            log.ref_clock[self._i_start + 1 : n] = self.t_hold + k * dt
+        if self._table is not None:
+            tab_p, tab_v = self._table
+            rows = self._sp_row[:n]
+            log.setpoint_p[:n] = tab_p[rows]
+            log.setpoint_v[:n] = tab_v[rows]
         return n

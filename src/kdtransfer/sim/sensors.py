@@ -120,6 +120,7 @@ class ForceSource:
         r = nominal.rotation
         # rows of Rᵀ: surface x, y, n̂ in world coordinates
         self._axes = tuple(tuple(float(v) for v in r[:, k]) for k in range(3))
+        self._axes9 = tuple(v for axis in self._axes for v in axis)
         self._tan = np.zeros(2)
 
     def record(self, i: int) -> None:  # pragma: no cover - interface
@@ -160,12 +161,19 @@ class WristForceSource(ForceSource):
         g = -nominal_pen_mass * np.asarray(scene.model.opt.gravity, dtype=float)
         self._weight = tuple(float(v) for v in g)
         self._noise = (spec.noise_std * rng.standard_normal((n_ticks + 1, 3))).tolist()
-        self._line = _Delayed(round(spec.delay / dt), (0.0, 0.0, 0.0))
+        # delay line of (normal, tangential x, y) in the nominal frame, ``lag`` steps deep
+        self._lag = max(1, round(spec.delay / dt))
+        self._ring_n = self._lag + 1
+        empty = self._project(0.0, 0.0, 0.0)  # what is read before the first reading
+        self._empty = (empty[0], *empty[1].tolist())
+        self._ring = [self._empty] * self._ring_n
+        self._mtan = memoryview(self._tan)  # writes go to the array handed to the controller
         bw = spec.bandwidth
         self._alpha = 1.0 if bw is None else 1.0 - float(np.exp(-2 * np.pi * bw * dt))
         self._state = (0.0, 0.0, 0.0)
 
     def record(self, i: int) -> None:
+        """Sensor reading of this step → surface force (world), filtered, projected, queued."""
         a0, a1, a2 = self._fs.tolist()
         n0, n1, n2 = self._noise[i]
         a0, a1, a2 = a0 + n0, a1 + n1, a2 + n2
@@ -178,11 +186,20 @@ class WristForceSource(ForceSource):
         if al < 1.0:
             s0, s1, s2 = self._state
             f0, f1, f2 = s0 + al * (f0 - s0), s1 + al * (f1 - s1), s2 + al * (f2 - s2)
-        self._state = (f0, f1, f2)
-        self._line.put(i, self._state)
+            self._state = (f0, f1, f2)
+        # the nominal-frame projection (ForceSource._project, inlined: once per physics step)
+        x0, x1, x2, y0, y1, y2, n0, n1, n2 = self._axes9
+        fn = n0 * f0 + n1 * f1 + n2 * f2
+        self._ring[i % self._ring_n] = (
+            fn if fn > 0.0 else 0.0,
+            x0 * f0 + x1 * f1 + x2 * f2,
+            y0 * f0 + y1 * f1 + y2 * f2,
+        )
 
     def read(self, i: int) -> tuple[float, FloatArray | None]:
-        return self._project(*self._line.get(i))
+        j = i - self._lag
+        fn, self._mtan[0], self._mtan[1] = self._ring[j % self._ring_n] if j >= 0 else self._empty
+        return fn, self._tan
 
 
 def gravity_error(
