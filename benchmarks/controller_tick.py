@@ -20,7 +20,8 @@ time is kept (the machine is shared with other jobs). The tick is split with the
 own ``info`` timers: dynamics (input checks + Pinocchio + surface-frame kinematics), build
 (phases, tasks, QP assembly), solve, safety (output clip, info). The share spent in the
 Python interpreter is 1 − (time of the compiled kernels alone) / (tick): the kernels are
-``pin.computeAllTerms`` and ProxSuite's ``update`` + ``solve``, timed on the recorded inputs.
+``pin.computeAllTerms``, ProxSuite's ``update`` + ``solve`` and the controller's three CasADi
+tick kernels (``control/kernel.py``), timed on the recorded inputs.
 """
 
 from __future__ import annotations
@@ -335,13 +336,17 @@ def naive_agreement(robot: kd.robot.RobotModel, run: DrawingRun, ticks: int = 15
 def native_kernels(
     robot: kd.robot.RobotModel, run: DrawingRun, qps: QPSequence, reps: int
 ) -> dict[str, float]:
-    """Median µs of the compiled kernels alone on the recorded inputs."""
+    """Median µs of the compiled kernels alone on the recorded inputs: Pinocchio, ProxSuite
+    (wall time of update and solve, and ProxSuite's own ``solve_time``) and the controller's
+    three CasADi kernels (re-evaluated on each tick's inputs right after the tick)."""
     model, data = robot.model, robot.model.createData()
     clock = time.perf_counter
     t_pin = np.full((reps, len(run.states)), np.nan)
     n, m = qps.n, qps.n_eq
     t_up = np.full((reps, len(qps)), np.nan)
     t_sol = np.full((reps, len(qps)), np.nan)
+    t_own = np.full((reps, len(qps)), np.nan)
+    t_cas = np.full((reps, len(run.states)), np.nan)
     for rep in range(reps):
         gc.disable()
         for k, st in enumerate(run.states):
@@ -350,6 +355,7 @@ def native_kernels(
             t_pin[rep, k] = clock() - t0
         qp = ProxSuiteBackend(n, m)._qp  # a fresh QP object with the backend's settings
         s = qp.settings
+        s.compute_timings = True
         H, g, A, b, lb, ub = qps.problem(0)
         qp.init(H, g, A, b, None, None, None, l_box=lb, u_box=ub)
         qp.solve()
@@ -362,18 +368,34 @@ def native_kernels(
             qp.solve()
             t2 = clock()
             t_up[rep, i], t_sol[rep, i] = t1 - t0, t2 - t1
+            t_own[rep, i] = qp.results.info.solve_time * 1e-6
+        ctrl = kd.control.HybridForcePositionController(robot)
+        for k, (st, sp) in enumerate(zip(run.states, run.setpoints, strict=True)):
+            ctrl.step(st, sp)
+            t0 = clock()
+            ctrl._eval_context()
+            ctrl._eval_build()
+            ctrl._eval_output()
+            t_cas[rep, k] = clock() - t0
         gc.enable()
 
     def best(a: np.ndarray) -> float:
         return float(np.nanmedian(best_of_reps(a))) * 1e6
 
-    return {"pin": best(t_pin), "update": best(t_up), "solve": best(t_sol)}
+    return {
+        "pin": best(t_pin),
+        "update": best(t_up),
+        "solve": best(t_sol),
+        "solve_own": best(t_own),
+        "casadi": best(t_cas),
+    }
 
 
 def tick_pieces(robot: kd.robot.RobotModel, run: DrawingRun, n: int = 2000) -> list[list[str]]:
     """The pieces of one tick timed alone (median of ``n`` calls, µs), on the state of the
     first DRAW tick of the run (in contact: the friction model and force bounds are active).
-    The controller is brought there by replaying the run; the pieces then repeat that tick."""
+    The controller is brought there by replaying the run; the pieces then repeat that tick.
+    Timed alone, pieces run faster than inside a tick (warm caches)."""
     ctrl = kd.control.HybridForcePositionController(robot)
     k_draw = next(
         (i for i, p in enumerate(run.phase) if p is ContactPhase.DRAW), len(run.phase) - 1
@@ -382,25 +404,27 @@ def tick_pieces(robot: kd.robot.RobotModel, run: DrawingRun, n: int = 2000) -> l
         ctrl.step(st, sp)
     st, sp = run.states[k_draw], run.setpoints[k_draw]
     q, v = st.q, st.v
-    terms = robot.update(q, v)
-    ctx, lay = ctrl.ctx, ctrl.layout
+    model, data = robot.model, robot.data
     H, g, A, b, lb, ub = ctrl.H, ctrl.g, ctrl.A_eq, ctrl.b_eq, ctrl.lb, ctrl.ub
-    tau = ctrl.tau_prev.copy()
+    mach = ctrl.machine
+
     pieces = [
-        ("InputChecker.state", lambda: ctrl.checker.state(st)),
-        ("InputChecker.setpoint", lambda: ctrl.checker.setpoint(sp)),
-        ("RobotModel.update (computeAllTerms + tip frame + copies)", lambda: robot.update(q, v)),
-        ("  pin.computeAllTerms alone", lambda: pin.computeAllTerms(robot.model, robot.data, q, v)),
-        ("TickContext.fill", lambda: ctx.fill(q, v, terms)),
-        ("PlanePositionTask.set_reference", lambda: ctrl.plane.set_reference(sp.p, sp.v, sp.a)),
-        ("HybridForcePositionController._build (all of it)", lambda: ctrl._build(terms, True)),
-        ("  JointLimit.fill", lambda: ctrl.joint_limit.fill(ctx, lb[: robot.nv], ub[: robot.nv])),
-        ("  TorqueLimit.fill", lambda: ctrl.torque_limit.fill(tau, lb[lay.tau], ub[lay.tau])),
+        (
+            "load state (type/shape checks, copy into the kernel input)",
+            lambda: ctrl._load_state(st),
+        ),
+        ("load setpoint", lambda: ctrl._load_setpoint(sp)),
+        ("pin.computeAllTerms", lambda: pin.computeAllTerms(model, data, q, v)),
+        ("kernel: context (value checks, tip in surface frame)", ctrl._eval_context),
+        ("ContactPhaseMachine.update", lambda: mach.update(8.0, 8.0, 0.0)),
+        ("LeakyForcePI.step", lambda: ctrl.force_pi.step(8.0, 7.9, True)),
+        ("friction model parameters", lambda: ctrl._friction(True, st)),
+        ("kernel: build (tasks, dynamics, bounds → QP buffers)", ctrl._eval_build),
         (
             "backend.solve (ProxSuite, warm, same QP again)",
             lambda: ctrl.backend.solve(H, g, A, b, lb, ub),
         ),
-        ("_emit (clip + copy)", lambda: ctrl._emit(tau, lb[lay.tau], ub[lay.tau])),
+        ("kernel: output (round, clip, finite)", ctrl._eval_output),
     ]
     rows = []
     clock = time.perf_counter
@@ -506,7 +530,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
 
     kern = native_kernels(robot, run, run.qps, reps)
-    native = kern["pin"] + kern["update"] + kern["solve"]
+    native = kern["pin"] + kern["update"] + kern["solve"] + kern["casadi"]
     report.table(
         "Compiled kernels alone on the same inputs (median µs) and the Python share",
         ["kernel", "median µs"],
@@ -514,6 +538,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             ["pin.computeAllTerms", fmt(kern["pin"])],
             ["ProxSuite update (6 arrays)", fmt(kern["update"])],
             ["ProxSuite solve (warm)", fmt(kern["solve"])],
+            ["  of which ProxSuite's own solve_time", fmt(kern["solve_own"])],
+            ["CasADi tick kernels (context + build + output)", fmt(kern["casadi"])],
             ["sum of compiled kernels", fmt(native)],
             ["tick median", fmt(tick_med)],
             [

@@ -1,20 +1,17 @@
-"""Task Jacobians and drifts against finite differences; task errors have the right sign."""
+"""Task Jacobians and drifts against finite differences; task errors have the right sign.
+
+The tasks are CasADi expressions; ``evaluate_tip_task`` evaluates exactly the expressions the
+controller compiles, from Pinocchio's data at (q, v).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
 
-from kdtransfer.control.context import TickContext
+from kdtransfer.control.kernel import evaluate_tip_task
 from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.control.tasks import NormalMotionTask, PenAxisTask, PlanePositionTask
-
-
-def _ctx(robot, q, v, surface):
-    ctx = TickContext(robot.nv, surface, 1e-3)
-    terms = robot.update(q, v)
-    ctx.fill(q, v, terms)
-    return ctx
 
 
 def _tilted_surface():
@@ -24,29 +21,32 @@ def _tilted_surface():
 
 def _task_value(task, robot, q, surface):
     """The quantity whose derivative the task's Jacobian is, evaluated at q."""
-    pose = robot.tip_pose(q)
-    if isinstance(task, (PlanePositionTask, NormalMotionTask)):
-        sel = task.selection(_ctx(robot, q, np.zeros(6), surface))
-        return sel[:, :3] @ pose.translation
-    raise AssertionError
+    sel = evaluate_tip_task(task, robot, q, np.zeros(6), surface)["selection"]
+    return sel[:, :3] @ robot.tip_pose(q).translation
+
+
+def test_tip_jacobian_from_joint_jacobians_matches_pinocchio(robot, q_draw):
+    """The kernel rebuilds the LOCAL_WORLD_ALIGNED tip Jacobian from data.J: check it
+    against Pinocchio's getFrameJacobian through a task whose rows are the identity."""
+    surface = SurfaceFrame()
+    plane = PlanePositionTask(100.0, 20.0)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        q = q_draw + rng.normal(scale=0.3, size=6)
+        ev = evaluate_tip_task(plane, robot, q, np.zeros(6), surface)
+        np.testing.assert_allclose(ev["jacobian"], robot.tip_jacobian(q)[:2], atol=1e-12)
 
 
 def test_linear_task_jacobians_match_finite_differences(robot, q_draw):
     surface = _tilted_surface()
     rng = np.random.default_rng(0)
-    tasks = [
-        PlanePositionTask(surface.rotation, 100.0, 20.0),
-        NormalMotionTask(surface.normal, 10.0, 25.0, 10.0, 10.0),
-    ]
+    tasks = [PlanePositionTask(100.0, 20.0), NormalMotionTask(10.0, 25.0, 10.0, 10.0)]
     eps = 1e-6
     for _ in range(5):
         q = q_draw + rng.normal(scale=0.1, size=6)
         v = rng.normal(scale=0.3, size=6)
         for task in tasks:
-            # robot.update reuses one buffer: take what we need before other evaluations
-            ctx = _ctx(robot, q, v, surface)
-            jac = task.jacobian(ctx)
-            drift = task.drift(ctx)
+            ev = evaluate_tip_task(task, robot, q, v, surface)
             fd = np.column_stack(
                 [
                     (
@@ -57,27 +57,25 @@ def test_linear_task_jacobians_match_finite_differences(robot, q_draw):
                     for e in np.eye(6)
                 ]
             )
-            np.testing.assert_allclose(jac, fd, atol=1e-7)
+            np.testing.assert_allclose(ev["jacobian"], fd, atol=1e-7)
             # drift: d/dt (J(q(t)) v) along q(t) = q + t v
-            jp = task.jacobian(_ctx(robot, q + eps * v, v, surface)) @ v
-            jm = task.jacobian(_ctx(robot, q - eps * v, v, surface)) @ v
-            np.testing.assert_allclose(drift, (jp - jm) / (2 * eps), atol=1e-6)
+            jp = evaluate_tip_task(task, robot, q + eps * v, v, surface)["jacobian"] @ v
+            jm = evaluate_tip_task(task, robot, q - eps * v, v, surface)["jacobian"] @ v
+            np.testing.assert_allclose(ev["drift"], (jp - jm) / (2 * eps), atol=1e-6)
 
 
 def test_pen_axis_jacobian_matches_finite_differences(robot, q_draw):
     """The axis rows are angular-velocity components along the tip x, y axes: check them
     against the finite-difference rotation rate, and the drift against d/dt of S J v."""
     surface = _tilted_surface()
-    task = PenAxisTask(surface.normal, 100.0, 20.0)
+    task = PenAxisTask(100.0, 20.0)
     rng = np.random.default_rng(1)
     eps = 1e-6
     for _ in range(5):
         q = q_draw + rng.normal(scale=0.1, size=6)
         v = rng.normal(scale=0.3, size=6)
-        ctx = _ctx(robot, q, v, surface)
-        sel = task.selection(ctx)
-        jac = task.jacobian(ctx)
-        drift = task.drift(ctx)
+        ev = evaluate_tip_task(task, robot, q, v, surface)
+        sel, jac = ev["selection"], ev["jacobian"]
         for k in range(6):
             dq = np.zeros(6)
             dq[k] = eps
@@ -87,21 +85,31 @@ def test_pen_axis_jacobian_matches_finite_differences(robot, q_draw):
         # drift with the selection frozen at q (the task's rows are S(q) J̇ v)
         jp = sel @ robot.tip_jacobian(q + eps * v) @ v
         jm = sel @ robot.tip_jacobian(q - eps * v) @ v
-        np.testing.assert_allclose(drift, (jp - jm) / (2 * eps), atol=1e-6)
+        np.testing.assert_allclose(ev["drift"], (jp - jm) / (2 * eps), atol=1e-6)
 
 
 def test_task_errors_point_towards_the_target(robot, q_draw):
     surface = SurfaceFrame()
-    ctx = _ctx(robot, q_draw, np.zeros(6), surface)
-    plane = PlanePositionTask(surface.rotation, 100.0, 20.0, max_error=0.02)
-    plane.set_reference(ctx.p_s[:2] + np.array([0.01, -0.005]), np.zeros(2), np.zeros(2))
-    np.testing.assert_allclose(plane.error(ctx), [0.01, -0.005], atol=1e-12)
-    out = np.zeros(2)
-    plane.desired(ctx, out)
-    np.testing.assert_allclose(out, [1.0, -0.5], atol=1e-9)
+    zero = np.zeros(6)
+    plane = PlanePositionTask(100.0, 20.0, max_error=0.02)
+    p_s = surface.rotation.T @ (robot.tip_pose(q_draw).translation - surface.origin)
+    plane.set_reference(p_s[:2] + np.array([0.01, -0.005]), np.zeros(2), np.zeros(2))
+    ev = evaluate_tip_task(plane, robot, q_draw, zero, surface)
+    np.testing.assert_allclose(ev["error"], [0.01, -0.005], atol=1e-12)
+    np.testing.assert_allclose(ev["desired"], [1.0, -0.5], atol=1e-9)
     # saturation: a 10 cm jump asks for at most kp × max_error
-    plane.set_reference(ctx.p_s[:2] + np.array([0.1, 0.0]), np.zeros(2), np.zeros(2))
-    plane.desired(ctx, out)
-    np.testing.assert_allclose(out, [100.0 * 0.02, 0.0], atol=1e-9)
-    axis = PenAxisTask(surface.normal, 100.0, 20.0)
-    assert np.linalg.norm(axis.error(ctx)) < 1e-6  # start posture has the pen vertical
+    plane.set_reference(p_s[:2] + np.array([0.1, 0.0]), np.zeros(2), np.zeros(2))
+    ev = evaluate_tip_task(plane, robot, q_draw, zero, surface)
+    np.testing.assert_allclose(ev["desired"], [100.0 * 0.02, 0.0], atol=1e-9)
+    axis = PenAxisTask(100.0, 20.0)
+    assert np.linalg.norm(evaluate_tip_task(axis, robot, q_draw, zero, surface)["error"]) < 1e-6
+    # the normal task by mode: position pulls towards z_ref, damping opposes the motion
+    normal = NormalMotionTask(10.0, 25.0, 10.0, 4.0)
+    normal.mode = "position"
+    normal.set_targets(p_s[2] + 0.01, 0.0)
+    assert evaluate_tip_task(normal, robot, q_draw, zero, surface)["desired"][0] > 0.2
+    normal.mode = "damping"
+    normal.set_bias(0.7)
+    np.testing.assert_allclose(
+        evaluate_tip_task(normal, robot, q_draw, zero, surface)["desired"], [0.7], atol=1e-12
+    )

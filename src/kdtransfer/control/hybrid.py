@@ -36,14 +36,22 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from kdtransfer.control.context import QPLayout, TickContext
+from kdtransfer.control.context import QPLayout
 from kdtransfer.control.gains import HybridGains
+from kdtransfer.control.kernel import (
+    CONTEXT_SIZE,
+    TORQUE_DECIMALS,
+    BoundFunction,
+    KernelParts,
+    tick_functions,
+)
 from kdtransfer.control.limits import ForceLimit, JointLimit, TorqueLimit
 from kdtransfer.control.phases import ContactPhaseMachine, PhaseSettings
-from kdtransfer.control.safety import V_SLACK, InputChecker
+from kdtransfer.control.safety import V_SLACK, InputChecker, _invalid
 from kdtransfer.control.solvers import ProxSuiteBackend, QPBackend
 from kdtransfer.control.solvers.aligned import aligned_zeros
 from kdtransfer.control.surface import SurfaceFrame
+from kdtransfer.control.symbols import frame_parameters, pinocchio_inputs
 from kdtransfer.control.tasks import (
     ContactForceTask,
     LeakyForcePI,
@@ -51,19 +59,24 @@ from kdtransfer.control.tasks import (
     PenAxisTask,
     PlanePositionTask,
     PostureTask,
-    TipTask,
 )
 from kdtransfer.control.tasks.normal_motion import DAMPING, POSITION
-from kdtransfer.control.types import ContactPhase, ControllerStatus, ControlOutput
+from kdtransfer.control.types import (
+    ContactPhase,
+    ControllerStatus,
+    ControlOutput,
+    RobotState,
+    Setpoint,
+)
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.robot.model import RobotModel
 
 REGULARISATION = 1e-8  # ε on the whole decision vector
-# Torques are rounded to 1e-9 N·m (far below any actuator's resolution) before the final clip:
-# ProxSuite's summation order depends on where its internal buffers happen to be allocated, so
-# two controllers can differ by ~1e-17 N·m on the same QP; rounding makes closed-loop runs
-# bit-reproducible across instances and processes.
-TORQUE_DECIMALS = 9
+# Torques are rounded to TORQUE_DECIMALS (1e-9 N·m, far below any actuator's resolution)
+# before the final clip: ProxSuite's summation order depends on where its internal buffers
+# happen to be allocated, so two controllers can differ by ~1e-17 N·m on the same QP; rounding
+# makes closed-loop runs bit-reproducible across instances and processes.
+_F64 = np.dtype(np.float64)
 UNBOUNDED = 1e5  # rad/s², stands for ±∞ on relaxed acceleration bounds (1e9 upsets ProxSuite)
 APPROACH_SPEED_M_S = 0.01  # downward speed in free space before contact
 LIFT_SPEED_M_S = 0.02  # upward speed after the stroke or on contact loss
@@ -159,69 +172,93 @@ class HybridForcePositionController:
         self.nv = nv
         self.layout = layout = QPLayout(nv)
         n = layout.n
+        self._i_qp_force = layout.force
         g = self.gains
-        self.ctx = TickContext(nv, self.surface, self.dt)
         self.checker = InputChecker(robot.limits)
         self.machine = ContactPhaseMachine(phases or PhaseSettings(), self.dt)
         self.force_pi = LeakyForcePI(g.kp_force, g.ki_force, g.force_leak, self.force_cap, dt)
-        # tasks
-        rot, normal = self.surface.rotation, self.surface.normal
-        self.plane = PlanePositionTask(rot, g.omega_xy**2, 2 * g.omega_xy, g.w_xy)
+        # tasks and limits (their expressions make the compiled tick kernel)
+        self.plane = PlanePositionTask(g.omega_xy**2, 2 * g.omega_xy, g.w_xy)
         self.normal = NormalMotionTask(
-            normal, g.kv_normal, g.omega_normal**2, 2 * g.omega_normal, g.kc_normal, g.w_normal
+            g.kv_normal, g.omega_normal**2, 2 * g.omega_normal, g.kc_normal, g.w_normal
         )
-        self.axis = PenAxisTask(normal, g.omega_axis**2, 2 * g.omega_axis, g.w_axis)
-        self.tip_tasks: list[TipTask] = [self.plane, self.normal, self.axis]
+        self.axis = PenAxisTask(g.omega_axis**2, 2 * g.omega_axis, g.w_axis)
         self.posture = PostureTask(nv, g.omega_posture**2, 2 * g.omega_posture, g.w_posture)
         self.force_task = ContactForceTask(g.w_force)
+        self.joint_limit = JointLimit(robot.limits, self.dt)
+        self.torque_limit = TorqueLimit(robot.limits, self.dt)
         self._posture_given = posture is not None
         if posture is not None:
             self.posture.q_ref[:] = np.asarray(posture, dtype=float)
-        # limits
-        self.joint_limit = JointLimit(robot.limits, self.dt)
-        self.torque_limit = TorqueLimit(robot.limits, self.dt)
-        # preallocated QP data: stacked tip tasks S (m × 6), their weights and desired values
-        m = sum(t.rows for t in self.tip_tasks)
-        self._S = np.zeros((m, 6))
-        self._w = np.zeros((m, 1))
-        self._des = np.zeros(m)
-        self._task_views = []
-        row = 0
-        for t in self.tip_tasks:
-            sl = slice(row, row + t.rows)
-            t.setup(self._S[sl])
-            self._w[sl] = t.weight
-            self._task_views.append((t, self._S[sl], self._des[sl]))
-            row += t.rows
-        self._Jt = np.zeros((m, nv))
-        self._JtW = np.zeros((m, nv))
-        self._Sdrift = np.zeros(m)
-        self._Hqq = np.zeros((nv, nv))
-        self._gq = np.zeros(nv)
-        self._qdd_post = np.zeros(nv)
-        self._neg_jn = np.zeros(nv)
-        self._post_diag = g.w_posture + REGULARISATION
-        # QP data in 64-byte aligned buffers: no copies in the backend, bit-reproducible solves
+        self.backend = backend if backend is not None else ProxSuiteBackend(n, nv)
+        self._v_hold_max = V_SLACK * robot.limits.velocity
+        self._bind_kernel()
+        self.reset()
+
+    def _bind_kernel(self) -> None:
+        """Compile (or fetch) the tick kernel, lay out its parameter vector, bind every task's
+        and limit's parameters to views of it and attach the QP buffers as its outputs."""
+        nv, n, robot = self.nv, self.layout.n, self.robot
+        parts = KernelParts(
+            checker=self.checker,
+            plane=self.plane,
+            normal=self.normal,
+            axis=self.axis,
+            posture=self.posture,
+            force=self.force_task,
+            force_limit=self.force_limit,
+            joint_limit=self.joint_limit,
+            torque_limit=self.torque_limit,
+        )
+        playout, (ctx_fn, build_fn, out_fn) = tick_functions(parts, nv)
+        self.params = aligned_zeros(playout.size)
+        views = playout.views(self.params)
+        for role in ("plane", "normal", "axis", "posture", "force", "force_limit"):
+            getattr(parts, role).bind(playout.scoped(views, role))
+        self.joint_limit.bind(playout.scoped(views, "joint_limit"))
+        self.torque_limit.bind(playout.scoped(views, "torque_limit"))
+        for name, view in playout.scoped(views, "checker").items():
+            view[...] = self.checker.bounds[name]
+        tick = playout.scoped(views, "tick")
+        inp = playout.scoped(views, "input")
+        qpv = playout.scoped(views, "qp")
+        tick["R_s"][...] = self.surface.rotation
+        tick["origin"][...] = self.surface.origin
+        R_f, t_f, mask = frame_parameters(robot.model, robot.tip_frame_id)
+        tick["R_f"][...], tick["t_f"][...], tick["support"][...] = R_f, t_f, mask
+        qpv["eps"][...] = REGULARISATION
+        self._q_in, self._v_in = tick["q"], tick["v"]
+        self._i_force = playout.offset("input.force")
+        self._i_has_tan = playout.offset("input.has_tangential")
+        self._i_sp_force = playout.offset("input.sp_force")
+        self._tan_in = inp["tangential"]
+        self._mu_u, self._f_t = qpv["mu_u"], qpv["f_t"]
+        pv = self.plane.values
+        self._p_in, self._pv_in, self._pa_in = pv["p_ref"], pv["v_ref"], pv["a_ref"]
+        self._tau_prev_buf = self.torque_limit.values["tau_prev"]
+        self._rate_on = self.torque_limit.values["rate_on"]
+        # QP data in 64-byte aligned buffers, written by the kernel (the backend copies nothing)
         self.H = aligned_zeros((n, n))
-        self.H[layout.tau, layout.tau] = REGULARISATION * np.eye(nv)
-        self.H[layout.force, layout.force] = g.w_force + REGULARISATION
         self.g = aligned_zeros(n)
-        self.A_eq = aligned_zeros((nv, n))
-        self.A_eq[:, layout.tau] = -np.eye(nv)
+        self.A_eq = aligned_zeros((nv, n))  # C order = column-major Aᵀ, the kernel's output
         self.b_eq = aligned_zeros(nv)
         self.lb = aligned_zeros(n)
         self.ub = aligned_zeros(n)
-        # persistent views of the box (views of persistent buffers: no slicing in the tick)
-        self._lb_qdd, self._ub_qdd = self.lb[layout.qdd], self.ub[layout.qdd]
-        self._lb_tau, self._ub_tau = self.lb[layout.tau], self.ub[layout.tau]
-        self._i_tau, self._i_force = layout.tau, layout.force
-        self._diag_qq = np.arange(nv) * (nv + 1)
-        self._f_t = np.zeros(2)  # measured tangential force used as a disturbance, N
-        self._mu_u = np.zeros(2)  # μ̂ û of the friction model
-        self.backend = backend if backend is not None else ProxSuiteBackend(n, nv)
+        self._lb_qdd, self._ub_qdd = self.lb[:nv], self.ub[:nv]
+        self._lb_tau, self._ub_tau = self.lb[nv : 2 * nv], self.ub[nv : 2 * nv]
+        self._context = np.zeros(CONTEXT_SIZE)
         self._tau_out = np.zeros(nv)
-        self._v_hold_max = V_SLACK * robot.limits.velocity
-        self.reset()
+        self._x_ok = np.zeros(1)
+        # Pinocchio's own arrays (live views of robot.data): the kernel reads them in place
+        inputs = [self.params, *pinocchio_inputs(robot.model, robot.data, robot.tip_frame_id)]
+        qp_buffers = (self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
+        self._x = np.zeros(n)  # the QP solution, copied here for the output kernel
+        self._kernels = (
+            BoundFunction(ctx_fn, inputs, [self._context]),
+            BoundFunction(build_fn, inputs, qp_buffers),
+            BoundFunction(out_fn, [self._x, self.lb, self.ub], [self._tau_out, self._x_ok]),
+        )
+        self._eval_context, self._eval_build, self._eval_output = (k.call for k in self._kernels)
 
     # ------------------------------------------------------------------ lifecycle
     def reset(self) -> None:
@@ -230,6 +267,7 @@ class HybridForcePositionController:
         self.force_pi.reset()
         self.backend.reset()
         self.tau_prev: np.ndarray | None = None
+        self._rate_on[0] = 0.0
         self._last_q: np.ndarray | None = None
         self._last_sp_t: float | None = None
         self._last_state_t: float | None = None
@@ -239,10 +277,7 @@ class HybridForcePositionController:
         self._f_hold = 0.0
         self._z_target = 0.0
         self.normal.mode = DAMPING
-        if not self._posture_given:
-            self._posture_set = False
-        else:
-            self._posture_set = True
+        self._posture_set = self._posture_given
 
     @property
     def phase(self) -> ContactPhase:
@@ -256,13 +291,99 @@ class HybridForcePositionController:
         except Exception as exc:  # last line of defence: a bug must not reach the robot
             return self._hold(ControllerStatus.SAFE_HOLD, None, None, f"internal error: {exc!r}")
 
-    def _step(self, state: Any, setpoint: Any) -> ControlOutput:
-        t_start = time.perf_counter()
+    def _load_state(self, state: Any) -> tuple[np.ndarray, np.ndarray] | str:
+        """Copy q, v and the measured forces into the kernel's parameters. Plain float64
+        arrays of the right shape take the fast path (their *values* are checked by the
+        kernel); anything else goes through :class:`InputChecker`, which converts or says
+        why not."""
+        if type(state) is RobotState:
+            q, v, f, tan = state.q, state.v, state.force, state.tangential
+            shape = self._q_in.shape
+            if (
+                type(q) is np.ndarray
+                and type(v) is np.ndarray
+                and q.shape == shape
+                and v.shape == shape
+                and q.dtype == _F64
+                and v.dtype == _F64
+                and type(f) is float
+                and (tan is None or (type(tan) is np.ndarray and tan.shape == (2,)))
+            ):
+                self._store_state(q, v, f, tan)
+                return q, v
         parsed = self.checker.state(state)
         if isinstance(parsed, str):
-            q_bad, v_bad = getattr(parsed, "q", None), getattr(parsed, "v", None)
-            return self._hold(ControllerStatus.INVALID_STATE, q_bad, v_bad, parsed)
-        q, v, f_meas, f_tan = parsed
+            return parsed
+        q, v, f, tan = parsed
+        self._store_state(q, v, f, tan)
+        return q, v
+
+    def _store_state(self, q, v, f, tan) -> None:
+        P = self.params
+        self._q_in[:] = q
+        self._v_in[:] = v
+        P[self._i_force] = f
+        if tan is None:
+            P[self._i_has_tan] = 0.0
+        else:
+            self._tan_in[:] = tan
+            P[self._i_has_tan] = 1.0
+
+    def _load_setpoint(self, sp: Any) -> str | None:
+        """Copy the setpoint into the plane task's references (fast path as for the state)."""
+        if type(sp) is Setpoint:
+            p, v, a, f = sp.p, sp.v, sp.a, sp.force
+            if (
+                type(p) is np.ndarray
+                and type(v) is np.ndarray
+                and type(a) is np.ndarray
+                and p.shape == (2,)
+                and v.shape == (2,)
+                and a.shape == (2,)
+                and (type(f) is float or type(f) is int)
+            ):
+                self._store_setpoint(p, v, a, f)
+                return None
+        parsed = self.checker.setpoint(sp)
+        if isinstance(parsed, str):
+            return parsed
+        self._store_setpoint(*parsed)
+        return None
+
+    def _store_setpoint(self, p, v, a, f) -> None:
+        self._p_in[:] = p
+        self._pv_in[:] = v
+        self._pa_in[:] = a
+        self.params[self._i_sp_force] = f
+
+    def _step(self, state: Any, setpoint: Any) -> ControlOutput:
+        t_start = time.perf_counter()
+        loaded = self._load_state(state)
+        if isinstance(loaded, str):
+            return self._hold(
+                ControllerStatus.INVALID_STATE,
+                getattr(loaded, "q", None),
+                getattr(loaded, "v", None),
+                loaded,
+            )
+        q, v = loaded
+        sp_error = self._load_setpoint(setpoint)
+
+        # dynamics (Pinocchio), then the kernel: value checks and the tip in the surface frame
+        pin.computeAllTerms(self.robot.model, self.robot.data, q, v)
+        self._eval_context()
+        state_ok, setpoint_ok, x_s, y_s, z_s, _, _, _ = self._context.tolist()
+        if state_ok != 1.0:
+            reason = self.checker.state(state)
+            if not isinstance(reason, str):
+                reason = _invalid("state rejected by the value check", q, v)
+            return self._hold(
+                ControllerStatus.INVALID_STATE,
+                getattr(reason, "q", None),
+                getattr(reason, "v", None),
+                reason,
+            )
+        f_meas = float(self.params[self._i_force])
         st = getattr(state, "t", None)
         if st is not None:
             if not (isinstance(st, (int, float)) and math.isfinite(st)):
@@ -273,50 +394,37 @@ class HybridForcePositionController:
         if not self._posture_set:
             self.posture.q_ref[:] = q
             self._posture_set = True
-        self._last_q = q.copy() if self._last_q is None else self._last_q
-        self._last_q[:] = q
+        if self._last_q is None:
+            self._last_q = q.copy()
+        else:
+            self._last_q[:] = q
         if self.latched:
             return self._hold(ControllerStatus.FAULT_LATCHED, q, v, "latched fault: call reset()")
-        sp = self.checker.setpoint(setpoint)
-        if isinstance(sp, str):
-            return self._hold(ControllerStatus.INVALID_SETPOINT, q, v, sp)
-        p_ref, v_ref, a_ref, f_des = sp
+        if sp_error is not None or setpoint_ok != 1.0:
+            why = sp_error if sp_error is not None else self.checker.setpoint(setpoint)
+            if not isinstance(why, str):
+                why = "setpoint rejected by the value check"
+            return self._hold(ControllerStatus.INVALID_SETPOINT, q, v, why)
         stale = self._stale_check(setpoint.t)
         if stale is not None:
             return stale(q, v)
-        f_des = min(f_des, self.force_cap)
-
-        # dynamics and task-space quantities
-        terms = self.robot.update(q, v)
-        ctx = self.ctx
-        ctx.fill(q, v, terms)
+        f_des = min(float(self.params[self._i_sp_force]), self.force_cap)
         t_dyn = time.perf_counter()
 
         # contact phases and task references
         mach = self.machine
-        phase = mach.update(f_des, f_meas, ctx.ps[2])
+        phase = mach.update(f_des, f_meas, z_s)
         in_contact = mach.in_contact
-        self.plane.set_reference(p_ref, v_ref, a_ref)
-        self._normal_reference(phase, ctx.ps[2])
+        self._normal_reference(phase, z_s)
         u = self.force_pi.step(mach.f_ref, f_meas, active=in_contact)
         f_cmd = max(u, 0.0)
         self.force_task.f_target = f_cmd if in_contact else 0.0
-        self.normal.a_bias = EXCESS_FORCE_TO_ACCEL * -u if (in_contact and u < 0.0) else 0.0
+        self.normal.set_bias(EXCESS_FORCE_TO_ACCEL * -u if (in_contact and u < 0.0) else 0.0)
+        self.force_limit.set_contact(in_contact)
+        self._friction(in_contact, state)
 
-        # friction of the sliding pen as a known disturbance
-        f_t = self._f_t
-        mode = self.friction_compensation
-        f_t[:] = 0.0
-        self._mu_u[0] = self._mu_u[1] = 0.0
-        if in_contact and mode == "measured" and f_tan is not None:
-            f_t[:] = f_tan
-        elif in_contact and mode == "model":
-            vx, vy = float(v_ref[0]), float(v_ref[1])
-            scale = self.mu / max(math.hypot(vx, vy), FRICTION_SPEED_EPS_M_S)
-            self._mu_u[0], self._mu_u[1] = scale * vx, scale * vy
-
-        # build the QP
-        self._build(terms, in_contact)
+        # build the QP (compiled kernel, straight into the QP buffers) and solve it
+        self._eval_build()
         t_build = time.perf_counter()
         sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
         status = ControllerStatus.CONTACT_LOST if mach.lost else ControllerStatus.OK
@@ -327,28 +435,30 @@ class HybridForcePositionController:
             self._ub_qdd[:] = UNBOUNDED
             sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
         t_solve = time.perf_counter()
-        if sol.success and sol.x is not None and not math.isfinite(math.fsum(sol.x.tolist())):
-            sol.success = False  # a backend claiming success with a non-finite solution
+        if sol.success and sol.x is not None:
+            self._x[:] = sol.x
+            self._eval_output()  # τ rounded and clipped to this tick's box; x finite?
+            if self._x_ok[0] != 1.0:
+                sol.success = False  # a backend claiming success with a non-finite solution
         if not sol.success:
             self._qp_failures += 1
             if self._qp_failures > self.max_qp_failures or self.tau_prev is None:
                 return self._hold(ControllerStatus.SAFE_HOLD, q, v, "QP failed repeatedly")
-            tau = self.tau_prev
+            out = self._emit(self.tau_prev, self._lb_tau, self._ub_tau)
             status = ControllerStatus.QP_RELAXED
         else:
             self._qp_failures = 0
-            tau = sol.x[self._i_tau]
+            out = self._remember(self._tau_out)
             if relaxed:
                 status = ControllerStatus.QP_RELAXED
         self._f_hold = f_cmd if in_contact else 0.0
-        out = self._emit(tau, self._lb_tau, self._ub_tau)
         t_end = time.perf_counter()
         info = {
             "phase": phase,
             "f_ref": mach.f_ref,
             "f_cmd": f_cmd,
             "force_error": mach.f_ref - f_meas if in_contact else 0.0,
-            "qp_force": float(sol.x[self._i_force]) if sol.success else float("nan"),
+            "qp_force": float(sol.x[self._i_qp_force]) if sol.success else float("nan"),
             "iterations": sol.iterations,
             "solve_us": sol.solve_us,
             "qp_status": sol.status,
@@ -357,9 +467,25 @@ class HybridForcePositionController:
             "build_us": (t_build - t_dyn) * 1e6,
             "tick_us": (t_end - t_start) * 1e6,
             "safety_us": (t_end - t_solve) * 1e6,
-            "tip": ctx.ps,
+            "tip": [x_s, y_s, z_s],
         }
         return ControlOutput(out, status, info)
+
+    def _friction(self, in_contact: bool, state: Any) -> None:
+        """Friction of the sliding pen: the Coulomb model's μ̂ û (reference direction) or the
+        measured tangential force as a known disturbance, by ``friction_compensation``."""
+        mu_u, f_t = self._mu_u, self._f_t
+        mode = self.friction_compensation
+        if in_contact and mode == "model":
+            vx, vy = self._pv_in.tolist()
+            scale = self.mu / max(math.hypot(vx, vy), FRICTION_SPEED_EPS_M_S)
+            mu_u[0], mu_u[1] = scale * vx, scale * vy
+        else:
+            mu_u[0] = mu_u[1] = 0.0
+        if in_contact and mode == "measured" and self.params[self._i_has_tan] == 1.0:
+            f_t[:] = self._tan_in
+        else:
+            f_t[0] = f_t[1] = 0.0
 
     def _normal_reference(self, phase: ContactPhase, z: float) -> None:
         """Normal-motion task by phase. Free-space motion tracks a *moving height target*
@@ -372,15 +498,17 @@ class HybridForcePositionController:
                 self._z_target = z  # entering free space: start from where the tip is
             if phase is ContactPhase.APPROACH:
                 zt = max(self._z_target - APPROACH_SPEED_M_S * dt, z - MAX_HEIGHT_LEAD_M)
-                nm.zdot_ref = -APPROACH_SPEED_M_S
+                zdot = -APPROACH_SPEED_M_S
             else:
                 goal = self.machine.lift_height
                 zt = min(self._z_target + LIFT_SPEED_M_S * dt, goal, z + MAX_HEIGHT_LEAD_M)
                 zt = max(zt, min(self._z_target, goal))
-                nm.zdot_ref = LIFT_SPEED_M_S if zt < goal else 0.0
+                zdot = LIFT_SPEED_M_S if zt < goal else 0.0
             self._z_target = zt
-            nm.mode, nm.z_ref = POSITION, zt
-        else:
+            if nm.mode is not POSITION:
+                nm.mode = POSITION
+            nm.set_targets(zt, zdot)
+        elif nm.mode is not DAMPING:
             nm.mode = DAMPING
 
     def _stale_check(self, sp_t: float | None):
@@ -409,49 +537,18 @@ class HybridForcePositionController:
             return lambda q, v: self._hold(ControllerStatus.STALE_SETPOINT, q, v, "stale")
         return None
 
-    def _build(self, terms, in_contact: bool) -> None:
-        """Fill H, g, A_eq, b_eq, lb, ub for this tick (no allocation)."""
-        ctx, lay, nv = self.ctx, self.layout, self.nv
-        S = self._S
-        for task, sel, des in self._task_views:
-            task.update_selection(ctx, sel)
-            task.desired(ctx, des)
-        # tip tasks: H_qq = Jtᵀ W Jt + w_p I, g_q = −Jtᵀ W (a* − S J̇v) − w_p q̈*_posture
-        Jt = self._Jt
-        np.dot(S, terms.J, out=Jt)
-        np.dot(S, terms.drift, out=self._Sdrift)
-        np.subtract(self._des, self._Sdrift, out=self._des)
-        np.multiply(Jt, self._w, out=self._JtW)
-        np.dot(self._JtW.T, Jt, out=self._Hqq)
-        self._Hqq.flat[self._diag_qq] += self._post_diag
-        self.H[:nv, :nv] = self._Hqq
-        np.dot(self._JtW.T, self._des, out=self._gq)
-        self.posture.desired(ctx, self._qdd_post)
-        self._qdd_post *= self.posture.weight
-        self._gq += self._qdd_post
-        np.negative(self._gq, out=self.g[:nv])
-        self.g[lay.force] = -self.force_task.weight * self.force_task.f_target
-        # dynamics: M q̈ − τ − J_cᵀ f_n = −h + J_tᵀ f_t, J_c = J_n − μ̂ ûᵀ J_t (Jt rows: x, y, n)
-        self.A_eq[:, :nv] = terms.M
-        neg_jc = self._neg_jn
-        np.negative(Jt[2], out=neg_jc)
-        mu_u = self._mu_u
-        if mu_u[0] != 0.0 or mu_u[1] != 0.0:
-            neg_jc += mu_u[0] * Jt[0] + mu_u[1] * Jt[1]
-        self.A_eq[:, lay.force] = neg_jc
-        np.negative(terms.h, out=self.b_eq)
-        ft = self._f_t
-        if ft[0] != 0.0 or ft[1] != 0.0:
-            self.b_eq += Jt[0] * ft[0] + Jt[1] * ft[1]
-        # bounds
-        self.joint_limit.fill(ctx, self._lb_qdd, self._ub_qdd)
-        self.torque_limit.fill(self.tau_prev, self._lb_tau, self._ub_tau)
-        self.lb[lay.force], self.ub[lay.force] = self.force_limit.bounds(in_contact)
-
     # ------------------------------------------------------------------ outputs
+    def _remember(self, tau: np.ndarray) -> np.ndarray:
+        """τ becomes τ_prev of the next tick's torque-rate box; returns a copy."""
+        if self.tau_prev is None:
+            self.tau_prev = self._tau_prev_buf
+            self._rate_on[0] = 1.0 if self.torque_limit.rate_limit else 0.0
+        self.tau_prev[:] = tau
+        return tau.copy()
+
     def _emit(self, tau: np.ndarray, lo=None, hi=None) -> np.ndarray:
-        """Clip to the torque and torque-rate box (``lo``/``hi`` if this tick's box is already
-        computed), remember it as τ_prev, return a copy."""
+        """Round to 1e-9 N·m, clip to the torque and torque-rate box (``lo``/``hi`` if this
+        tick's box is already computed), remember it as τ_prev, return a copy."""
         out = self._tau_out
         if not math.isfinite(math.fsum(tau.tolist())):
             tau = self.tau_prev if self.tau_prev is not None else np.zeros(self.nv)
@@ -462,11 +559,7 @@ class HybridForcePositionController:
         else:
             np.minimum(out, hi, out=out)
             np.maximum(out, lo, out=out)
-        if self.tau_prev is None:
-            self.tau_prev = out.copy()
-        else:
-            self.tau_prev[:] = out
-        return out.copy()
+        return self._remember(out)
 
     def _hold(self, status: ControllerStatus, q, v, reason: str) -> ControlOutput:
         """Safe hold: τ = g(q) − D q̇ − J_nᵀ f_hold, f_hold ramped to zero at the force rate."""

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+import casadi as ca
 import numpy as np
 
 from kdtransfer.control.types import RobotState, Setpoint
@@ -88,8 +89,59 @@ class InputChecker:
         self.q_hi = (limits.position_upper + Q_SLACK).tolist()
         self.v_hi = (V_SLACK * limits.velocity).tolist()
         self.v_lo = (-V_SLACK * limits.velocity).tolist()
+        self.bounds = {
+            "q_lo": np.array(self.q_lo),
+            "q_hi": np.array(self.q_hi),
+            "v_lo": np.array(self.v_lo),
+            "v_hi": np.array(self.v_hi),
+        }
         self._t_lo = [-MAX_MEASURED_FORCE] * 2
         self._t_hi = [MAX_MEASURED_FORCE] * 2
+
+    def expressions(
+        self,
+        q: ca.SX,
+        v: ca.SX,
+        inputs: dict[str, ca.SX],
+        reference: dict[str, ca.SX],
+        bounds: dict[str, ca.SX],
+    ) -> tuple[ca.SX, ca.SX]:
+        """The value checks of :meth:`state` and :meth:`setpoint` as 0/1 CasADi expressions
+        (the compiled kernel's fast path; shapes and types are checked before, in Python).
+        Every comparison is written so that NaN fails it, and every bound is finite, so inf
+        fails too. ``inputs``: force, tangential, has_tangential, sp_force; ``reference``:
+        the plane task's p_ref, v_ref, a_ref; ``bounds``: the symbols of :attr:`bounds`."""
+        q_lo, q_hi, v_lo, v_hi = bounds["q_lo"], bounds["q_hi"], bounds["v_lo"], bounds["v_hi"]
+        tan = inputs["tangential"]
+        tan_ok = ca.logic_or(
+            inputs["has_tangential"] < 0.5, ca.mmin(ca.fabs(tan) <= MAX_MEASURED_FORCE)
+        )
+        state_ok = ca.mmin(
+            ca.vertcat(
+                q_lo <= q,
+                q <= q_hi,
+                v_lo <= v,
+                v <= v_hi,
+                ca.fabs(inputs["force"]) <= MAX_MEASURED_FORCE,
+                tan_ok,
+            )
+        )
+        p, vel, acc, f = (
+            reference["p_ref"],
+            reference["v_ref"],
+            reference["a_ref"],
+            inputs["sp_force"],
+        )
+        setpoint_ok = ca.mmin(
+            ca.vertcat(
+                ca.sumsqr(p) <= MAX_TARGET_DISTANCE**2,
+                ca.sumsqr(vel) <= MAX_SETPOINT_SPEED**2,
+                ca.sumsqr(acc) <= MAX_SETPOINT_ACCELERATION**2,
+                0.0 <= f,
+                f <= MAX_FORCE_REQUEST,
+            )
+        )
+        return state_ok, setpoint_ok
 
     def state(self, s: object) -> tuple[np.ndarray, np.ndarray, float, np.ndarray | None] | str:
         """(q, v, force, tangential) or the reason the state is invalid."""

@@ -8,25 +8,30 @@ acceleration ā (rad/s²) the bounds on q̈ are the intersection of
 * velocity:   (−v̄ − v)/dt ≤ q̈ ≤ (v̄ − v)/dt
 * position:   2 (q⁻ − q − v dt)/dt² ≤ q̈ ≤ 2 (q⁺ − q − v dt)/dt²
 * viability:  the next velocity must still allow stopping before the limit with ā:
-              v + q̈ dt ≤ √(2 ā (q⁺ − q − v dt))  (and symmetrically at q⁻)
+              v + q̈ dt ≤ √(2 ā max(q⁺ − q − v dt, 0))  (and symmetrically at q⁻)
 
 If a state is already outside (lower bound above the upper one), the upper bound wins, which
 is the braking direction for an arm past its upper limit and is always a valid value.
+The bounds are CasADi expressions, compiled into the controller's tick kernel.
 """
 
 from __future__ import annotations
 
-import math
+from collections.abc import Mapping
 
-from kdtransfer.control.context import FloatArray, TickContext
+import casadi as ca
+import numpy as np
+
+from kdtransfer.control.parameters import FloatArray
+from kdtransfer.control.tasks.base import Parametrised
 from kdtransfer.robot.limits import JointLimits
 
 BRAKING_ACCELERATION_RAD_S2 = 8.0  # ā: our choice, well inside what the Gen2's torques give
 POSITION_MARGIN_RAD = 0.02
 
 
-class JointLimit:
-    """Fills the q̈ part of the box each tick (plain Python: faster than NumPy at size 6)."""
+class JointLimit(Parametrised):
+    """Bounds on the q̈ part of the QP box."""
 
     def __init__(
         self,
@@ -35,52 +40,41 @@ class JointLimit:
         braking: float = BRAKING_ACCELERATION_RAD_S2,
         margin: float = POSITION_MARGIN_RAD,
     ) -> None:
-        self.q_lo = (limits.position_lower + margin).tolist()
-        self.q_hi = (limits.position_upper - margin).tolist()
-        self.v_max = limits.velocity.tolist()
-        self.dt = dt
-        self.braking = braking
-        # Beyond this room (rad) to a limit, neither the position nor the viability bound can be
-        # tighter than the velocity bound: v̄²/(2ā) + v̄ dt (plus 1 mrad).
-        self.far = [vm * vm / (2.0 * braking) + vm * dt + 1e-3 for vm in self.v_max]
+        nv = len(limits.velocity)
+        super().__init__({"q_lo": nv, "q_hi": nv, "v_max": nv, "braking": 1, "dt": 1})
+        self.nv = nv
+        self.set("q_lo", limits.position_lower + margin)
+        self.set("q_hi", limits.position_upper - margin)
+        self.set("v_max", limits.velocity)
+        self.set("braking", braking)
+        self.set("dt", dt)
+        self._numeric: ca.Function | None = None
 
-    def bounds(
-        self, q: list[float], v: list[float], fast: bool = True
-    ) -> tuple[list[float], list[float]]:
-        """(lower, upper) joint-acceleration bounds, rad/s², for state (q, v). ``fast=False``
-        evaluates every bound for every joint (the fast path must give the same numbers)."""
-        dt = self.dt
+    @staticmethod
+    def expressions(q: ca.SX, v: ca.SX, p: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
+        """(lower, upper) joint-acceleration bounds, rad/s²."""
+        dt, vm, two_a = p["dt"], p["v_max"], 2.0 * p["braking"]
         inv_dt = 1.0 / dt
-        inv_dt2 = 2.0 * inv_dt * inv_dt
-        two_a = 2.0 * self.braking
-        sqrt = math.sqrt
-        lo_out: list[float] = []
-        hi_out: list[float] = []
-        for qi, vi, lo, hi, vm, far in zip(
-            q, v, self.q_lo, self.q_hi, self.v_max, self.far, strict=True
-        ):
-            q_next = qi + vi * dt
-            room_hi = hi - q_next
-            room_lo = q_next - lo
-            if fast and room_hi > far and room_lo > far:  # only the velocity bound can bind
-                lo_out.append((-vm - vi) * inv_dt)
-                hi_out.append((vm - vi) * inv_dt)
-                continue
-            ub = min(
-                (vm - vi) * inv_dt,
-                inv_dt2 * room_hi,
-                (sqrt(two_a * room_hi) - vi) * inv_dt if room_hi > 0.0 else -vi * inv_dt,
-            )
-            lb = max(
-                (-vm - vi) * inv_dt,
-                -inv_dt2 * room_lo,
-                (-sqrt(two_a * room_lo) - vi) * inv_dt if room_lo > 0.0 else -vi * inv_dt,
-            )
-            lo_out.append(min(lb, ub))
-            hi_out.append(ub)
-        return lo_out, hi_out
+        q_next = q + v * dt
+        room_hi = p["q_hi"] - q_next
+        room_lo = q_next - p["q_lo"]
+        hi = ca.fmin(
+            ca.fmin((vm - v) * inv_dt, 2.0 * inv_dt * inv_dt * room_hi),
+            (ca.sqrt(two_a * ca.fmax(room_hi, 0.0)) - v) * inv_dt,
+        )
+        lo = ca.fmax(
+            ca.fmax((-vm - v) * inv_dt, -2.0 * inv_dt * inv_dt * room_lo),
+            (-ca.sqrt(two_a * ca.fmax(room_lo, 0.0)) - v) * inv_dt,
+        )
+        return ca.fmin(lo, hi), hi
 
-    def fill(self, ctx: TickContext, lb: FloatArray, ub: FloatArray) -> None:
-        lo, hi = self.bounds(ctx.q.tolist(), ctx.v.tolist())
-        lb[:] = lo
-        ub[:] = hi
+    def bounds(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The bounds for one state, evaluated numerically (tests and diagnostics)."""
+        if self._numeric is None:
+            qs, vs = ca.SX.sym("q", self.nv), ca.SX.sym("v", self.nv)
+            syms = {k: ca.SX.sym(k, int(np.size(val))) for k, val in self.values.items()}
+            lo, hi = self.expressions(qs, vs, syms)
+            self._numeric = ca.Function("joint_bounds", [qs, vs, *syms.values()], [lo, hi])
+        args = [np.asarray(q, float), np.asarray(v, float), *self.values.values()]
+        lo_dm, hi_dm = self._numeric(*args)
+        return np.asarray(lo_dm).ravel(), np.asarray(hi_dm).ravel()

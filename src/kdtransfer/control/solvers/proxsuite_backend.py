@@ -20,6 +20,7 @@ from kdtransfer.control.solvers.aligned import aligned_zeros, is_aligned
 from kdtransfer.control.solvers.base import FloatArray, QPBackend, QPSolution
 
 SOLVED = proxqp.QPSolverOutput.PROXQP_SOLVED
+_SOLVED_NAME = str(SOLVED)
 _STATUS_NAMES: dict[object, str] = {}  # str() of a ProxSuite status, cached
 
 
@@ -44,6 +45,11 @@ class ProxSuiteBackend(QPBackend):
         self._initialised = False
         self._solution = QPSolution(np.zeros(n), False, 0, 0.0, "not solved")
         self._seen: dict[str, tuple[FloatArray, bool]] = {}
+        # the arrays of the previous call and what was passed to ProxSuite for them: a
+        # persistent caller passes the same six arrays every tick (checked with `is`)
+        self._last_args: tuple = (None,) * 6
+        self._inputs: tuple = ()
+        self._inputs_copied = False
         # inputs not 64-byte aligned are copied here first (bit-reproducible solves)
         self._buf = {
             "H": aligned_zeros((n, n)),
@@ -94,24 +100,49 @@ class ProxSuiteBackend(QPBackend):
     def solve(self, H, g, A, b, lb, ub) -> QPSolution:
         qp = self._qp
         t0 = time.perf_counter()
-        al = self._aligned
-        H, g, A, b = al("H", H), al("g", g), al("A", A), al("b", b)
-        lb, ub = al("lb", lb), al("ub", ub)
+        args = (H, g, A, b, lb, ub)
+        last = self._last_args
+        if not (
+            H is last[0]
+            and g is last[1]
+            and A is last[2]
+            and b is last[3]
+            and lb is last[4]
+            and ub is last[5]
+        ):
+            al = self._aligned
+            self._inputs = (
+                al("H", H),
+                al("g", g),
+                al("A", A),
+                al("b", b),
+                al("lb", lb),
+                al("ub", ub),
+            )
+            self._last_args = args
+            self._inputs_copied = any(x is not y for x, y in zip(self._inputs, args, strict=True))
+        elif self._inputs_copied:
+            for name, a in zip(("H", "g", "A", "b", "lb", "ub"), args, strict=True):
+                self._buf[name][...] = a
+        H, g, A, b, lb, ub = self._inputs
         if not self._initialised:
             qp.init(H, g, A, b, None, None, None, l_box=lb, u_box=ub)
         else:
             qp.update(H=H, g=g, A=A, b=b, l_box=lb, u_box=ub, update_preconditioner=False)
         qp.solve()
-        info = qp.results.info
-        ok = info.status == SOLVED
+        results = qp.results
+        info = results.info
+        status = info.status
+        ok = status == SOLVED
         if not ok and self._initialised and self.warm_start:
             # A warm start far from the new solution can make ProxSuite report infeasibility
             # (seen on random, uncorrelated ticks): retry once from a cold initial guess.
             qp.settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
             qp.solve()
             qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-            info = qp.results.info
-            ok = info.status == SOLVED
+            info = results.info
+            status = info.status
+            ok = status == SOLVED
         dt_us = (time.perf_counter() - t0) * 1e6
         if ok and not self._initialised:
             self._initialised = True
@@ -121,16 +152,18 @@ class ProxSuiteBackend(QPBackend):
             # the first solve failed: start again from a fresh object next time
             self._qp = self._make_qp()
         sol = self._solution
-        sol.x = x = qp.results.x
+        sol.x = x = results.x
         # finiteness through math.fsum on a list: no NumPy reduction wrappers in the tick
         sol.success = ok and math.isfinite(math.fsum(x.tolist()))
-        sol.iterations = int(info.iter)
+        sol.iterations = info.iter
         sol.solve_us = dt_us
-        status = info.status
-        name = _STATUS_NAMES.get(status)
-        if name is None:
-            name = _STATUS_NAMES[status] = str(status)
-        sol.status = name
+        if ok:
+            sol.status = _SOLVED_NAME
+        else:
+            known = _STATUS_NAMES.get(status)
+            if known is None:
+                known = _STATUS_NAMES[status] = str(status)
+            sol.status = known
         return sol
 
 

@@ -1,6 +1,10 @@
-"""Controller tasks (mink style: each fills objective rows from an error, a Jacobian, gains)."""
+"""Controller tasks (mink style: each gives objective rows from an error, a Jacobian, gains).
 
-from kdtransfer.control.tasks.base import TipTask
+Tasks are written as CasADi expressions of the tick's robot quantities and their own
+parameters; the controller compiles all of them into one kernel (``control/kernel.py``).
+"""
+
+from kdtransfer.control.tasks.base import Parametrised, TipTask
 from kdtransfer.control.tasks.contact_force import ContactForceTask, LeakyForcePI
 from kdtransfer.control.tasks.normal_motion import NormalMotionTask
 from kdtransfer.control.tasks.pen_axis import PenAxisTask
@@ -11,6 +15,7 @@ __all__ = [
     "ContactForceTask",
     "LeakyForcePI",
     "NormalMotionTask",
+    "Parametrised",
     "PenAxisTask",
     "PlanePositionTask",
     "PostureTask",

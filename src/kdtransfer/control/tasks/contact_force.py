@@ -18,7 +18,7 @@ dynamics equality turns f_n into the torques J_cᵀ f_n that produce the push.
 
 from __future__ import annotations
 
-from kdtransfer.control.tasks.base import check_gain
+from kdtransfer.control.tasks.base import Parametrised, check_gain
 
 
 class LeakyForcePI:
@@ -54,9 +54,21 @@ class LeakyForcePI:
         return min(max(u, -cap), cap)
 
 
-class ContactForceTask:
-    """Cost w (f_n − f*)² on the normal-force variable (N)."""
+class ContactForceTask(Parametrised):
+    """Cost w (f_n − f*)² on the normal-force variable (N); f* is ``f_target``."""
 
     def __init__(self, weight: float = 1.0) -> None:
-        self.weight = check_gain("ContactForceTask.weight", weight)
-        self.f_target = 0.0
+        super().__init__({"weight": 1, "f_target": 1})
+        self.set("weight", check_gain("ContactForceTask.weight", weight))
+
+    @property
+    def weight(self) -> float:
+        return float(self.values["weight"][0])
+
+    @property
+    def f_target(self) -> float:
+        return float(self.values["f_target"][0])
+
+    @f_target.setter
+    def f_target(self, value: float) -> None:
+        self.values["f_target"][0] = value

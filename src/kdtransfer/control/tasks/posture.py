@@ -7,26 +7,32 @@ axis) and keeps the QP strictly convex in q̈.
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
-from kdtransfer.control.context import FloatArray, TickContext
-from kdtransfer.control.tasks.base import check_gain
+import casadi as ca
+
+from kdtransfer.control.tasks.base import Parametrised, check_gain
+
+if TYPE_CHECKING:
+    from kdtransfer.control.symbols import TickSymbols
 
 
-class PostureTask:
+class PostureTask(Parametrised):
     def __init__(self, nv: int, kp: float, kd: float, weight: float = 1e-3) -> None:
+        super().__init__({"weight": 1, "kp": 1, "kd": 1, "q_ref": nv})
         self.nv = nv
-        self.weight = check_gain("PostureTask.weight", weight)
-        self.kp = check_gain("kp_posture", kp)
-        self.kd = check_gain("kd_posture", kd)
-        self.q_ref = np.zeros(nv)
-        self._tmp = np.zeros(nv)
+        self.set("weight", check_gain("PostureTask.weight", weight))
+        self.set("kp", check_gain("kp_posture", kp))
+        self.set("kd", check_gain("kd_posture", kd))
 
-    def error(self, ctx: TickContext) -> FloatArray:
-        return self.q_ref - ctx.q
+    @property
+    def weight(self) -> float:
+        return float(self.values["weight"][0])
 
-    def desired(self, ctx: TickContext, out: FloatArray) -> None:
-        np.subtract(self.q_ref, ctx.q, out=out)
-        out *= self.kp
-        np.multiply(ctx.v, self.kd, out=self._tmp)
-        out -= self._tmp
+    @property
+    def q_ref(self):
+        return self.values["q_ref"]
+
+    def desired_expression(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> ca.SX:
+        return p["kp"] * (p["q_ref"] - s.q) - p["kd"] * s.v

@@ -1,0 +1,94 @@
+"""Compile CasADi functions to native code once per machine, load them with ``casadi.external``.
+
+This is CasADi's own code-generation route (``CodeGenerator`` → C → shared library →
+``external``). The C source is hashed (with the CasADi version and compiler flags); the library
+is kept in a cache directory and reused by every later process, so a controller built after
+the first one on a machine costs no compilation.
+
+* cache: ``$KDTRANSFER_CACHE_DIR`` or ``$XDG_CACHE_HOME/kdtransfer/kernels``
+  (default ``~/.cache/kdtransfer/kernels``); written atomically (safe with parallel processes);
+* compiler: ``$CC`` or ``cc``; flags ``-O2 -ffp-contract=off`` (no fused multiply-add, so the
+  compiled kernel computes bit for bit what CasADi's interpreter computes);
+* ``KDTRANSFER_KERNELS=interpreted`` skips compilation; so does a missing or failing compiler
+  (with one logged warning). The interpreted functions give the same numbers, about 10× slower.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import casadi as ca
+
+log = logging.getLogger(__name__)
+
+FLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared")
+MODE_ENV = "KDTRANSFER_KERNELS"
+
+
+def cache_dir() -> Path:
+    """Where compiled kernels are kept (see the module docstring)."""
+    env = os.environ.get("KDTRANSFER_CACHE_DIR")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "kdtransfer" / "kernels"
+
+
+def compiler() -> str | None:
+    """Path of the C compiler that will be used, or None when there is none."""
+    return shutil.which(os.environ.get("CC", "cc"))
+
+
+def _build(source: Path, target: Path, cc: str) -> None:
+    fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
+    os.close(fd)
+    try:
+        subprocess.run(
+            [cc, *FLAGS, str(source), "-o", tmp, "-lm"],
+            check=True,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        os.replace(tmp, target)  # atomic: another process sees the old state or the new file
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def compile_functions(name: str, functions: Sequence[ca.Function]) -> list[ca.Function]:
+    """Native versions of ``functions`` (same names, inputs and outputs), or the functions
+    themselves when compilation is switched off or impossible."""
+    if os.environ.get(MODE_ENV, "compiled") == "interpreted":
+        return list(functions)
+    cc = compiler()
+    if cc is None:
+        log.warning("no C compiler found: kdtransfer kernels run interpreted (about 10x slower)")
+        return list(functions)
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+            for f in functions:
+                gen.add(f)
+            gen.generate(tmp + os.sep)
+            source = Path(tmp) / f"{name}.c"
+            text = source.read_bytes()
+            key = hashlib.sha256(
+                text + str(getattr(ca, "__version__", "")).encode() + " ".join(FLAGS).encode()
+            ).hexdigest()[:16]
+            target = cache_dir() / f"{name}-{key}.so"
+            if not target.exists():
+                target.parent.mkdir(parents=True, exist_ok=True)
+                _build(source, target, cc)
+        return [ca.external(f.name(), str(target)) for f in functions]
+    except (OSError, subprocess.SubprocessError, RuntimeError) as exc:
+        detail = getattr(exc, "stderr", "") or exc
+        log.warning("compiling kdtransfer kernels failed (%s): running interpreted", detail)
+        return list(functions)

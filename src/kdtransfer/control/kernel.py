@@ -1,0 +1,269 @@
+"""The hybrid controller's per-tick arithmetic as three compiled CasADi functions.
+
+Everything the tick computes between Pinocchio's dynamics and ProxSuite's solve — input value
+checks, the tip quantities in the surface frame, every task row, the dynamics equality, every
+bound — is one CasADi graph, written by the tasks and limits themselves (their
+``expressions``), generated to C and compiled once per machine (:mod:`.codegen`). At run time
+the controller calls, through CasADi's zero-copy ``Function.buffer`` interface:
+
+1. ``context(P, *pin) → [state_ok, setpoint_ok, p_s (3), v_s (3)]``
+2. ``build(P, *pin) → H, g, Aᵀ, b, lb, ub`` (written straight into the QP buffers)
+3. ``output(x, lb, ub) → τ, x_ok``: τ = clip(round(x_τ, 1e-9 N·m), lb_τ, ub_τ), x_ok = x finite
+
+``P`` is the flat parameter vector (:class:`~.parameters.ParameterLayout`); ``pin`` are
+Pinocchio's own arrays after ``computeAllTerms`` (``data.M``, ``data.nle``, ``data.J``, the tip
+joint's placement, velocity and acceleration; see :mod:`.symbols`), read in place: the tick
+makes one Pinocchio call and copies nothing out of it.
+
+The QP (x = [q̈, τ, f_n], see :mod:`.hybrid`)::
+
+    H = blkdiag(Jtᵀ W Jt + (w_p + ε) I, ε I, w_f + ε),   g = [−Jtᵀ W r − w_p q̈*_p ; 0 ; −w_f f*]
+    A = [M, −I, −J_c],   b = −h + J_s,xᵀ f_t,x + J_s,yᵀ f_t,y,
+    J_c = J_s,n − μ̂ (û_x J_s,x + û_y J_s,y)
+
+with Jt = S J the stacked tip-task rows, r = a* − S J̇v, W their weights, J_s the surface-frame
+linear Jacobian (rows x, y, n).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from kdtransfer.control.codegen import compile_functions
+from kdtransfer.control.parameters import ParameterLayout, Shape
+from kdtransfer.control.symbols import (
+    TickSymbols,
+    frame_parameters,
+    pinocchio_inputs,
+    tick_parameter_spec,
+)
+
+INPUT_PARAMETERS: dict[str, int | Shape] = {
+    "force": 1,  # measured normal force, N
+    "tangential": 2,  # measured tangential force (surface x, y), N
+    "has_tangential": 1,  # 1 when the state carries a tangential force
+    "sp_force": 1,  # requested normal force of the setpoint, N
+}
+QP_PARAMETERS: dict[str, int | Shape] = {
+    "eps": 1,  # regularisation ε on the whole decision vector
+    "mu_u": 2,  # μ̂ û of the friction model (surface x, y)
+    "f_t": 2,  # measured tangential force used as a known disturbance, N
+}
+TORQUE_DECIMALS = 9  # τ is rounded to 1e-9 N·m before the clip (bit-reproducible runs)
+CONTEXT_SIZE = 8
+
+
+@dataclass(frozen=True)
+class KernelParts:
+    """The objects whose expressions make the kernel, by role. Only their types and
+    declarations (parameter names and shapes) shape the graph, not their values."""
+
+    checker: object
+    plane: object
+    normal: object
+    axis: object
+    posture: object
+    force: object
+    force_limit: object
+    joint_limit: object
+    torque_limit: object
+
+    @property
+    def tip_tasks(self) -> tuple[str, ...]:
+        return ("plane", "normal", "axis")
+
+    def specs(self, nv: int) -> dict[str, Mapping[str, int | Shape]]:
+        out: dict[str, Mapping[str, int | Shape]] = {
+            "tick": tick_parameter_spec(nv),
+            "input": INPUT_PARAMETERS,
+            "qp": QP_PARAMETERS,
+            "checker": {k: nv for k in self.checker.bounds},  # type: ignore[attr-defined]
+        }
+        for role in (
+            "plane",
+            "normal",
+            "axis",
+            "posture",
+            "force",
+            "force_limit",
+            "joint_limit",
+            "torque_limit",
+        ):
+            out[role] = getattr(self, role).spec
+        return out
+
+    def signature(self, nv: int) -> tuple:
+        specs = self.specs(nv)
+        kinds = tuple(type(getattr(self, r)).__name__ for r in specs if hasattr(self, r))
+        return nv, kinds, tuple((r, tuple(sorted(s.items()))) for r, s in specs.items())
+
+
+class BoundFunction:
+    """A CasADi function bound once to NumPy arrays (CasADi's ``Function.buffer``): every
+    ``call()`` reads the argument arrays and writes the result arrays in place, with no
+    conversion or allocation. The arrays must be C-contiguous float64 and stay alive (they
+    are kept here); a matrix argument is passed as the C-contiguous view of its column-major
+    memory (its transpose)."""
+
+    def __init__(self, fn: ca.Function, args: Sequence[Any], results: Sequence[Any]) -> None:
+        buf, self.call = fn.buffer()
+        for i, a in enumerate(args):
+            buf.set_arg(i, memoryview(a))  # type: ignore[call-arg]
+        for i, a in enumerate(results):
+            buf.set_res(i, memoryview(a))  # type: ignore[call-arg]
+        self._keep = (buf, list(args), list(results))
+
+
+def layout_for(parts: KernelParts, nv: int) -> ParameterLayout:
+    layout = ParameterLayout()
+    for role, spec in parts.specs(nv).items():
+        layout.add_all(role, spec)
+    return layout
+
+
+def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Function]]:
+    layout = layout_for(parts, nv)
+    P = ca.SX.sym("P", layout.size)
+    sym = layout.symbols(P)
+
+    def group(role: str) -> dict[str, ca.SX]:
+        return layout.scoped(sym, role)  # type: ignore[return-value]
+
+    s = TickSymbols.create(nv, group("tick"))
+    inputs = group("input")
+    plane_p = group("plane")
+    state_ok, setpoint_ok = parts.checker.expressions(  # type: ignore[attr-defined]
+        s.q, s.v, inputs, plane_p, group("checker")
+    )
+    context = ca.vertcat(state_ok, setpoint_ok, s.p_s, s.v_s)
+
+    # stacked tip tasks: Jt = S J, r = a* − S J̇v, per-row weights
+    rows_S, rows_r, rows_w = [], [], []
+    for role in parts.tip_tasks:
+        task, p = getattr(parts, role), group(role)
+        S, a_star = task.expressions(s, p)
+        rows_S.append(S)
+        rows_r.append(a_star - ca.mtimes(S, s.drift))
+        rows_w.append(ca.repmat(p["weight"], task.rows, 1))
+    S_all, r, w = ca.vertcat(*rows_S), ca.vertcat(*rows_r), ca.vertcat(*rows_w)
+    Jt = ca.mtimes(S_all, s.J)
+    JtW = Jt * ca.repmat(w, 1, nv)
+    post = group("posture")
+    w_p = post["weight"]
+    qp = group("qp")
+    eps = qp["eps"]
+    eye = ca.SX.eye(nv)
+    H_qq = ca.mtimes(JtW.T, Jt) + (w_p + eps) * eye
+    force = group("force")
+    w_f = force["weight"]
+    H = ca.diagcat(H_qq, eps * eye, w_f + eps)
+    qdd_post = parts.posture.desired_expression(s, post)  # type: ignore[attr-defined]
+    g_q = -ca.mtimes(JtW.T, r) - w_p * qdd_post
+    g = ca.vertcat(g_q, ca.SX.zeros(nv), -w_f * force["f_target"])
+
+    # dynamics: M q̈ − τ − J_cᵀ f_n = −h + J_tᵀ f_t
+    Js = s.J_s
+    mu_u, f_t = qp["mu_u"], qp["f_t"]
+    j_c = Js[2, :] - mu_u[0] * Js[0, :] - mu_u[1] * Js[1, :]
+    A = ca.horzcat(s.M, -eye, -j_c.T)
+    b = -s.h + Js[0, :].T * f_t[0] + Js[1, :].T * f_t[1]
+
+    # bounds
+    qdd_lo, qdd_hi = parts.joint_limit.expressions(s.q, s.v, group("joint_limit"))  # type: ignore[attr-defined]
+    tau_lo, tau_hi = parts.torque_limit.expressions(group("torque_limit"))  # type: ignore[attr-defined]
+    fl = group("force_limit")
+    lb = ca.vertcat(qdd_lo, tau_lo, fl["lo"])
+    ub = ca.vertcat(qdd_hi, tau_hi, fl["hi"])
+
+    # outputs are written into dense NumPy buffers: no structural zeros may be left out
+    H, g, A, b, lb, ub, context = (ca.densify(e) for e in (H, g, A, b, lb, ub, context))
+    args = [P, *s.inputs]
+    names = ["P", "M", "h", "J_world", "oR_j", "op_j", "v_j", "a_j"]
+    ctx_fn = ca.Function("kd_context", args, [context], names, ["context"])
+    build_fn = ca.Function(
+        "kd_build", args, [H, g, A.T, b, lb, ub], names, ["H", "g", "At", "b", "lb", "ub"]
+    )
+
+    n = 2 * nv + 1
+    x, xl, xu = ca.SX.sym("x", n), ca.SX.sym("lb", n), ca.SX.sym("ub", n)
+    scale = 10.0**TORQUE_DECIMALS
+    tau = ca.floor(x[nv : 2 * nv] * scale + 0.5) / scale
+    tau = ca.fmin(ca.fmax(tau, xl[nv : 2 * nv]), xu[nv : 2 * nv])
+    x_ok = ca.mmin(ca.fabs(x) <= 1e300)  # false for NaN and ±inf
+    tau, x_ok = ca.densify(tau), ca.densify(x_ok)
+    out_fn = ca.Function("kd_output", [x, xl, xu], [tau, x_ok], ["x", "lb", "ub"], ["tau", "ok"])
+    return layout, [ctx_fn, build_fn, out_fn]
+
+
+_CACHE: dict[tuple, tuple[ParameterLayout, list[ca.Function]]] = {}
+
+
+def tick_functions(parts: KernelParts, nv: int) -> tuple[ParameterLayout, Sequence[ca.Function]]:
+    """(layout, [context, build, output]) for controllers made of parts like ``parts``.
+    Built and compiled once per process and part structure (cached), whatever the values."""
+    key = parts.signature(nv)
+    hit = _CACHE.get(key)
+    if hit is None:
+        layout, functions = _graph(parts, nv)
+        hit = _CACHE[key] = (layout, compile_functions(f"kdtransfer_tick_nv{nv}", functions))
+    return hit
+
+
+def interpreted_functions(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Function]]:
+    """The same functions, not compiled (for tests that compare both)."""
+    return _graph(parts, nv)
+
+
+def evaluate_tip_task(task, robot, q, v, surface) -> dict[str, np.ndarray]:
+    """A tip task's selection S, Jacobian S J, drift S J̇v, desired a* and error at (q, v),
+    evaluated numerically from the same expressions the kernel compiles (diagnostics, tests).
+
+    ``task`` is a :class:`~kdtransfer.control.tasks.TipTask` with its current parameter values,
+    ``robot`` a :class:`~kdtransfer.robot.RobotModel`, ``surface`` a ``SurfaceFrame``.
+    """
+    import pinocchio as pin
+
+    nv = robot.nv
+    spec = tick_parameter_spec(nv)
+    layout = ParameterLayout()
+    layout.add_all("tick", spec)
+    layout.add_all("task", task.spec)
+    P = ca.SX.sym("P", layout.size)
+    sym = layout.symbols(P)
+    s = TickSymbols.create(nv, layout.scoped(sym, "tick"))  # type: ignore[arg-type]
+    p = layout.scoped(sym, "task")
+    S, a_star = task.expressions(s, p)  # type: ignore[arg-type]
+    outs = [ca.densify(e) for e in (S, ca.mtimes(S, s.J), ca.mtimes(S, s.drift), a_star)]
+    outs.append(ca.densify(task.error_expression(s, p)))  # type: ignore[arg-type]
+    fn = ca.Function("probe", [P, *s.inputs], outs)
+
+    model, data = robot.model, robot.model.createData()
+    q, v = np.asarray(q, float), np.asarray(v, float)
+    pin.computeAllTerms(model, data, q, v)
+    buf = np.zeros(layout.size)
+    views = layout.views(buf)
+    tick = layout.scoped(views, "tick")
+    tick["q"][...], tick["v"][...] = q, v
+    R_f, t_f, mask = frame_parameters(model, robot.tip_frame_id)
+    tick["R_f"][...], tick["t_f"][...], tick["support"][...] = R_f, t_f, mask
+    tick["R_s"][...] = surface.rotation
+    tick["origin"][...] = surface.origin
+    for name, view in layout.scoped(views, "task").items():
+        view[...] = task.values[name]
+    pin_arrays = [
+        a.T if a.ndim == 2 else a for a in pinocchio_inputs(model, data, robot.tip_frame_id)
+    ]
+    res = fn(buf, *pin_arrays)
+    S_num, jac, drift, desired, error = (np.asarray(r) for r in res)
+    return {
+        "selection": S_num,
+        "jacobian": jac,
+        "drift": drift.ravel(),
+        "desired": desired.ravel(),
+        "error": error.ravel(),
+    }
