@@ -1,0 +1,148 @@
+"""The compiled tick kernel: same numbers as CasADi's interpreter, correct Pinocchio
+kinematics from data views, a working compile cache and a fallback without a compiler."""
+
+from __future__ import annotations
+
+import logging
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+import kdtransfer as kd
+from kdtransfer.control import RobotState, Setpoint, codegen
+from kdtransfer.control.kernel import BoundFunction, KernelParts, interpreted_functions
+from kdtransfer.control.parameters import ParameterLayout
+from kdtransfer.control.symbols import (
+    TickSymbols,
+    frame_parameters,
+    pinocchio_inputs,
+    tick_parameter_spec,
+)
+
+
+def _parts(ctrl) -> KernelParts:
+    return KernelParts(
+        checker=ctrl.checker,
+        plane=ctrl.plane,
+        normal=ctrl.normal,
+        axis=ctrl.axis,
+        posture=ctrl.posture,
+        force=ctrl.force_task,
+        force_limit=ctrl.force_limit,
+        joint_limit=ctrl.joint_limit,
+        torque_limit=ctrl.torque_limit,
+    )
+
+
+def test_compiled_kernel_equals_the_interpreted_graph(robot, q_draw):
+    """After every tick, the interpreted build function evaluated on the controller's own
+    inputs reproduces the QP the compiled kernel wrote, bit for bit (no FMA contraction)."""
+    ctrl = kd.control.HybridForcePositionController(robot, dt=1e-3)
+    _, (_, build_fn, _) = interpreted_functions(_parts(ctrl), robot.nv)
+    n, nv = ctrl.layout.n, robot.nv
+    outs = [
+        np.zeros((n, n)),
+        np.zeros(n),
+        np.zeros((nv, n)),
+        np.zeros(nv),
+        np.zeros(n),
+        np.zeros(n),
+    ]
+    inputs = [ctrl.params, *pinocchio_inputs(robot.model, robot.data, robot.tip_frame_id)]
+    interp = BoundFunction(build_fn, inputs, outs)
+    rng = np.random.default_rng(11)
+    compared = 0
+    for k in range(200):
+        q = q_draw + rng.normal(scale=0.1, size=6)
+        v = rng.normal(scale=0.2, size=6)
+        sp = Setpoint(p=rng.uniform(-0.05, 0.05, 2), force=float(rng.uniform(0, 10)), t=k * 1e-3)
+        out = ctrl.step(RobotState(q, v, float(rng.uniform(0, 10)), None, k * 1e-3), sp)
+        if "qp_status" not in out.info or out.info["relaxed"]:
+            continue
+        qp = (ctrl.H.copy(), ctrl.g.copy(), ctrl.A_eq.copy(), ctrl.b_eq.copy())
+        ctrl._eval_build()  # the compiled kernel again on the same inputs (bounds restored)
+        interp.call()
+        for mine, theirs in zip((ctrl.H, ctrl.g, ctrl.A_eq, ctrl.b_eq), outs, strict=False):
+            np.testing.assert_array_equal(mine, theirs)
+        for before, after in zip(qp, (ctrl.H, ctrl.g, ctrl.A_eq, ctrl.b_eq), strict=True):
+            np.testing.assert_array_equal(before, after)
+        np.testing.assert_array_equal(ctrl.lb, outs[4])
+        np.testing.assert_array_equal(ctrl.ub, outs[5])
+        compared += 1
+    assert compared > 150
+
+
+def test_tip_kinematics_from_data_views_match_pinocchio(robot, q_draw):
+    """Pose, Jacobian and classical acceleration rebuilt from data.oMi/v/a/J equal
+    Pinocchio's frame functions."""
+    nv = robot.nv
+    layout = ParameterLayout()
+    layout.add_all("tick", tick_parameter_spec(nv))
+    P = ca.SX.sym("P", layout.size)
+    s = TickSymbols.create(nv, layout.scoped(layout.symbols(P), "tick"))
+    fn = ca.Function("kin", [P, *s.inputs], [ca.densify(e) for e in (s.p, s.R, s.J, s.drift)])
+    model, data, fid = robot.model, robot.model.createData(), robot.tip_frame_id
+    buf = np.zeros(layout.size)
+    tick = layout.scoped(layout.views(buf), "tick")
+    tick["R_f"][...], tick["t_f"][...], tick["support"][...] = frame_parameters(model, fid)
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        q = q_draw + rng.normal(scale=0.5, size=nv)
+        v = rng.normal(scale=0.5, size=nv)
+        tick["q"][...], tick["v"][...] = q, v
+        pin.computeAllTerms(model, data, q, v)
+        arrays = [a.T if a.ndim == 2 else a for a in pinocchio_inputs(model, data, fid)]
+        p, R, J, drift = (np.asarray(x) for x in fn(buf, *arrays))
+        pose = pin.updateFramePlacement(model, data, fid)
+        np.testing.assert_allclose(p.ravel(), pose.translation, atol=1e-14)
+        np.testing.assert_allclose(R, pose.rotation, atol=1e-14)
+        np.testing.assert_allclose(J, pin.getFrameJacobian(model, data, fid, lwa), atol=1e-13)
+        ref = pin.getFrameClassicalAcceleration(model, data, fid, lwa).vector
+        np.testing.assert_allclose(drift.ravel(), ref, atol=1e-12)
+
+
+def _tiny() -> ca.Function:
+    x = ca.SX.sym("x", 2)
+    return ca.Function("kd_test_tiny", [x], [ca.vertcat(x[0] * x[1], ca.sqrt(x[1]))])
+
+
+def test_codegen_compiles_once_and_reuses_the_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("KDTRANSFER_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv(codegen.MODE_ENV, raising=False)
+    (f,) = codegen.compile_functions("kd_test_tiny", [_tiny()])
+    libs = list(tmp_path.glob("kd_test_tiny-*.so"))
+    assert len(libs) == 1 and f.class_name() != "SXFunction"
+    mtime = libs[0].stat().st_mtime_ns
+    (g,) = codegen.compile_functions("kd_test_tiny", [_tiny()])
+    assert libs[0].stat().st_mtime_ns == mtime  # loaded, not rebuilt
+    np.testing.assert_array_equal(np.asarray(g([3.0, 4.0])).ravel(), [12.0, 2.0])
+
+
+def test_codegen_falls_back_to_the_interpreter_without_a_compiler(tmp_path, monkeypatch, caplog):
+    monkeypatch.setenv("KDTRANSFER_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
+    monkeypatch.delenv(codegen.MODE_ENV, raising=False)
+    with caplog.at_level(logging.WARNING, logger="kdtransfer.control.codegen"):
+        (f,) = codegen.compile_functions("kd_test_tiny", [_tiny()])
+    assert f.class_name() == "SXFunction" and "interpreted" in caplog.text
+    assert not list(tmp_path.glob("*.so"))
+    np.testing.assert_array_equal(np.asarray(f([3.0, 4.0])).ravel(), [12.0, 2.0])
+    monkeypatch.setenv(codegen.MODE_ENV, "interpreted")
+    monkeypatch.delenv("CC")
+    (f,) = codegen.compile_functions("kd_test_tiny", [_tiny()])
+    assert f.class_name() == "SXFunction"
+
+
+def test_a_broken_compiler_falls_back_too(tmp_path, monkeypatch, caplog):
+    script = tmp_path / "cc"
+    script.write_text("#!/bin/sh\necho 'cc: broken' >&2\nexit 1\n")
+    script.chmod(0o755)
+    monkeypatch.setenv("KDTRANSFER_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", str(script))
+    monkeypatch.delenv(codegen.MODE_ENV, raising=False)
+    with caplog.at_level(logging.WARNING, logger="kdtransfer.control.codegen"):
+        (f,) = codegen.compile_functions("kd_test_tiny", [_tiny()])
+    assert f.class_name() == "SXFunction" and "broken" in caplog.text
+    assert not list((tmp_path / "cache").glob("*"))  # no half-written library left
