@@ -20,6 +20,12 @@ from kdtransfer.control.solvers.aligned import aligned_zeros, is_aligned
 from kdtransfer.control.solvers.base import FloatArray, QPBackend, QPSolution
 
 SOLVED = proxqp.QPSolverOutput.PROXQP_SOLVED
+# Proximal parameter ρ (ProxSuite's default 1e-6). Our H is positive definite (ε = 1e-8 on
+# every variable), so a small ρ is safe; it halves the iterations on the recorded nominal run
+# (mean 2.25 → 1.42) and cuts update + solve from 32.7 to 24.0 µs median (1800 recorded QPs
+# of benchmarks/controller_tick.py's run, solutions within 4e-9 relative of ρ = 1e-6's), and
+# agrees better with DAQP on 1000 random ticks (worst 1.4e-10 relative vs 5.2e-9).
+DEFAULT_RHO = 1e-9
 _SOLVED_NAME = str(SOLVED)
 _STATUS_NAMES: dict[object, str] = {}  # str() of a ProxSuite status, cached
 
@@ -36,9 +42,11 @@ class ProxSuiteBackend(QPBackend):
         eps_abs: float = 1e-9,
         max_iter: int = 200,
         warm_start: bool = True,
+        rho: float = DEFAULT_RHO,
     ) -> None:
         super().__init__(n, n_eq)
         self.eps_abs = eps_abs
+        self.rho = rho
         self.max_iter = max_iter
         self.warm_start = warm_start
         self._qp = self._make_qp()
@@ -91,6 +99,7 @@ class ProxSuiteBackend(QPBackend):
         qp.settings.eps_duality_gap_abs = self.eps_abs
         qp.settings.eps_duality_gap_rel = 0.0
         qp.settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+        qp.settings.default_rho = self.rho
         return qp
 
     def reset(self) -> None:
@@ -172,9 +181,16 @@ class ProxSuiteRebuiltBackend(QPBackend):
 
     name = "proxsuite-rebuilt"
 
-    def __init__(self, n: int, n_eq: int, eps_abs: float = 1e-9, max_iter: int = 200) -> None:
+    def __init__(
+        self,
+        n: int,
+        n_eq: int,
+        eps_abs: float = 1e-9,
+        max_iter: int = 200,
+        rho: float = DEFAULT_RHO,
+    ) -> None:
         super().__init__(n, n_eq)
-        self.eps_abs, self.max_iter = eps_abs, max_iter
+        self.eps_abs, self.max_iter, self.rho = eps_abs, max_iter, rho
 
     def solve(self, H, g, A, b, lb, ub) -> QPSolution:
         t0 = time.perf_counter()
@@ -186,6 +202,7 @@ class ProxSuiteRebuiltBackend(QPBackend):
         qp.settings.check_duality_gap = True
         qp.settings.eps_duality_gap_abs = self.eps_abs
         qp.settings.eps_duality_gap_rel = 0.0
+        qp.settings.default_rho = self.rho
         qp.init(H, g, A, b, None, None, None, l_box=lb, u_box=ub)
         qp.solve()
         dt_us = (time.perf_counter() - t0) * 1e6
