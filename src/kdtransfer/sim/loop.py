@@ -207,6 +207,12 @@ class ClosedLoop:
         actuate = cmd.actuate
         read, record = source.read, source.record
         has_tan = source.has_tangential
+        src_tan = getattr(source, "tangential_out", None)  # the (2,) array ``read`` hands out
+        if not (
+            isinstance(src_tan, np.ndarray) and src_tan.shape == (2,) and src_tan.dtype == float
+        ):
+            src_tan = None
+        m_src_tan = None if src_tan is None else _flat(src_tan)
         mat_period, capture = mat.period, mat.capture
         nan2 = np.full(2, np.nan)
         nan2.setflags(write=False)
@@ -325,7 +331,9 @@ class ClosedLoop:
                     last_ph, phase_c = ph, (NO_PHASE if ph is None else phase_code[ph])
                 lphase[i] = phase_c
                 lmf[i] = f
-                if tan is None:
+                if tan is src_tan:  # the source's own buffer: a plain memory copy
+                    lmt[2 * i : 2 * i + 2] = m_src_tan
+                elif tan is None:
                     lmt[2 * i] = lmt[2 * i + 1] = math.nan
                 else:
                     lmt[2 * i], lmt[2 * i + 1] = tan.tolist()
@@ -355,7 +363,7 @@ class ClosedLoop:
                     else:
                         continue
                     contact_force(m, d, c, f6)
-                    c0, c1, c2 = f6[:3].tolist()
+                    c0, c1, c2 = f6.tolist()[:3]
                     if frames is None:
                         frames = con.frame.tolist()
                     fr = frames[c]  # rows: normal, tangent 1, tangent 2

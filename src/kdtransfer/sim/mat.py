@@ -38,6 +38,7 @@ from kdtransfer.exceptions import ParameterError, ShapeError
 
 FloatArray = NDArray[np.float64]
 SPREAD_MODES = ("bilinear", "point")
+NOISE_BLOCK = 4096  # gain-noise draws taken from the generator at a time
 
 
 @dataclass(frozen=True)
@@ -202,46 +203,86 @@ class SimulatedMat:
         self.frame_sum = np.zeros(n)
         self.count = 0
         self._f6 = np.zeros(6)
-        self._noise = np.zeros(0)
+        self._noise: list[float] = []  # the current block of gain-noise draws
         self._cursor = 0
+        # constants of the capture, bound once (same expressions as ``cell_weights``)
+        self._hx, self._hy = 0.5 * spec.rows * spec.pitch[0], 0.5 * spec.cols * spec.pitch[1]
+        self._flat = memoryview(self.frames).cast("B").cast("d")  # frame c, cell (i, j) at
+        self._cell_count = spec.rows * spec.cols  # c·rows·cols + i·cols + j
+        self._views: tuple | None = None  # (MjData, xpos row, xmat row) of the last capture
 
     def due(self, tick: int) -> bool:
         """Whether a frame is captured at physics tick ``tick``."""
         return tick % self.period == 0
 
     def _gain_noise(self) -> float:
-        if self._cursor >= self._noise.shape[0]:
-            self._noise = self.rng.standard_normal(4096)
+        """The next N(0, 1) gain-noise draw (drawn from ``rng`` in blocks of 4096)."""
+        if self._cursor >= len(self._noise):
+            self._noise = self.rng.standard_normal(NOISE_BLOCK).tolist()
             self._cursor = 0
         self._cursor += 1
-        return float(self._noise[self._cursor - 1])
+        return self._noise[self._cursor - 1]
+
+    def _weights(self, x: float, y: float) -> list[tuple[int, int, float]]:
+        """``cell_weights(self.spec, x, y)`` with the spec's constants bound once."""
+        spec = self.spec
+        if spec.spread != "bilinear" or spec.rows < 2 or spec.cols < 2:
+            return cell_weights(spec, x, y)
+        hx, hy = self._hx, self._hy
+        if not (-hx <= x <= hx and -hy <= y <= hy):
+            return []
+        px, py = spec.pitch
+        rows, cols = spec.rows, spec.cols
+        u = min(max((x + hx) / px - 0.5, 0.0), rows - 1.0)
+        w = min(max((y + hy) / py - 0.5, 0.0), cols - 1.0)
+        i0 = min(int(u), rows - 2)
+        j0 = min(int(w), cols - 2)
+        a, b = u - i0, w - j0
+        i1, j1 = i0 + 1, j0 + 1
+        return [
+            (i0, j0, (1 - a) * (1 - b)),
+            (i1, j0, a * (1 - b)),
+            (i0, j1, (1 - a) * b),
+            (i1, j1, a * b),
+        ]
 
     def capture(self, d: mujoco.MjData, t: float) -> float:
         """Capture a frame from the contacts of ``d`` at time ``t`` (s); returns its F_r (N)."""
-        spec, sg = self.spec, self.surface_geom
         c = self.count
-        frame = self.frames[c]  # preallocated zeros
         total = 0.0
         ncon = d.ncon
         if ncon:
+            sg = self.surface_geom
+            con = d.contact
+            geoms = con.geom.tolist()
             loads: dict[tuple[int, int], float] = {}
-            geoms = d.contact.geom
-            pos = d.contact.pos
-            o = d.xpos[self.surface_body]
-            r = d.xmat[self.surface_body].tolist()
+            pos = None
+            f6 = self._f6
             for k in range(ncon):
-                if geoms[k, 0] != sg and geoms[k, 1] != sg:
+                g1, g2 = geoms[k]
+                if g1 != sg and g2 != sg:
                     continue
-                mujoco.mj_contactForce(self.model, d, k, self._f6)
-                fn = float(self._f6[0])
+                mujoco.mj_contactForce(self.model, d, k, f6)
+                fn = f6.tolist()[0]
                 if fn <= 0.0:
                     continue
-                dx, dy, dz = (pos[k] - o).tolist()
+                if pos is None:
+                    pos = con.pos.tolist()
+                    views = self._views
+                    if views is None or views[0] is not d:
+                        body = self.surface_body
+                        views = self._views = (d, d.xpos[body], d.xmat[body])
+                    o0, o1, o2 = views[1].tolist()
+                    r = views[2].tolist()
+                p0, p1, p2 = pos[k]
+                dx, dy, dz = p0 - o0, p1 - o1, p2 - o2
                 x = r[0] * dx + r[3] * dy + r[6] * dz  # local = Rᵀ (p − o)
                 y = r[1] * dx + r[4] * dy + r[7] * dz
-                for i, j, wk in cell_weights(spec, x, y):
+                for i, j, wk in self._weights(x, y):
                     loads[i, j] = loads.get((i, j), 0.0) + fn * wk
+            spec = self.spec
             noise, res, thr, cap = spec.noise_rel, spec.resolution, spec.threshold, spec.cell_max
+            flat, cols, base = self._flat, spec.cols, c * self._cell_count
             for (i, j), val in loads.items():
                 if noise > 0.0:
                     val *= 1.0 + noise * self._gain_noise()
@@ -250,7 +291,7 @@ class SimulatedMat:
                 if res > 0.0:
                     val = round(val / res) * res
                 val = min(val, cap)
-                frame[i, j] = val
+                flat[base + i * cols + j] = val  # frames[c, i, j], preallocated zeros
                 total += val
         self.frame_t[c] = t
         self.frame_sum[c] = total

@@ -109,8 +109,8 @@ class ForceSource:
     """Base: ``record(i)`` after each physics step, ``read(i)`` at a control tick.
 
     Both read the :class:`mujoco.MjData` given at construction. ``read`` returns
-    ``(normal_force, tangential)`` in the nominal surface frame; ``tangential`` is a reused (2,)
-    array (overwritten by the next read) or None.
+    ``(normal_force, tangential)`` in the nominal surface frame; ``tangential`` is None or the
+    reused (2,) array ``tangential_out`` (overwritten by the next read).
     """
 
     name = "base"
@@ -121,7 +121,7 @@ class ForceSource:
         # rows of Rᵀ: surface x, y, n̂ in world coordinates
         self._axes = tuple(tuple(float(v) for v in r[:, k]) for k in range(3))
         self._axes9 = tuple(v for axis in self._axes for v in axis)
-        self._tan = np.zeros(2)
+        self.tangential_out = np.zeros(2)
 
     def record(self, i: int) -> None:  # pragma: no cover - interface
         raise NotImplementedError
@@ -131,7 +131,7 @@ class ForceSource:
 
     def _project(self, f0: float, f1: float, f2: float) -> tuple[float, FloatArray]:
         (x0, x1, x2), (y0, y1, y2), (n0, n1, n2) = self._axes
-        tan = self._tan
+        tan = self.tangential_out
         tan[0] = x0 * f0 + x1 * f1 + x2 * f2
         tan[1] = y0 * f0 + y1 * f1 + y2 * f2
         fn = n0 * f0 + n1 * f1 + n2 * f2
@@ -167,7 +167,9 @@ class WristForceSource(ForceSource):
         empty = self._project(0.0, 0.0, 0.0)  # what is read before the first reading
         self._empty = (empty[0], *empty[1].tolist())
         self._ring = [self._empty] * self._ring_n
-        self._mtan = memoryview(self._tan)  # writes go to the array handed to the controller
+        self._mtan = memoryview(
+            self.tangential_out
+        )  # writes go to the array handed to the controller
         bw = spec.bandwidth
         self._alpha = 1.0 if bw is None else 1.0 - float(np.exp(-2 * np.pi * bw * dt))
         self._state = (0.0, 0.0, 0.0)
@@ -199,7 +201,7 @@ class WristForceSource(ForceSource):
     def read(self, i: int) -> tuple[float, FloatArray | None]:
         j = i - self._lag
         fn, self._mtan[0], self._mtan[1] = self._ring[j % self._ring_n] if j >= 0 else self._empty
-        return fn, self._tan
+        return fn, self.tangential_out
 
 
 def gravity_error(
