@@ -228,6 +228,7 @@ class HybridForcePositionController:
         tick["R_f"][...], tick["t_f"][...], tick["support"][...] = R_f, t_f, mask
         qpv["eps"][...] = REGULARISATION
         self._q_in, self._v_in = tick["q"], tick["v"]
+        self._shape = (nv,)
         self._i_force = playout.offset("input.force")
         self._i_has_tan = playout.offset("input.has_tangential")
         self._i_sp_force = playout.offset("input.sp_force")
@@ -236,6 +237,10 @@ class HybridForcePositionController:
         pv = self.plane.values
         self._p_in, self._pv_in, self._pa_in = pv["p_ref"], pv["v_ref"], pv["a_ref"]
         self._tau_prev_buf = self.torque_limit.values["tau_prev"]
+        self._f_target = self.force_task.values["f_target"]
+        self._a_bias = self.normal.values["a_bias"]
+        self._f_hi = self.force_limit.values["hi"]
+        self._friction_on = False
         self._rate_on = self.torque_limit.values["rate_on"]
         # QP data in 64-byte aligned buffers, written by the kernel (the backend copies nothing)
         self.H = aligned_zeros((n, n))
@@ -268,6 +273,9 @@ class HybridForcePositionController:
         self.backend.reset()
         self.tau_prev: np.ndarray | None = None
         self._rate_on[0] = 0.0
+        self._mu_u[:] = 0.0
+        self._f_t[:] = 0.0
+        self._friction_on = False
         self._last_q: np.ndarray | None = None
         self._last_sp_t: float | None = None
         self._last_state_t: float | None = None
@@ -291,14 +299,18 @@ class HybridForcePositionController:
         except Exception as exc:  # last line of defence: a bug must not reach the robot
             return self._hold(ControllerStatus.SAFE_HOLD, None, None, f"internal error: {exc!r}")
 
-    def _load_state(self, state: Any) -> tuple[np.ndarray, np.ndarray] | str:
-        """Copy q, v and the measured forces into the kernel's parameters. Plain float64
-        arrays of the right shape take the fast path (their *values* are checked by the
-        kernel); anything else goes through :class:`InputChecker`, which converts or says
-        why not."""
+    def _load(self, state: Any, sp: Any) -> tuple[Any, Any, float, float, str | None] | str:
+        """Copy the state (q, v, measured forces) and the setpoint (the plane task's
+        references, the requested force) into the kernel's parameters.
+
+        Returns (q, v, f_meas, f_des, setpoint_error) or, for an unusable state, the reason.
+        Plain float64 arrays of the right shapes and float forces take the fast path (their
+        *values* are checked by the context kernel); anything else goes through
+        :class:`InputChecker`, which converts or says why not."""
+        P = self.params
         if type(state) is RobotState:
             q, v, f, tan = state.q, state.v, state.force, state.tangential
-            shape = self._q_in.shape
+            shape = self._shape
             if (
                 type(q) is np.ndarray
                 and type(v) is np.ndarray
@@ -307,16 +319,48 @@ class HybridForcePositionController:
                 and q.dtype == _F64
                 and v.dtype == _F64
                 and type(f) is float
-                and (tan is None or (type(tan) is np.ndarray and tan.shape == (2,)))
+                and tan is None
             ):
+                self._q_in[:] = q
+                self._v_in[:] = v
+                P[self._i_force] = f
+                P[self._i_has_tan] = 0.0
+            else:
+                parsed = self.checker.state(state)
+                if isinstance(parsed, str):
+                    return parsed
+                q, v, f, tan = parsed
                 self._store_state(q, v, f, tan)
-                return q, v
-        parsed = self.checker.state(state)
-        if isinstance(parsed, str):
-            return parsed
-        q, v, f, tan = parsed
-        self._store_state(q, v, f, tan)
-        return q, v
+        else:
+            return self.checker.state(state)  # type: ignore[return-value]  # the reason
+        if type(sp) is Setpoint:
+            p, vr, ar, f_des = sp.p, sp.v, sp.a, sp.force
+            if (
+                type(p) is np.ndarray
+                and type(vr) is np.ndarray
+                and type(ar) is np.ndarray
+                and p.shape == (2,)
+                and vr.shape == (2,)
+                and ar.shape == (2,)
+                and p.dtype == _F64
+                and vr.dtype == _F64
+                and ar.dtype == _F64
+                and type(f_des) is float
+            ):
+                self._p_in[:] = p
+                self._pv_in[:] = vr
+                self._pa_in[:] = ar
+                P[self._i_sp_force] = f_des
+                return q, v, f, f_des, None
+        parsed_sp = self.checker.setpoint(sp)
+        if isinstance(parsed_sp, str):
+            return q, v, f, 0.0, parsed_sp
+        p, vr, ar, f_des = parsed_sp
+        self._p_in[:] = p
+        self._pv_in[:] = vr
+        self._pa_in[:] = ar
+        P[self._i_sp_force] = f_des
+        return q, v, f, f_des, None
 
     def _store_state(self, q, v, f, tan) -> None:
         P = self.params
@@ -329,36 +373,9 @@ class HybridForcePositionController:
             self._tan_in[:] = tan
             P[self._i_has_tan] = 1.0
 
-    def _load_setpoint(self, sp: Any) -> str | None:
-        """Copy the setpoint into the plane task's references (fast path as for the state)."""
-        if type(sp) is Setpoint:
-            p, v, a, f = sp.p, sp.v, sp.a, sp.force
-            if (
-                type(p) is np.ndarray
-                and type(v) is np.ndarray
-                and type(a) is np.ndarray
-                and p.shape == (2,)
-                and v.shape == (2,)
-                and a.shape == (2,)
-                and (type(f) is float or type(f) is int)
-            ):
-                self._store_setpoint(p, v, a, f)
-                return None
-        parsed = self.checker.setpoint(sp)
-        if isinstance(parsed, str):
-            return parsed
-        self._store_setpoint(*parsed)
-        return None
-
-    def _store_setpoint(self, p, v, a, f) -> None:
-        self._p_in[:] = p
-        self._pv_in[:] = v
-        self._pa_in[:] = a
-        self.params[self._i_sp_force] = f
-
     def _step(self, state: Any, setpoint: Any) -> ControlOutput:
         t_start = time.perf_counter()
-        loaded = self._load_state(state)
+        loaded = self._load(state, setpoint)
         if isinstance(loaded, str):
             return self._hold(
                 ControllerStatus.INVALID_STATE,
@@ -366,8 +383,7 @@ class HybridForcePositionController:
                 getattr(loaded, "v", None),
                 loaded,
             )
-        q, v = loaded
-        sp_error = self._load_setpoint(setpoint)
+        q, v, f_meas, f_des, sp_error = loaded
 
         # dynamics (Pinocchio), then the kernel: value checks and the tip in the surface frame
         pin.computeAllTerms(self.robot.model, self.robot.data, q, v)
@@ -383,8 +399,7 @@ class HybridForcePositionController:
                 getattr(reason, "v", None),
                 reason,
             )
-        f_meas = float(self.params[self._i_force])
-        st = getattr(state, "t", None)
+        st = state.t
         if st is not None:
             if not (isinstance(st, (int, float)) and math.isfinite(st)):
                 return self._hold(ControllerStatus.INVALID_STATE, q, v, "state time not finite")
@@ -408,7 +423,7 @@ class HybridForcePositionController:
         stale = self._stale_check(setpoint.t)
         if stale is not None:
             return stale(q, v)
-        f_des = min(float(self.params[self._i_sp_force]), self.force_cap)
+        f_des = min(f_des, self.force_cap)
         t_dyn = time.perf_counter()
 
         # contact phases and task references
@@ -418,10 +433,12 @@ class HybridForcePositionController:
         self._normal_reference(phase, z_s)
         u = self.force_pi.step(mach.f_ref, f_meas, active=in_contact)
         f_cmd = max(u, 0.0)
-        self.force_task.f_target = f_cmd if in_contact else 0.0
-        self.normal.set_bias(EXCESS_FORCE_TO_ACCEL * -u if (in_contact and u < 0.0) else 0.0)
-        self.force_limit.set_contact(in_contact)
-        self._friction(in_contact, state)
+        # this tick's force target, lift bias and force bounds (stores into the kernel input)
+        self._f_target[0] = f_cmd if in_contact else 0.0
+        self._a_bias[0] = EXCESS_FORCE_TO_ACCEL * -u if (in_contact and u < 0.0) else 0.0
+        self._f_hi[0] = self.force_cap if in_contact else 0.0
+        if in_contact or self._friction_on:
+            self._friction(in_contact)
 
         # build the QP (compiled kernel, straight into the QP buffers) and solve it
         self._eval_build()
@@ -471,7 +488,7 @@ class HybridForcePositionController:
         }
         return ControlOutput(out, status, info)
 
-    def _friction(self, in_contact: bool, state: Any) -> None:
+    def _friction(self, in_contact: bool) -> None:
         """Friction of the sliding pen: the Coulomb model's μ̂ û (reference direction) or the
         measured tangential force as a known disturbance, by ``friction_compensation``."""
         mu_u, f_t = self._mu_u, self._f_t
@@ -486,6 +503,7 @@ class HybridForcePositionController:
             f_t[:] = self._tan_in
         else:
             f_t[0] = f_t[1] = 0.0
+        self._friction_on = in_contact  # out of contact both stay zero until the next contact
 
     def _normal_reference(self, phase: ContactPhase, z: float) -> None:
         """Normal-motion task by phase. Free-space motion tracks a *moving height target*

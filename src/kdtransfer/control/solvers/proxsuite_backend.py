@@ -58,6 +58,7 @@ class ProxSuiteBackend(QPBackend):
         self._last_args: tuple = (None,) * 6
         self._inputs: tuple = ()
         self._inputs_copied = False
+        self._views: tuple = ()
         # inputs not 64-byte aligned are copied here first (bit-reproducible solves)
         self._buf = {
             "H": aligned_zeros((n, n)),
@@ -136,11 +137,13 @@ class ProxSuiteBackend(QPBackend):
         H, g, A, b, lb, ub = self._inputs
         if not self._initialised:
             qp.init(H, g, A, b, None, None, None, l_box=lb, u_box=ub)
+            # live views of the results (ProxSuite sizes them in init and writes in place)
+            self._views = views = (qp.results.info, qp.results.x)
         else:
             qp.update(H=H, g=g, A=A, b=b, l_box=lb, u_box=ub, update_preconditioner=False)
+            views = self._views
         qp.solve()
-        results = qp.results
-        info = results.info
+        info, x = views
         status = info.status
         ok = status == SOLVED
         if not ok and self._initialised and self.warm_start:
@@ -149,7 +152,6 @@ class ProxSuiteBackend(QPBackend):
             qp.settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
             qp.solve()
             qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-            info = results.info
             status = info.status
             ok = status == SOLVED
         dt_us = (time.perf_counter() - t0) * 1e6
@@ -161,7 +163,7 @@ class ProxSuiteBackend(QPBackend):
             # the first solve failed: start again from a fresh object next time
             self._qp = self._make_qp()
         sol = self._solution
-        sol.x = x = results.x
+        sol.x = x
         # finiteness through math.fsum on a list: no NumPy reduction wrappers in the tick
         sol.success = ok and math.isfinite(math.fsum(x.tolist()))
         sol.iterations = info.iter
