@@ -6,7 +6,7 @@ Usage:
 
 Rows, all measured in this process (best of ``--repeat`` runs; the machine is shared):
 
-1. *physics only*: ``mj_step1``/``mj_step2`` on the drawing scene with a held torque, no
+1. *physics only*: ``mj_step`` on the drawing scene with a held torque, no
    controller, no logging — the baseline every other row is compared with;
 2. *runner + null controller*: ``kd.sim.simulate`` with a controller that returns one constant
    ``ControlOutput`` (the start posture's g(q)), i.e. the runner's own cost per tick: faults,
@@ -46,9 +46,10 @@ class GravityHold:
     """g(q) + joint PD to the start posture: the cheapest sensible controller (no phases).
 
     τ_j = 30 (q_ref,j − q_j) − 3 v_j + g_j(q), N·m, in Python floats (cheaper than NumPy calls
-    at size 6), written into a reused buffer of a reused ``ControlOutput`` (the runner copies τ
-    at once); g(q) straight from Pinocchio, without ``RobotModel.gravity``'s input checks (the
-    runner hands over finite (nv,) states).
+    at size 6; the four lists all have nv entries, so zip needs no ``strict`` check), written
+    into a reused buffer of a reused ``ControlOutput`` (the runner copies τ at once). g(q) comes
+    straight from Pinocchio, without ``RobotModel.gravity``'s input checks (the runner hands
+    over finite (nv,) states).
     """
 
     def __init__(self, robot: kd.robot.RobotModel, q_ref: np.ndarray, dt: float) -> None:
@@ -62,7 +63,7 @@ class GravityHold:
         g = pin.computeGeneralizedGravity(self.model, self.data, state.q).tolist()
         self.tau[...] = [
             (r - q) * 30.0 - 3.0 * v + gj
-            for r, q, v, gj in zip(self._q_ref, state.q.tolist(), state.v.tolist(), g, strict=True)
+            for r, q, v, gj in zip(self._q_ref, state.q.tolist(), state.v.tolist(), g, strict=False)
         ]
         return self._out
 
@@ -85,10 +86,9 @@ def physics_only(q0: np.ndarray, tau: np.ndarray, ticks: int) -> tuple[float, fl
     d.qpos[:] = q0
     mujoco.mj_forward(m, d)
     start = time.perf_counter()
+    d.ctrl[:] = tau
     for _ in range(ticks):
-        mujoco.mj_step1(m, d)
-        d.ctrl[:] = tau
-        mujoco.mj_step2(m, d)
+        mujoco.mj_step(m, d)
     return ticks * m.opt.timestep, time.perf_counter() - start
 
 

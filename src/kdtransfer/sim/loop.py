@@ -178,6 +178,12 @@ class ClosedLoop:
         tab_p, tab_v, tab_a, tab_f, k_end = reference_grid(self.ref, t_hold, dt)
         self._table = (tab_p, tab_v)
         step1, step2, contact_force = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_contactForce
+        step = mujoco.mj_step
+        # mj_step1 (kinematics, collisions) before the controller only when the force source
+        # reads kinematics at its read (the joint-torque source's Jacobian); else one mj_step
+        split = getattr(source, "reads_kinematics", True)
+        if m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
+            split = True  # RK4: mj_step1 + mj_step2 is not mj_step (never used by the scene)
         qpos, qvel, ctrl_in = d.qpos, d.qvel, d.ctrl
         mq, mv, mctrl = _flat(qpos), _flat(qvel), _flat(ctrl_in)
         m_tip = _flat(d.site_xpos[scene.tip_site])
@@ -199,7 +205,7 @@ class ClosedLoop:
         tau_log = log.tau
         status_code, phase_code = STATUS_CODE, PHASE_CODE
         has_phase = hasattr(ctrl, "phase")
-        step = ctrl.step
+        ctrl_step = ctrl.step
         cmd = self.cmd
         cmd_set = cmd.set
         fast_torque = type(cmd) is TorqueCommand  # inline its set: ctrl ← τ, log τ from ctrl
@@ -249,13 +255,13 @@ class ClosedLoop:
         s = -1.0  # stroke clock, s (negative: not started)
         ended = False
         t_end = inf
-        dropping = False
         ph = None
         last_status, status_c = None, 0
         last_ph, phase_c = None, NO_PHASE
         next_ctrl = 0
         next_warn = 0
         next_mat = 0
+        next_bar = 0 if bar is not None else -1
         for i in range(n_max):
             t = i * dt
             if started:
@@ -263,11 +269,8 @@ class ClosedLoop:
                 s = k * dt
                 if s >= next_fault:
                     next_fault = self._surface_faults(s, t, rm_at, step_at)
-            step1(m, d)
-            if i == next_warn:
-                next_warn += WARNING_CHECK_TICKS
-                if any(warn_num.tolist()) or abs(d.time - t) > tol_t:
-                    self._check_warnings(t)
+            if split:
+                step1(m, d)
             a = i * nv
             b = a + nv
             lq[a:b] = mq
@@ -277,19 +280,15 @@ class ClosedLoop:
                 f, tan = read(i)
                 timed = s >= fault_s  # a timed fault may be active (s < 0 before the stroke)
                 if timed and drop_lo <= s < drop_hi:
-                    if not dropping:
-                        dropping = True
-                        events.setdefault("sensor_dropout", t)
+                    events.setdefault("sensor_dropout", t)
                     if drop_nan:
                         f, tan = math.nan, (nan2 if has_tan else None)
                     else:
                         f, tan = frozen_f, (frozen_tan if has_tan else None)
-                else:
-                    dropping = False
-                    if freeze:  # remember the last good reading for a frozen dropout
-                        frozen_f = f
-                        if tan is not None:
-                            frozen_tan[:] = tan
+                elif freeze:  # remember the last good reading for a frozen dropout
+                    frozen_f = f
+                    if tan is not None:
+                        frozen_tan[:] = tan
                 state.force, state.tangential, state.t = f, tan, t
                 if timed and stale_lo <= s < stale_hi:
                     events.setdefault("stale_reference", t)
@@ -313,7 +312,7 @@ class ClosedLoop:
                         sp_row = NAN_ROW
                         sp.force = math.nan
                         events.setdefault("nan_reference", t)
-                out = step(state, sp)
+                out = ctrl_step(state, sp)
                 if fast_torque:
                     tau = out.tau
                     if getattr(tau, "shape", None) != (nv,):
@@ -347,7 +346,14 @@ class ClosedLoop:
                     self.stroke_start = t
             if inner:
                 actuate(d)
-            step2(m, d)
+            if split:
+                step2(m, d)
+            else:
+                step(m, d)  # = mj_step1 + mj_step2 for this (non-RK4) integrator, one call
+            if i == next_warn:
+                next_warn += WARNING_CHECK_TICKS
+                if any(warn_num.tolist()) or abs(d.time - t - dt) > tol_t:
+                    self._check_warnings(t + dt)
             ncon = d.ncon
             if ncon:
                 con = d.contact
@@ -377,7 +383,8 @@ class ClosedLoop:
             if i == next_mat:
                 next_mat += mat_period
                 capture(d, t)
-            if bar is not None and i % PROGRESS_EVERY == 0:
+            if i == next_bar:
+                next_bar += PROGRESS_EVERY
                 bar.update(PROGRESS_EVERY)
             if ended:
                 if ph is lift:

@@ -115,6 +115,7 @@ class ForceSource:
 
     name = "base"
     has_tangential = True
+    reads_kinematics = False  # True: ``read`` needs MjData's kinematics of the current step
 
     def __init__(self, nominal: SurfaceFrame) -> None:
         r = nominal.rotation
@@ -242,6 +243,7 @@ class JointTorqueForceSource(ForceSource):
     """
 
     name = "joint_torque"
+    reads_kinematics = True  # the Jacobian at the state being controlled
 
     def __init__(
         self,
