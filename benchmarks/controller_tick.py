@@ -410,15 +410,14 @@ def tick_pieces(robot: kd.robot.RobotModel, run: DrawingRun, n: int = 2000) -> l
 
     pieces = [
         (
-            "load state (type/shape checks, copy into the kernel input)",
-            lambda: ctrl._load_state(st),
+            "load state + setpoint (type/shape checks, copy into the input)",
+            lambda: ctrl._load(st, sp),
         ),
-        ("load setpoint", lambda: ctrl._load_setpoint(sp)),
         ("pin.computeAllTerms", lambda: pin.computeAllTerms(model, data, q, v)),
         ("kernel: context (value checks, tip in surface frame)", ctrl._eval_context),
         ("ContactPhaseMachine.update", lambda: mach.update(8.0, 8.0, 0.0)),
         ("LeakyForcePI.step", lambda: ctrl.force_pi.step(8.0, 7.9, True)),
-        ("friction model parameters", lambda: ctrl._friction(True, st)),
+        ("friction model parameters", lambda: ctrl._friction(True)),
         ("kernel: build (tasks, dynamics, bounds → QP buffers)", ctrl._eval_build),
         (
             "backend.solve (ProxSuite, warm, same QP again)",
