@@ -10,7 +10,8 @@ from sim_standin import PressStandin
 
 from kdtransfer.control.types import Setpoint
 from kdtransfer.sim import Scenario, line_reference, simulate
-from kdtransfer.sim.loop import NAN_ROW, reference_grid
+from kdtransfer.sim.loop import NAN_ROW
+from kdtransfer.sim.runner import reference_grid
 from kdtransfer.tracking.reference import Reference
 
 DT = 1e-3

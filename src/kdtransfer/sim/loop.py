@@ -2,22 +2,26 @@
 timing of one physics tick, the reference clock and the stop rules).
 
 Everything the loop touches is bound to locals before it starts, and it allocates nothing per
-tick but what the controller and the force source return. Cost per 1 ms physics tick, measured
-with ``/work/venv/bin/python benchmarks/sim_rtf.py`` (2 cores, load ≈ 1.4, nominal 8 N stroke,
-arm held above the surface by a constant-torque controller, wrist sensor): 21.9 µs per tick
-against 10.8 µs for bare ``mj_step1``/``mj_step2``, i.e. ≈ 11 µs of runner bookkeeping (was
-≈ 36 µs before this layout). How:
+tick but what the controller and the force source return. Cost per 1 ms tick on the nominal
+8 N stroke with the arm held above the surface by a constant-torque controller (wrist sensor,
+2 cores, load ≈ 1.2; ``/work/venv/bin/python benchmarks/sim_rtf.py``): 20.1 µs, against
+8.9 µs for bare ``mj_step``; the loop before this layout took 40.5 µs (same process, same
+controller, ``sim_rtf``'s null controller). How:
 
+* **Physics**: one ``mj_step`` per tick, split into ``mj_step1``/``mj_step2`` around the
+  controller only for a force source with ``reads_kinematics`` (same numbers either way).
 * **Logs** are written through flat :class:`memoryview` s of the preallocated
   :class:`~kdtransfer.sim.result.TickLog` arrays (a slice assignment of a MuJoCo field's
-  memoryview is a plain memory copy, ≈ 3× cheaper than a NumPy row assignment). Quantities that
-  are functions of the tick index — ``t``, ``ctrl_tick``, ``mat_force`` (the latest frame's F_r)
-  and the setpoint's ``p``/``v`` (a row of the reference table, below) — are filled vectorised
-  after the last tick, still inside the timed loop.
+  memoryview is a plain memory copy: 150 ns against 400 ns for a NumPy row assignment of 6
+  floats, measured with ``timeit``). Quantities that follow from the tick index — ``t``,
+  ``ctrl_tick``, ``ref_clock`` (given the stroke's first tick), ``mat_force`` (the latest
+  frame's F_r) and the setpoint's ``p``/``v`` (a row of the reference table, below) — are
+  filled vectorised after the last tick, still inside the timed loop.
 * **Reference**: the reference clock only takes the values ``t_hold + k·dt`` (k ticks since the
   stroke start), so the setpoint's p, v, a and force are tabulated once per run by
-  :func:`reference_grid` (vectorised, bit-identical to ``Reference.sample_into`` at those
-  times) and a tick picks its row: ``Setpoint.p``, ``.v``, ``.a`` are read-only row views.
+  :func:`kdtransfer.sim.runner.reference_grid` (vectorised, bit-identical to
+  ``Reference.sample_into`` at those times; built inside the timed region) and a tick picks its
+  row: ``Setpoint.p``, ``.v``, ``.a`` are read-only row views.
 * **State**: ``RobotState.q``/``.v`` are read-only views of ``MjData.qpos``/``qvel``, i.e. the
   state of the tick being controlled; a controller must copy what it wants to keep (as before,
   when they were views of the log rows).
@@ -50,57 +54,6 @@ WARNING_CHECK_TICKS = 10  # MuJoCo warnings are checked every 10 physics steps a
 NAN_ROW = -1  # setpoint row code of a NaN-reference tick (the table's appended NaN row)
 
 
-def reference_grid(ref, t_hold: float, dt: float):
-    """The reference sampled at the clock values ``c_k = t_hold + k·dt``, k = 0 … k_end.
-
-    ``k_end`` is the first k with ``c_k ≥ ref.t1``; every later clock value samples the same
-    (clamped) last sample. The interpolation is ``Reference.sample_into``'s, element for element
-    (same index search, same weights, same ``(1 − w)·q_i + w·q_{i+1}``), so the table is
-    bit-identical to sampling tick by tick.
-
-    Returns:
-        ``(p, v, a, force, k_end)``: p, v, a (k_end + 2, 2) read-only with a last row of NaN
-        (:data:`NAN_ROW`), force a list of k_end + 1 floats.
-    """
-    tl = np.asarray(ref.t, dtype=float)
-    n = tl.shape[0]
-    t1 = float(tl[-1])
-    k_end = max(0, math.ceil((t1 - t_hold) / dt))
-    k_end += 2  # margin for the rounding of t_hold + k·dt; trimmed below
-    c = t_hold + np.arange(k_end + 1) * dt
-    k_end = int(np.argmax(c >= t1))
-    c = c[: k_end + 1]
-    idx = np.zeros(c.shape[0], dtype=np.int64)
-    w = np.zeros(c.shape[0])
-    mid = (c > tl[0]) & (c < t1)
-    cm = c[mid]
-    if cm.size:
-        if ref.dt is not None:
-            i = np.minimum(((cm - tl[0]) / ref.dt).astype(np.int64), n - 2)
-            down = cm < tl[i]
-            up = ~down & (cm >= tl[i + 1])
-            i = i - down + up
-        else:
-            i = np.searchsorted(tl, cm, side="right") - 1
-        t_i = tl[i]
-        idx[mid] = i
-        w[mid] = (cm - t_i) / (tl[i + 1] - t_i)
-    idx[c >= t1] = n - 1
-    j = np.minimum(idx + 1, n - 1)
-    u = 1.0 - w
-    exact = (w == 0.0)[:, None]
-    out = []
-    for arr in (ref.p, ref.v, ref.a):
-        arr = np.asarray(arr, dtype=float)
-        val = np.where(exact, arr[idx], u[:, None] * arr[idx] + w[:, None] * arr[j])
-        val = np.vstack([val, np.full((1, 2), np.nan)])
-        val.setflags(write=False)
-        out.append(val)
-    f = np.asarray(ref.force, dtype=float)
-    force = np.where(w == 0.0, f[idx], u * f[idx] + w * f[j]).tolist()
-    return out[0], out[1], out[2], force, k_end
-
-
 def _flat(a: np.ndarray) -> memoryview:
     """A flat float/int memoryview of a C-contiguous array (writes go to the array)."""
     return memoryview(a).cast("B").cast(a.dtype.char)
@@ -110,10 +63,10 @@ class ClosedLoop:
     """The per-tick loop; ``run`` returns the number of ticks simulated (state on the instance)."""
 
     def __init__(
-        self, scn, ctrl, scene: Scene, d, source, mat, log, ref, t_hold, hold, cmd, raise_on_warning
+        self, scn, ctrl, scene: Scene, d, source, mat, log, t_hold, hold, cmd, raise_on_warning
     ) -> None:
         self.scn, self.ctrl, self.scene, self.d = scn, ctrl, scene, d
-        self.source, self.mat, self.log, self.ref = source, mat, log, ref
+        self.source, self.mat, self.log = source, mat, log
         self.t_hold, self.hold, self.cmd = t_hold, hold, cmd
         self.raise_on_warning = raise_on_warning
         self.stroke_start = math.nan
@@ -161,7 +114,8 @@ class ClosedLoop:
         ]
         return min(pending, default=math.inf)
 
-    def run(self, n_max: int, bar) -> int:
+    def run(self, n_max: int, bar, table) -> int:
+        """Simulate up to ``n_max`` ticks (``table``: from ``runner.reference_grid``)."""
         scn, ctrl, scene, d, source, mat, log = (
             self.scn,
             self.ctrl,
@@ -174,8 +128,8 @@ class ClosedLoop:
         m = scene.model
         nv = m.nv
         dt = float(m.opt.timestep)
-        hold, t_hold = self.hold, self.t_hold
-        tab_p, tab_v, tab_a, tab_f, k_end = reference_grid(self.ref, t_hold, dt)
+        hold = self.hold
+        tab_p, tab_v, tab_a, tab_f, k_end = table
         self._table = (tab_p, tab_v)
         step1, step2, contact_force = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_contactForce
         step = mujoco.mj_step

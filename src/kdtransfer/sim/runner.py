@@ -4,11 +4,14 @@ Timing. Physics step dt = 1 ms (implicitfast). The controller runs every ``hold_
 steps (1 at 1 kHz; 10 at 100 Hz, its torque held in between). One physics tick i, at t_i = i·dt:
 
 1. faults due on the stroke clock are applied to the model;
-2. ``mj_step1``: kinematics and collisions at t_i; MuJoCo warnings are checked;
-3. on a controller tick: the force source's reading (at least one step old), the setpoint from
+2. on a controller tick: the force source's reading (at least one step old), the setpoint from
    the reference clock, ``controller.step(state, setpoint)``, the command to the motors;
-4. ``mj_step2``: constraint forces at t_i under that command, then integration to t_{i+1};
-5. the true pen/surface force at t_i, the sensors' records and, at the mat's rate, a mat frame.
+3. the physics step: kinematics, collisions and constraint forces at t_i under that command,
+   then integration to t_{i+1} — one ``mj_step``, or ``mj_step1`` before 2 and ``mj_step2``
+   after it when the force source needs MuJoCo's kinematics at t_i when it is read (the
+   joint-torque estimate's Jacobian); for this integrator both give the same numbers. MuJoCo
+   warnings are checked after every 10th step and at the end;
+4. the true pen/surface force at t_i, the sensors' records and, at the mat's rate, a mat frame.
 
 The reference clock is held at the first contact sample while the controller is in APPROACH or
 RAMP_UP; it runs from the tick the controller reports DRAW (the stroke start). After the
@@ -17,7 +20,8 @@ tip ``lift_clearance`` above the real surface, or ``settle_time`` later at the l
 stroke has not started after ``approach_timeout`` s the run stops there.
 
 The loop itself is :class:`kdtransfer.sim.loop.ClosedLoop`; it reuses one RobotState and one
-Setpoint, overwritten in place every tick: a controller must copy what it wants to keep.
+Setpoint every tick, whose arrays are read-only views (of MjData's state, of the reference
+table of :func:`reference_grid`): a controller must copy what it wants to keep.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from numpy.typing import NDArray
 
 from kdtransfer.control.start_posture import start_posture
 from kdtransfer.control.surface import SurfaceFrame
@@ -42,6 +47,9 @@ from kdtransfer.sim.result import TickLog, TrialResult
 from kdtransfer.sim.scenario import Scenario
 from kdtransfer.sim.scene import build_scene
 from kdtransfer.sim.sensors import make_source
+from kdtransfer.tracking.reference import Reference
+
+FloatArray = NDArray[np.float64]
 
 
 @cache
@@ -154,7 +162,6 @@ def simulate(
         source,
         mat,
         log,
-        ref,
         t_hold,
         hold,
         _command_mode(controller, command, robot, dt),
@@ -167,12 +174,67 @@ def simulate(
         bar = tqdm(total=n_max, unit="tick", desc=scenario.name, leave=False)
     start = time.perf_counter()
     try:
-        n = loop.run(n_max, bar)
+        n = loop.run(n_max, bar, reference_grid(ref, t_hold, dt))
     finally:
         if bar is not None:
             bar.close()
     loop_time = time.perf_counter() - start
     return _result(scenario, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time)
+
+
+def reference_grid(
+    ref: Reference, t_hold: float, dt: float
+) -> tuple[FloatArray, FloatArray, FloatArray, list[float], int]:
+    """The reference sampled at the clock values ``c_k = t_hold + k·dt`` (s), k = 0 … k_end.
+
+    ``k_end`` is the first k with ``c_k ≥ ref.t1``; every later clock value samples the same
+    (clamped) last sample. The interpolation is ``Reference.sample_into``'s, element for element
+    (same index search, same weights, same ``(1 − w)·q_i + w·q_{i+1}``), so the table is
+    bit-identical to sampling tick by tick.
+
+    Returns:
+        ``(p, v, a, force, k_end)``: p, v, a (k_end + 2, 2) read-only with a last row of NaN
+        (row :data:`~kdtransfer.sim.loop.NAN_ROW`), force a list of k_end + 1 floats.
+    """
+    tl = np.asarray(ref.t, dtype=float)
+    n = tl.shape[0]
+    t1 = float(tl[-1])
+    if not (math.isfinite(t_hold) and math.isfinite(dt) and dt > 0.0):
+        raise ParameterError(f"reference_grid needs finite t_hold and dt > 0, got {t_hold}, {dt}")
+    k_end = max(0, math.ceil((t1 - t_hold) / dt))
+    k_end += 2  # margin for the rounding of t_hold + k·dt; trimmed below
+    c = t_hold + np.arange(k_end + 1) * dt
+    k_end = int(np.argmax(c >= t1))
+    c = c[: k_end + 1]
+    idx = np.zeros(c.shape[0], dtype=np.int64)
+    w = np.zeros(c.shape[0])
+    mid = (c > tl[0]) & (c < t1)
+    cm = c[mid]
+    if cm.size:
+        if ref.dt is not None:
+            i = np.minimum(((cm - tl[0]) / ref.dt).astype(np.int64), n - 2)
+            down = cm < tl[i]
+            up = ~down & (cm >= tl[i + 1])
+            i = i - down + up
+        else:
+            i = np.searchsorted(tl, cm, side="right") - 1
+        t_i = tl[i]
+        idx[mid] = i
+        w[mid] = (cm - t_i) / (tl[i + 1] - t_i)
+    idx[c >= t1] = n - 1
+    j = np.minimum(idx + 1, n - 1)
+    u = 1.0 - w
+    exact = (w == 0.0)[:, None]
+    out = []
+    for arr in (ref.p, ref.v, ref.a):
+        arr = np.asarray(arr, dtype=float)
+        val = np.where(exact, arr[idx], u[:, None] * arr[idx] + w[:, None] * arr[j])
+        val = np.vstack([val, np.full((1, 2), np.nan)])
+        val.setflags(write=False)
+        out.append(val)
+    f = np.asarray(ref.force, dtype=float)
+    force = np.where(w == 0.0, f[idx], u * f[idx] + w * f[j]).tolist()
+    return out[0], out[1], out[2], force, k_end
 
 
 def _command_mode(controller: Any, mode: str, robot: RobotModel, dt: float) -> Any:

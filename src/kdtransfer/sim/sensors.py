@@ -264,32 +264,43 @@ class JointTorqueForceSource(ForceSource):
         nv = scene.model.nv
         self._qfrc = d.qfrc_constraint
         self._qpos = d.qpos
-        self._noise = spec.noise_std * rng.standard_normal((n_ticks + 1, nv))
+        self._noise = (spec.noise_std * rng.standard_normal((n_ticks + 1, nv))).tolist()
         bw = 50.0 if spec.bandwidth is None else spec.bandwidth
         self._alpha = 1.0 - float(np.exp(-2 * np.pi * bw * dt))
         self._line = _Delayed(round(spec.delay / dt), np.zeros(nv))
         self._ring = np.zeros((self._line.n, nv))
+        self._ring_rows = list(self._ring)  # row views, the delay line's entries
         self.robot_model = robot.model
         self.robot_data = robot.model.createData()  # own data: the controller uses robot.data
         self.true_model = true_model
-        self._r = np.zeros(nv)
+        self._r = [0.0] * nv  # the observer's residual, N·m, as Python floats
         self._tmp = np.zeros(nv)
         self._jac = np.zeros((3, nv))
         self._map = np.zeros((3, nv))
         self._reads = 0
 
     def record(self, i: int) -> None:
-        tmp, r = self._tmp, self._r
-        np.add(self._qfrc, self._noise[i], out=tmp)
-        if self.true_model is not None:
+        """One observer step: r ← r + K_O·dt (τ_ext + n_τ − r), elementwise in Python floats
+        (at nv = 6 cheaper than NumPy's per-call overhead; same operations, same order)."""
+        if self.true_model is None:
+            ext = self._qfrc.tolist()
+        else:
+            tmp = self._tmp
             q = self._qpos  # already advanced by one step; g(q) changes negligibly in 1 ms
+            np.add(self._qfrc, self._noise[i], out=tmp)
             tmp += pin.computeGeneralizedGravity(self.robot_model, self.robot_data, q)
             tmp -= pin.computeGeneralizedGravity(self.true_model[0], self.true_model[1], q)
-        tmp -= r
-        tmp *= self._alpha
-        r += tmp
-        row = self._ring[i % self._line.n]
-        row[:] = r
+            ext = tmp.tolist()
+        al = self._alpha
+        if self.true_model is None:
+            self._r = r = [
+                rj + ((e + n) - rj) * al
+                for rj, e, n in zip(self._r, ext, self._noise[i], strict=False)
+            ]
+        else:
+            self._r = r = [rj + (e - rj) * al for rj, e in zip(self._r, ext, strict=False)]
+        row = self._ring_rows[i % self._line.n]
+        row[...] = r
         self._line.put(i, row)
 
     def read(self, i: int) -> tuple[float, FloatArray | None]:
