@@ -9,7 +9,8 @@ tick but what the controller and the force source return. Cost per 1 ms tick on 
 controller, ``sim_rtf``'s null controller). How:
 
 * **Physics**: one ``mj_step`` per tick, split into ``mj_step1``/``mj_step2`` around the
-  controller only for a force source with ``reads_kinematics`` (same numbers either way).
+  controller only for a force source or an inner-loop command mode with ``reads_kinematics``
+  (same numbers either way).
 * **Logs** are written through flat :class:`memoryview` s of the preallocated
   :class:`~kdtransfer.sim.result.TickLog` arrays (a slice assignment of a MuJoCo field's
   memoryview is a plain memory copy: 150 ns against 400 ns for a NumPy row assignment of 6
@@ -134,8 +135,11 @@ class ClosedLoop:
         step1, step2, contact_force = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_contactForce
         step = mujoco.mj_step
         # mj_step1 (kinematics, collisions) before the controller only when the force source
-        # reads kinematics at its read (the joint-torque source's Jacobian); else one mj_step
-        split = getattr(source, "reads_kinematics", True)
+        # reads kinematics at its read (the joint-torque source's Jacobian) or an inner-loop
+        # command mode does in ``actuate``; else one mj_step
+        split = getattr(source, "reads_kinematics", True) or (
+            self.cmd.inner_loop and getattr(self.cmd, "reads_kinematics", True)
+        )
         if m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
             split = True  # RK4: mj_step1 + mj_step2 is not mj_step (never used by the scene)
         qpos, qvel, ctrl_in = d.qpos, d.qvel, d.ctrl

@@ -115,6 +115,7 @@ class VelocityServo:
 
     name = "velocity"
     inner_loop = True
+    reads_kinematics = False  # ``actuate`` reads qpos and qvel only
 
     def __init__(
         self, robot: RobotModel, dt: float = PHYSICS_DT_S, gains: ServoGains | None = None
