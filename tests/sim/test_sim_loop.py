@@ -9,7 +9,7 @@ import pytest
 from sim_standin import PressStandin
 
 from kdtransfer.control.types import Setpoint
-from kdtransfer.sim import Scenario, line_reference, simulate
+from kdtransfer.sim import Scenario, build_scene, line_reference, simulate
 from kdtransfer.sim.loop import NAN_ROW
 from kdtransfer.sim.runner import reference_grid
 from kdtransfer.tracking.reference import Reference
@@ -103,3 +103,42 @@ def test_logged_setpoints_and_clock_follow_the_reference_table(robot):
         assert [*res.setpoint_p[i], *res.setpoint_v[i]] == want[:4]
         assert res.setpoint_force[i] == (0.0 if s >= ref.t1 else want_f)
         assert res.setpoint_t[i] == res.t[i]
+
+
+def test_one_mj_step_per_tick_gives_the_numbers_of_the_split_step(robot, monkeypatch):
+    """The runner's fused ``mj_step`` and the split ``mj_step1``/``mj_step2`` agree bit for bit."""
+    from kdtransfer.sim.sensors import WristForceSource
+
+    scn = Scenario.line_drawing(duration=0.2, start_height=0.002, settle_time=0.05)
+    fused = simulate(scn, controller=PressStandin(robot, force=5.0, feedback=0.3), seed=2)
+    monkeypatch.setattr(WristForceSource, "reads_kinematics", True)  # forces the split step
+    split = simulate(scn, controller=PressStandin(robot, force=5.0, feedback=0.3), seed=2)
+    for name in ("q", "v", "tau", "tip_pos", "contact_world", "measured_force", "mat_force"):
+        np.testing.assert_array_equal(getattr(fused, name), getattr(split, name), err_msg=name)
+    assert fused.metrics["peak_force"] > 4.0  # in contact: the constraint forces are compared
+
+
+def test_an_inner_loop_mode_reading_kinematics_sees_the_current_step(robot, monkeypatch):
+    """A command mode without ``reads_kinematics = False`` gets MjData's kinematics of q_i."""
+    from kdtransfer.sim import COMMAND_MODES, TorqueCommand
+
+    seen = []
+
+    class TipReader(TorqueCommand):
+        name = "tip_reader"
+        inner_loop = True
+        reads_kinematics = True
+
+        def actuate(self, d):
+            seen.append((d.qpos.copy(), d.site_xpos.copy()))
+
+    monkeypatch.setitem(COMMAND_MODES, "tip_reader", TipReader)
+    scn = Scenario.line_drawing(duration=0.1, start_height=0.002, settle_time=0.0)
+    res = simulate(scn, controller=PressStandin(robot, force=5.0), command="tip_reader")
+    site = build_scene().tip_site
+    assert len(seen) == res.n_ticks
+    for i in (1, 40, res.n_ticks - 1):
+        q, site_xpos = seen[i]
+        np.testing.assert_array_equal(q, res.q[i])
+        np.testing.assert_array_equal(site_xpos[site], res.tip_pos[i])  # q_i's, not q_(i-1)'s
+    assert not np.array_equal(res.tip_pos[1], res.tip_pos[0])  # the arm moves: a stale one differs
