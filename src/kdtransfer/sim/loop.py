@@ -143,6 +143,7 @@ class ClosedLoop:
         if m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
             split = True  # RK4: mj_step1 + mj_step2 is not mj_step (never used by the scene)
         qpos, qvel, ctrl_in = d.qpos, d.qvel, d.ctrl
+        con = d.contact  # a live view: its fields always hold the current ``ncon`` contacts
         mq, mv, mctrl = _flat(qpos), _flat(qvel), _flat(ctrl_in)
         m_tip = _flat(d.site_xpos[scene.tip_site])
         m_rot = _flat(d.site_xmat[scene.tip_site])
@@ -314,7 +315,6 @@ class ClosedLoop:
                     self._check_warnings(t + dt)
             ncon = d.ncon
             if ncon:
-                con = d.contact
                 geoms = con.geom.tolist()
                 fx = fy = fz = 0.0
                 frames = None

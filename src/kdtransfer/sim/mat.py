@@ -209,7 +209,7 @@ class SimulatedMat:
         self._hx, self._hy = 0.5 * spec.rows * spec.pitch[0], 0.5 * spec.cols * spec.pitch[1]
         self._flat = memoryview(self.frames).cast("B").cast("d")  # frame c, cell (i, j) at
         self._cell_count = spec.rows * spec.cols  # c·rows·cols + i·cols + j
-        self._views: tuple | None = None  # (MjData, xpos row, xmat row) of the last capture
+        self._views: tuple | None = None  # (MjData, xpos row, xmat row, contacts) of it
 
     def due(self, tick: int) -> bool:
         """Whether a frame is captured at physics tick ``tick``."""
@@ -253,7 +253,11 @@ class SimulatedMat:
         ncon = d.ncon
         if ncon:
             sg = self.surface_geom
-            con = d.contact
+            views = self._views
+            if views is None or views[0] is not d:
+                body = self.surface_body
+                views = self._views = (d, d.xpos[body], d.xmat[body], d.contact)
+            con = views[3]  # live views of MjData: they always show the current step
             geoms = con.geom.tolist()
             loads: dict[tuple[int, int], float] = {}
             pos = None
@@ -268,10 +272,6 @@ class SimulatedMat:
                     continue
                 if pos is None:
                     pos = con.pos.tolist()
-                    views = self._views
-                    if views is None or views[0] is not d:
-                        body = self.surface_body
-                        views = self._views = (d, d.xpos[body], d.xmat[body])
                     o0, o1, o2 = views[1].tolist()
                     r = views[2].tolist()
                 p0, p1, p2 = pos[k]
