@@ -168,9 +168,8 @@ class WristForceSource(ForceSource):
         empty = self._project(0.0, 0.0, 0.0)  # what is read before the first reading
         self._empty = (empty[0], *empty[1].tolist())
         self._ring = [self._empty] * self._ring_n
-        self._mtan = memoryview(
-            self.tangential_out
-        )  # writes go to the array handed to the controller
+        # writes through this view go to the array handed to the controller
+        self._mtan = memoryview(self.tangential_out)
         bw = spec.bandwidth
         self._alpha = 1.0 if bw is None else 1.0 - float(np.exp(-2 * np.pi * bw * dt))
         self._state = (0.0, 0.0, 0.0)
@@ -280,8 +279,9 @@ class JointTorqueForceSource(ForceSource):
         self._reads = 0
 
     def record(self, i: int) -> None:
-        """One observer step: r ← r + K_O·dt (τ_ext + n_τ − r), elementwise in Python floats
-        (at nv = 6 cheaper than NumPy's per-call overhead; same operations, same order)."""
+        """One observer step, r ← r + α (τ_ext + n_τ − r) with α = 1 − exp(−K_O·dt), elementwise
+        in Python floats (at nv = 6 cheaper than NumPy's per-call overhead; same operations in
+        the same order, so the same numbers)."""
         if self.true_model is None:
             ext = self._qfrc.tolist()
         else:
