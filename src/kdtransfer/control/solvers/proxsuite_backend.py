@@ -26,6 +26,13 @@ SOLVED = proxqp.QPSolverOutput.PROXQP_SOLVED
 # of benchmarks/controller_tick.py's run, solutions within 4e-9 relative of ρ = 1e-6's), and
 # agrees better with DAQP on 1000 random ticks (worst 1.4e-10 relative vs 5.2e-9).
 DEFAULT_RHO = 1e-9
+# Iteration limits (outer, inner per outer). A QP with no solution (joint-limit acceleration
+# bounds the torque box cannot meet) runs to the limits before ProxSuite gives up; with 50/10
+# that takes 3.5 ms median (max 16.5 ms) on the 73 infeasible QPs of benchmarks/qp_solvers.py's
+# stressed run, against 10.4 ms (max 235 ms) with 200/50, while every feasible QP of the
+# nominal and stressed runs is still solved (same errors against the KKT reference).
+MAX_ITER = 50
+MAX_ITER_IN = 10
 _SOLVED_NAME = str(SOLVED)
 _STATUS_NAMES: dict[object, str] = {}  # str() of a ProxSuite status, cached
 
@@ -40,14 +47,16 @@ class ProxSuiteBackend(QPBackend):
         n: int,
         n_eq: int,
         eps_abs: float = 1e-9,
-        max_iter: int = 200,
+        max_iter: int = MAX_ITER,
         warm_start: bool = True,
         rho: float = DEFAULT_RHO,
+        max_iter_in: int = MAX_ITER_IN,
     ) -> None:
         super().__init__(n, n_eq)
         self.eps_abs = eps_abs
         self.rho = rho
         self.max_iter = max_iter
+        self.max_iter_in = max_iter_in
         self.warm_start = warm_start
         self._qp = self._make_qp()
         self._initialised = False
@@ -89,7 +98,7 @@ class ProxSuiteBackend(QPBackend):
         qp.settings.eps_abs = self.eps_abs
         qp.settings.eps_rel = 0.0
         qp.settings.max_iter = self.max_iter
-        qp.settings.max_iter_in = 50
+        qp.settings.max_iter_in = self.max_iter_in
         qp.settings.verbose = False
         qp.settings.compute_timings = False
         # Stop on the duality gap too: the residual tests alone (checked in the space scaled by
@@ -188,11 +197,13 @@ class ProxSuiteRebuiltBackend(QPBackend):
         n: int,
         n_eq: int,
         eps_abs: float = 1e-9,
-        max_iter: int = 200,
+        max_iter: int = MAX_ITER,
         rho: float = DEFAULT_RHO,
+        max_iter_in: int = MAX_ITER_IN,
     ) -> None:
         super().__init__(n, n_eq)
         self.eps_abs, self.max_iter, self.rho = eps_abs, max_iter, rho
+        self.max_iter_in = max_iter_in
 
     def solve(self, H, g, A, b, lb, ub) -> QPSolution:
         t0 = time.perf_counter()
@@ -200,6 +211,7 @@ class ProxSuiteRebuiltBackend(QPBackend):
         qp.settings.eps_abs = self.eps_abs
         qp.settings.eps_rel = 0.0
         qp.settings.max_iter = self.max_iter
+        qp.settings.max_iter_in = self.max_iter_in
         qp.settings.verbose = False
         qp.settings.check_duality_gap = True
         qp.settings.eps_duality_gap_abs = self.eps_abs
