@@ -319,12 +319,20 @@ class HybridForcePositionController:
                 and q.dtype == _F64
                 and v.dtype == _F64
                 and type(f) is float
-                and tan is None
             ):
                 self._q_in[:] = q
                 self._v_in[:] = v
                 P[self._i_force] = f
-                P[self._i_has_tan] = 0.0
+                if tan is None:
+                    P[self._i_has_tan] = 0.0
+                elif type(tan) is np.ndarray and tan.shape == (2,) and tan.dtype == _F64:
+                    self._tan_in[:] = tan
+                    P[self._i_has_tan] = 1.0
+                else:
+                    parsed = self.checker.state(state)
+                    if isinstance(parsed, str):
+                        return parsed
+                    self._store_state(*parsed)
             else:
                 parsed = self.checker.state(state)
                 if isinstance(parsed, str):
