@@ -373,8 +373,7 @@ def native_kernels(
         for k, (st, sp) in enumerate(zip(run.states, run.setpoints, strict=True)):
             ctrl.step(st, sp)
             t0 = clock()
-            ctrl._eval_context()
-            ctrl._eval_build()
+            ctrl._eval_tick()
             ctrl._eval_output()
             t_cas[rep, k] = clock() - t0
         gc.enable()
@@ -405,8 +404,11 @@ def tick_pieces(robot: kd.robot.RobotModel, run: DrawingRun, n: int = 2000) -> l
     st, sp = run.states[k_draw], run.setpoints[k_draw]
     q, v = st.q, st.v
     model, data = robot.model, robot.data
+    ref_machine = ContactPhaseMachine(PhaseSettings(), 1e-3)
+    ref_machine.phase = ContactPhase.DRAW
+    g_ = ctrl.gains
+    ref_pi = LeakyForcePI(g_.kp_force, g_.ki_force, g_.force_leak, ctrl.force_cap, 1e-3)
     H, g, A, b, lb, ub = ctrl.H, ctrl.g, ctrl.A_eq, ctrl.b_eq, ctrl.lb, ctrl.ub
-    mach = ctrl.machine
 
     pieces = [
         (
@@ -414,16 +416,17 @@ def tick_pieces(robot: kd.robot.RobotModel, run: DrawingRun, n: int = 2000) -> l
             lambda: ctrl._load(st, sp),
         ),
         ("pin.computeAllTerms", lambda: pin.computeAllTerms(model, data, q, v)),
-        ("kernel: context (value checks, tip in surface frame)", ctrl._eval_context),
-        ("ContactPhaseMachine.update", lambda: mach.update(8.0, 8.0, 0.0)),
-        ("LeakyForcePI.step", lambda: ctrl.force_pi.step(8.0, 7.9, True)),
-        ("friction model parameters", lambda: ctrl._friction(True)),
-        ("kernel: build (tasks, dynamics, bounds → QP buffers)", ctrl._eval_build),
+        ("kernel: tick (checks, phases, PI, tasks, bounds → QP buffers)", ctrl._eval_tick),
         (
             "backend.solve (ProxSuite, warm, same QP again)",
             lambda: ctrl.backend.solve(H, g, A, b, lb, ub),
         ),
         ("kernel: output (round, clip, finite)", ctrl._eval_output),
+        (
+            "(reference) ContactPhaseMachine.update in Python",
+            lambda: ref_machine.update(8.0, 8.0, 0.0),
+        ),
+        ("(reference) LeakyForcePI.step in Python", lambda: ref_pi.step(8.0, 7.9, True)),
     ]
     rows = []
     clock = time.perf_counter

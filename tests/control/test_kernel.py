@@ -39,7 +39,7 @@ def test_compiled_kernel_equals_the_interpreted_graph(robot, q_draw):
     """After every tick, the interpreted build function evaluated on the controller's own
     inputs reproduces the QP the compiled kernel wrote, bit for bit (no FMA contraction)."""
     ctrl = kd.control.HybridForcePositionController(robot, dt=1e-3)
-    _, (_, build_fn, _) = interpreted_functions(_parts(ctrl), robot.nv)
+    _, (tick_fn, _) = interpreted_functions(_parts(ctrl), robot.nv)
     n, nv = ctrl.layout.n, robot.nv
     outs = [
         np.zeros((n, n)),
@@ -50,19 +50,26 @@ def test_compiled_kernel_equals_the_interpreted_graph(robot, q_draw):
         np.zeros(n),
     ]
     inputs = [ctrl.params, *pinocchio_inputs(robot.model, robot.data, robot.tip_frame_id)]
-    interp = BoundFunction(build_fn, inputs, outs)
+    tick_out = np.zeros_like(ctrl._tick_out)
+    interp = BoundFunction(tick_fn, inputs, [tick_out, *outs])
     rng = np.random.default_rng(11)
     compared = 0
     for k in range(200):
         q = q_draw + rng.normal(scale=0.1, size=6)
         v = rng.normal(scale=0.2, size=6)
         sp = Setpoint(p=rng.uniform(-0.05, 0.05, 2), force=float(rng.uniform(0, 10)), t=k * 1e-3)
+        state_before = ctrl._state.copy()
         out = ctrl.step(RobotState(q, v, float(rng.uniform(0, 10)), None, k * 1e-3), sp)
         if "qp_status" not in out.info or out.info["relaxed"]:
             continue
+        # the compiled kernel again on this tick's inputs (the laws' state as it was before)
+        state_after = ctrl._state.copy()
+        ctrl._state[:] = state_before
         qp = (ctrl.H.copy(), ctrl.g.copy(), ctrl.A_eq.copy(), ctrl.b_eq.copy())
-        ctrl._eval_build()  # the compiled kernel again on the same inputs (bounds restored)
+        ctrl._eval_tick()
         interp.call()
+        ctrl._state[:] = state_after
+        np.testing.assert_array_equal(ctrl._tick_out, tick_out)
         for mine, theirs in zip((ctrl.H, ctrl.g, ctrl.A_eq, ctrl.b_eq), outs, strict=False):
             np.testing.assert_array_equal(mine, theirs)
         for before, after in zip(qp, (ctrl.H, ctrl.g, ctrl.A_eq, ctrl.b_eq), strict=True):

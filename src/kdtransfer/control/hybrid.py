@@ -21,6 +21,13 @@ normal motion (approach / damping / lift by phase), normal force (reference + le
 axis perpendicular to the surface, posture. The QP is solved by one persistent, warm-started
 ProxSuite object (``control/solvers``).
 
+All of the tick's arithmetic — value checks, contact phases, force PI, height target,
+friction, task rows, dynamics and bounds — runs in one compiled CasADi function
+(``control/kernel.py``) that reads Pinocchio's data in place and writes the QP buffers. The
+phase machine's and the PI's state live in the kernel's parameter vector; ``self.machine``
+(a :class:`ContactPhaseMachine`) and ``self.force_pi`` mirror it after every valid tick
+(phase, f_ref, lost, contact height; the integral) and hold the settings.
+
 ``step`` never raises. Invalid input, stale references, QP failures and contact loss all end
 in a defined output: a relaxed re-solve, the last torque for at most ``max_qp_failures`` ticks,
 or the *safe hold* τ = g(q) − D q̇ − J_nᵀ f_hold, with f_hold ramped to zero at the force rate.
@@ -39,7 +46,7 @@ import pinocchio as pin
 from kdtransfer.control.context import QPLayout
 from kdtransfer.control.gains import HybridGains
 from kdtransfer.control.kernel import (
-    CONTEXT_SIZE,
+    TICK_OUTPUT,
     TORQUE_DECIMALS,
     BoundFunction,
     KernelParts,
@@ -60,7 +67,7 @@ from kdtransfer.control.tasks import (
     PlanePositionTask,
     PostureTask,
 )
-from kdtransfer.control.tasks.normal_motion import DAMPING, POSITION
+from kdtransfer.control.tick_logic import PHASE_SETTINGS, PHASES, STATE
 from kdtransfer.control.types import (
     ContactPhase,
     ControllerStatus,
@@ -77,6 +84,7 @@ REGULARISATION = 1e-8  # ε on the whole decision vector
 # happen to be allocated, so two controllers can differ by ~1e-17 N·m on the same QP; rounding
 # makes closed-loop runs bit-reproducible across instances and processes.
 _F64 = np.dtype(np.float64)
+_STATE_AT = TICK_OUTPUT.index(STATE[0])  # where the laws' next state starts in the output
 UNBOUNDED = 1e5  # rad/s², stands for ±∞ on relaxed acceleration bounds (1e9 upsets ProxSuite)
 APPROACH_SPEED_M_S = 0.01  # downward speed in free space before contact
 LIFT_SPEED_M_S = 0.02  # upward speed after the stroke or on contact loss
@@ -210,7 +218,7 @@ class HybridForcePositionController:
             joint_limit=self.joint_limit,
             torque_limit=self.torque_limit,
         )
-        playout, (ctx_fn, build_fn, out_fn) = tick_functions(parts, nv)
+        playout, (tick_fn, out_fn) = tick_functions(parts, nv)
         self.params = aligned_zeros(playout.size)
         views = playout.views(self.params)
         for role in ("plane", "normal", "axis", "posture", "force", "force_limit"):
@@ -237,10 +245,30 @@ class HybridForcePositionController:
         pv = self.plane.values
         self._p_in, self._pv_in, self._pa_in = pv["p_ref"], pv["v_ref"], pv["a_ref"]
         self._tau_prev_buf = self.torque_limit.values["tau_prev"]
-        self._f_target = self.force_task.values["f_target"]
-        self._a_bias = self.normal.values["a_bias"]
-        self._f_hi = self.force_limit.values["hi"]
-        self._friction_on = False
+        # the per-tick laws: their settings, and their state (one contiguous slice of P)
+        ps, pi = self.machine.s, self.force_pi
+        settings = {
+            "phases": {
+                **{k: getattr(ps, k) for k in PHASE_SETTINGS if k != "dt"},
+                "dt": self.dt,
+            },
+            "pi": {"kp": pi.kp, "ki": pi.ki, "leak": pi.leak, "cap": self.force_cap},
+            "motion": {
+                "v_approach": APPROACH_SPEED_M_S,
+                "v_lift": LIFT_SPEED_M_S,
+                "max_lead": MAX_HEIGHT_LEAD_M,
+                "excess_to_accel": EXCESS_FORCE_TO_ACCEL,
+                "mu": self.mu,
+                "friction_model": float(self.friction_compensation == "model"),
+                "friction_measured": float(self.friction_compensation == "measured"),
+                "speed_eps": FRICTION_SPEED_EPS_M_S,
+            },
+        }
+        for group, values in settings.items():
+            for name, view in playout.scoped(views, group).items():
+                view[...] = values[name]
+        first = playout.offset(f"state.{STATE[0]}")
+        self._state = self.params[first : first + len(STATE)]
         self._rate_on = self.torque_limit.values["rate_on"]
         # QP data in 64-byte aligned buffers, written by the kernel (the backend copies nothing)
         self.H = aligned_zeros((n, n))
@@ -251,7 +279,7 @@ class HybridForcePositionController:
         self.ub = aligned_zeros(n)
         self._lb_qdd, self._ub_qdd = self.lb[:nv], self.ub[:nv]
         self._lb_tau, self._ub_tau = self.lb[nv : 2 * nv], self.ub[nv : 2 * nv]
-        self._context = np.zeros(CONTEXT_SIZE)
+        self._tick_out = np.zeros(len(TICK_OUTPUT))
         self._tau_out = np.zeros(nv)
         self._x_ok = np.zeros(1)
         # Pinocchio's own arrays (live views of robot.data): the kernel reads them in place
@@ -259,11 +287,10 @@ class HybridForcePositionController:
         qp_buffers = (self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
         self._x = np.zeros(n)  # the QP solution, copied here for the output kernel
         self._kernels = (
-            BoundFunction(ctx_fn, inputs, [self._context]),
-            BoundFunction(build_fn, inputs, qp_buffers),
+            BoundFunction(tick_fn, inputs, [self._tick_out, *qp_buffers]),
             BoundFunction(out_fn, [self._x, self.lb, self.ub], [self._tau_out, self._x_ok]),
         )
-        self._eval_context, self._eval_build, self._eval_output = (k.call for k in self._kernels)
+        self._eval_tick, self._eval_output = (k.call for k in self._kernels)
 
     # ------------------------------------------------------------------ lifecycle
     def reset(self) -> None:
@@ -273,9 +300,7 @@ class HybridForcePositionController:
         self.backend.reset()
         self.tau_prev: np.ndarray | None = None
         self._rate_on[0] = 0.0
-        self._mu_u[:] = 0.0
-        self._f_t[:] = 0.0
-        self._friction_on = False
+        self._state[:] = 0.0  # APPROACH, no reference, no contact height, integral 0, …
         self._last_q: np.ndarray | None = None
         self._last_sp_t: float | None = None
         self._last_state_t: float | None = None
@@ -283,8 +308,6 @@ class HybridForcePositionController:
         self.latched = False
         self._qp_failures = 0
         self._f_hold = 0.0
-        self._z_target = 0.0
-        self.normal.mode = DAMPING
         self._posture_set = self._posture_given
 
     @property
@@ -391,13 +414,19 @@ class HybridForcePositionController:
                 getattr(loaded, "v", None),
                 loaded,
             )
-        q, v, f_meas, f_des, sp_error = loaded
+        q, v, f_meas, _f_des, sp_error = loaded
+        if not self._posture_set:
+            # the posture reference is the first valid state's q (an invalid state's q written
+            # here is replaced by the next state's, as _posture_set stays False)
+            self.posture.q_ref[:] = q
 
-        # dynamics (Pinocchio), then the kernel: value checks and the tip in the surface frame
+        # dynamics (Pinocchio); then one kernel: value checks, contact phases, force PI,
+        # height target, friction, every task row and bound, straight into the QP buffers
         pin.computeAllTerms(self.robot.model, self.robot.data, q, v)
-        self._eval_context()
-        state_ok, setpoint_ok, x_s, y_s, z_s, _, _, _ = self._context.tolist()
-        if state_ok != 1.0:
+        t_dyn = time.perf_counter()
+        self._eval_tick()
+        out = self._tick_out.tolist()
+        if out[0] != 1.0:
             reason = self.checker.state(state)
             if not isinstance(reason, str):
                 reason = _invalid("state rejected by the value check", q, v)
@@ -414,16 +443,14 @@ class HybridForcePositionController:
             if self._last_state_t is not None and st < self._last_state_t:
                 return self._hold(ControllerStatus.INVALID_STATE, q, v, "state time went back")
             self._last_state_t = st
-        if not self._posture_set:
-            self.posture.q_ref[:] = q
-            self._posture_set = True
+        self._posture_set = True
         if self._last_q is None:
             self._last_q = q.copy()
         else:
             self._last_q[:] = q
         if self.latched:
             return self._hold(ControllerStatus.FAULT_LATCHED, q, v, "latched fault: call reset()")
-        if sp_error is not None or setpoint_ok != 1.0:
+        if sp_error is not None or out[1] != 1.0:
             why = sp_error if sp_error is not None else self.checker.setpoint(setpoint)
             if not isinstance(why, str):
                 why = "setpoint rejected by the value check"
@@ -431,28 +458,20 @@ class HybridForcePositionController:
         stale = self._stale_check(setpoint.t)
         if stale is not None:
             return stale(q, v)
-        f_des = min(f_des, self.force_cap)
-        t_dyn = time.perf_counter()
 
-        # contact phases and task references
-        mach = self.machine
-        phase = mach.update(f_des, f_meas, z_s)
-        in_contact = mach.in_contact
-        self._normal_reference(phase, z_s)
-        u = self.force_pi.step(mach.f_ref, f_meas, active=in_contact)
+        # a valid tick: the laws advance (their next state becomes the current one)
+        self._state[:] = self._tick_out[_STATE_AT:]
+        _, _, x_s, y_s, z_s, u, code, f_ref, c_h, has_c_h, lost = out[:11]
+        phase = PHASES[int(code)]
+        in_contact = 1.0 <= code <= 3.0
+        mach = self.machine  # mirror of the kernel's phase state, for callers and diagnostics
+        mach.phase, mach.f_ref, mach.lost = phase, f_ref, lost > 0.5
+        mach.contact_height = c_h if has_c_h > 0.5 else None
+        self.force_pi.integral = out[_STATE_AT + 7]
         f_cmd = max(u, 0.0)
-        # this tick's force target, lift bias and force bounds (stores into the kernel input)
-        self._f_target[0] = f_cmd if in_contact else 0.0
-        self._a_bias[0] = EXCESS_FORCE_TO_ACCEL * -u if (in_contact and u < 0.0) else 0.0
-        self._f_hi[0] = self.force_cap if in_contact else 0.0
-        if in_contact or self._friction_on:
-            self._friction(in_contact)
-
-        # build the QP (compiled kernel, straight into the QP buffers) and solve it
-        self._eval_build()
         t_build = time.perf_counter()
         sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
-        status = ControllerStatus.CONTACT_LOST if mach.lost else ControllerStatus.OK
+        status = ControllerStatus.CONTACT_LOST if lost > 0.5 else ControllerStatus.OK
         relaxed = False
         if not sol.success:
             relaxed = True
@@ -480,9 +499,9 @@ class HybridForcePositionController:
         t_end = time.perf_counter()
         info = {
             "phase": phase,
-            "f_ref": mach.f_ref,
+            "f_ref": f_ref,
             "f_cmd": f_cmd,
-            "force_error": mach.f_ref - f_meas if in_contact else 0.0,
+            "force_error": f_ref - f_meas if in_contact else 0.0,
             "qp_force": float(sol.x[self._i_qp_force]) if sol.success else float("nan"),
             "iterations": sol.iterations,
             "solve_us": sol.solve_us,
@@ -495,47 +514,6 @@ class HybridForcePositionController:
             "tip": [x_s, y_s, z_s],
         }
         return ControlOutput(out, status, info)
-
-    def _friction(self, in_contact: bool) -> None:
-        """Friction of the sliding pen: the Coulomb model's μ̂ û (reference direction) or the
-        measured tangential force as a known disturbance, by ``friction_compensation``."""
-        mu_u, f_t = self._mu_u, self._f_t
-        mode = self.friction_compensation
-        if in_contact and mode == "model":
-            vx, vy = self._pv_in.tolist()
-            scale = self.mu / max(math.hypot(vx, vy), FRICTION_SPEED_EPS_M_S)
-            mu_u[0], mu_u[1] = scale * vx, scale * vy
-        else:
-            mu_u[0] = mu_u[1] = 0.0
-        if in_contact and mode == "measured" and self.params[self._i_has_tan] == 1.0:
-            f_t[:] = self._tan_in
-        else:
-            f_t[0] = f_t[1] = 0.0
-        self._friction_on = in_contact  # out of contact both stay zero until the next contact
-
-    def _normal_reference(self, phase: ContactPhase, z: float) -> None:
-        """Normal-motion task by phase. Free-space motion tracks a *moving height target*
-        (approach: down at APPROACH_SPEED_M_S; lift: up at LIFT_SPEED_M_S to the hover height)
-        with a PD, so a model error in gravity (a heavier arm) costs a height lag but not a
-        faster approach; the target never leads the tip by more than MAX_HEIGHT_LEAD_M."""
-        nm, dt = self.normal, self.dt
-        if phase is ContactPhase.APPROACH or phase is ContactPhase.LIFT:
-            if nm.mode is not POSITION:
-                self._z_target = z  # entering free space: start from where the tip is
-            if phase is ContactPhase.APPROACH:
-                zt = max(self._z_target - APPROACH_SPEED_M_S * dt, z - MAX_HEIGHT_LEAD_M)
-                zdot = -APPROACH_SPEED_M_S
-            else:
-                goal = self.machine.lift_height
-                zt = min(self._z_target + LIFT_SPEED_M_S * dt, goal, z + MAX_HEIGHT_LEAD_M)
-                zt = max(zt, min(self._z_target, goal))
-                zdot = LIFT_SPEED_M_S if zt < goal else 0.0
-            self._z_target = zt
-            if nm.mode is not POSITION:
-                nm.mode = POSITION
-            nm.set_targets(zt, zdot)
-        elif nm.mode is not DAMPING:
-            nm.mode = DAMPING
 
     def _stale_check(self, sp_t: float | None):
         if sp_t is None:

@@ -1,14 +1,16 @@
-"""The hybrid controller's per-tick arithmetic as three compiled CasADi functions.
+"""The hybrid controller's per-tick arithmetic as two compiled CasADi functions.
 
 Everything the tick computes between Pinocchio's dynamics and ProxSuite's solve — input value
-checks, the tip quantities in the surface frame, every task row, the dynamics equality, every
-bound — is one CasADi graph, written by the tasks and limits themselves (their
+checks, the tip quantities in the surface frame, the contact-phase machine, the force PI, the
+height target and friction model (:mod:`.tick_logic`), every task row, the dynamics equality,
+every bound — is one CasADi graph, written by the tasks and limits themselves (their
 ``expressions``), generated to C and compiled once per machine (:mod:`.codegen`). At run time
 the controller calls, through CasADi's zero-copy ``Function.buffer`` interface:
 
-1. ``context(P, *pin) → [state_ok, setpoint_ok, p_s (3), v_s (3)]``
-2. ``build(P, *pin) → H, g, Aᵀ, b, lb, ub`` (written straight into the QP buffers)
-3. ``output(x, lb, ub) → τ, x_ok``: τ = clip(round(x_τ, 1e-9 N·m), lb_τ, ub_τ), x_ok = x finite
+1. ``tick(P, *pin) → tick, H, g, Aᵀ, b, lb, ub``: ``tick`` = [state_ok, setpoint_ok,
+   p_s (3), u, next state of the laws (:data:`~.tick_logic.STATE`)] (:data:`TICK_OUTPUT`);
+   the QP data are written straight into the QP buffers;
+2. ``output(x, lb, ub) → τ, x_ok``: τ = clip(round(x_τ, 1e-9 N·m), lb_τ, ub_τ), x_ok = x finite
 
 ``P`` is the flat parameter vector (:class:`~.parameters.ParameterLayout`); ``pin`` are
 Pinocchio's own arrays after ``computeAllTerms`` (``data.M``, ``data.nle``, ``data.J``, the tip
@@ -42,6 +44,16 @@ from kdtransfer.control.symbols import (
     pinocchio_inputs,
     tick_parameter_spec,
 )
+from kdtransfer.control.tick_logic import (
+    MOTION_SETTINGS,
+    PHASE_SETTINGS,
+    PI_SETTINGS,
+    STATE,
+    force_pi_step,
+    height_target,
+    in_contact,
+    phase_step,
+)
 
 INPUT_PARAMETERS: dict[str, int | Shape] = {
     "force": 1,  # measured normal force, N
@@ -55,7 +67,7 @@ QP_PARAMETERS: dict[str, int | Shape] = {
     "f_t": 2,  # measured tangential force used as a known disturbance, N
 }
 TORQUE_DECIMALS = 9  # τ is rounded to 1e-9 N·m before the clip (bit-reproducible runs)
-CONTEXT_SIZE = 8
+TICK_OUTPUT = ("state_ok", "setpoint_ok", "x_s", "y_s", "z_s", "u", *STATE)
 
 
 @dataclass(frozen=True)
@@ -83,6 +95,10 @@ class KernelParts:
             "input": INPUT_PARAMETERS,
             "qp": QP_PARAMETERS,
             "checker": {k: nv for k in self.checker.bounds},  # type: ignore[attr-defined]
+            "state": dict.fromkeys(STATE, 1),
+            "phases": dict.fromkeys(PHASE_SETTINGS, 1),
+            "pi": dict.fromkeys(PI_SETTINGS, 1),
+            "motion": dict.fromkeys(MOTION_SETTINGS, 1),
         }
         for role in (
             "plane",
@@ -140,12 +156,46 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     state_ok, setpoint_ok = parts.checker.expressions(  # type: ignore[attr-defined]
         s.q, s.v, inputs, plane_p, group("checker")
     )
-    context = ca.vertcat(state_ok, setpoint_ok, s.p_s, s.v_s)
+
+    # this tick's decisions: contact phase, force PI, height target, friction
+    st, ph_s, pi_s, mo = group("state"), group("phases"), group("pi"), group("motion")
+    dt = ph_s["dt"]
+    f_des = ca.fmin(inputs["sp_force"], pi_s["cap"])
+    f_meas, height = inputs["force"], s.p_s[2]
+    new = phase_step(st, f_des, f_meas, height, ph_s)
+    contact = in_contact(new["phase"])
+    u, integral = force_pi_step(st["integral"], new["f_ref"], f_meas, contact, pi_s, dt)
+    lift_height = ca.if_else(new["has_contact_height"] > 0.5, new["contact_height"], 0.0)
+    lift_height = lift_height + ph_s["hover"]
+    free, z_ref, zdot_ref = height_target(
+        new["phase"], height, st["z_target"], st["free"], lift_height, mo, dt
+    )
+    new.update(integral=integral, z_target=z_ref, free=free)
+    state_next = ca.vertcat(*(new[k] for k in STATE))
+    tick_out = ca.vertcat(state_ok, setpoint_ok, s.p_s, u, state_next)
+
+    # the decisions replace the corresponding task, limit and friction parameters
+    normal_p = group("normal")
+    normal_p.update(position=free, velocity=0.0, z_ref=z_ref, zdot_ref=zdot_ref)
+    normal_p["a_bias"] = ca.if_else(ca.logic_and(contact, u < 0.0), mo["excess_to_accel"] * -u, 0.0)
+    force = group("force")
+    force["f_target"] = ca.if_else(contact, ca.fmax(u, 0.0), 0.0)
+    fl = group("force_limit")
+    fl["hi"] = ca.if_else(contact, pi_s["cap"], 0.0)
+    qp = group("qp")
+    v_ref = plane_p["v_ref"]
+    model_on = ca.if_else(ca.logic_and(contact, mo["friction_model"] > 0.5), 1.0, 0.0)
+    qp["mu_u"] = v_ref * (model_on * mo["mu"] / ca.fmax(ca.norm_2(v_ref), mo["speed_eps"]))
+    measured_on = ca.logic_and(
+        ca.logic_and(contact, mo["friction_measured"] > 0.5), inputs["has_tangential"] > 0.5
+    )
+    qp["f_t"] = inputs["tangential"] * ca.if_else(measured_on, 1.0, 0.0)
+    roles = {"normal": normal_p}
 
     # stacked tip tasks: Jt = S J, r = a* − S J̇v, per-row weights
     rows_S, rows_r, rows_w = [], [], []
     for role in parts.tip_tasks:
-        task, p = getattr(parts, role), group(role)
+        task, p = getattr(parts, role), roles.get(role) or group(role)
         S, a_star = task.expressions(s, p)
         rows_S.append(S)
         rows_r.append(a_star - ca.mtimes(S, s.drift))
@@ -155,11 +205,9 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     JtW = Jt * ca.repmat(w, 1, nv)
     post = group("posture")
     w_p = post["weight"]
-    qp = group("qp")
     eps = qp["eps"]
     eye = ca.SX.eye(nv)
     H_qq = ca.mtimes(JtW.T, Jt) + (w_p + eps) * eye
-    force = group("force")
     w_f = force["weight"]
     H = ca.diagcat(H_qq, eps * eye, w_f + eps)
     qdd_post = parts.posture.desired_expression(s, post)  # type: ignore[attr-defined]
@@ -176,17 +224,19 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     # bounds
     qdd_lo, qdd_hi = parts.joint_limit.expressions(s.q, s.v, group("joint_limit"))  # type: ignore[attr-defined]
     tau_lo, tau_hi = parts.torque_limit.expressions(group("torque_limit"))  # type: ignore[attr-defined]
-    fl = group("force_limit")
     lb = ca.vertcat(qdd_lo, tau_lo, fl["lo"])
     ub = ca.vertcat(qdd_hi, tau_hi, fl["hi"])
 
     # outputs are written into dense NumPy buffers: no structural zeros may be left out
-    H, g, A, b, lb, ub, context = (ca.densify(e) for e in (H, g, A, b, lb, ub, context))
+    H, g, A, b, lb, ub, tick_out = (ca.densify(e) for e in (H, g, A, b, lb, ub, tick_out))
     args = [P, *s.inputs]
     names = ["P", "M", "h", "J_world", "oR_j", "op_j", "v_j", "a_j"]
-    ctx_fn = ca.Function("kd_context", args, [context], names, ["context"])
-    build_fn = ca.Function(
-        "kd_build", args, [H, g, A.T, b, lb, ub], names, ["H", "g", "At", "b", "lb", "ub"]
+    tick_fn = ca.Function(
+        "kd_tick",
+        args,
+        [tick_out, H, g, A.T, b, lb, ub],
+        names,
+        ["tick", "H", "g", "At", "b", "lb", "ub"],
     )
 
     n = 2 * nv + 1
@@ -197,14 +247,14 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     x_ok = ca.mmin(ca.fabs(x) <= 1e300)  # false for NaN and ±inf
     tau, x_ok = ca.densify(tau), ca.densify(x_ok)
     out_fn = ca.Function("kd_output", [x, xl, xu], [tau, x_ok], ["x", "lb", "ub"], ["tau", "ok"])
-    return layout, [ctx_fn, build_fn, out_fn]
+    return layout, [tick_fn, out_fn]
 
 
 _CACHE: dict[tuple, tuple[ParameterLayout, list[ca.Function]]] = {}
 
 
 def tick_functions(parts: KernelParts, nv: int) -> tuple[ParameterLayout, Sequence[ca.Function]]:
-    """(layout, [context, build, output]) for controllers made of parts like ``parts``.
+    """(layout, [tick, output]) for controllers made of parts like ``parts``.
     Built and compiled once per process and part structure (cached), whatever the values."""
     key = parts.signature(nv)
     hit = _CACHE.get(key)

@@ -1,0 +1,116 @@
+"""The compiled per-tick laws take the same decisions as their Python references.
+
+``control/tick_logic.py`` writes the contact-phase machine and the leaky force PI as CasADi
+expressions for the tick kernel; ``ContactPhaseMachine`` and ``LeakyForcePI`` are the
+documented, readable references. Random input sequences that visit every phase (contact
+found, ramps, draw, loss by low force and by sinking, search give-up, latched loss, restart)
+must give the same phase, reference, flags and PI output at every tick.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from kdtransfer.control.phases import ContactPhaseMachine, PhaseSettings
+from kdtransfer.control.tasks import LeakyForcePI
+from kdtransfer.control.tick_logic import (
+    PHASE_CODE,
+    PHASE_SETTINGS,
+    PHASES,
+    STATE,
+    force_pi_step,
+    in_contact,
+    phase_step,
+)
+
+DT = 1e-3
+
+
+def _compiled_laws():
+    st = {k: ca.SX.sym(k) for k in STATE}
+    s = {k: ca.SX.sym(k) for k in PHASE_SETTINGS}
+    pi = {k: ca.SX.sym(k) for k in ("kp", "ki", "leak", "cap")}
+    f_des, f_meas, h = ca.SX.sym("f_des"), ca.SX.sym("f_meas"), ca.SX.sym("h")
+    new = phase_step(st, f_des, f_meas, h, s)
+    u, integral = force_pi_step(
+        st["integral"], new["f_ref"], f_meas, in_contact(new["phase"]), pi, s["dt"]
+    )
+    new["integral"] = integral
+    keys = [k for k in STATE if k in new]
+    fn = ca.Function(
+        "laws",
+        [
+            ca.vertcat(*st.values()),
+            ca.vertcat(*s.values()),
+            ca.vertcat(*pi.values()),
+            f_des,
+            f_meas,
+            h,
+        ],
+        [ca.vertcat(*(new[k] for k in keys)), u],
+    )
+    return fn, keys
+
+
+def _sequence(rng, n):
+    """Force requests switching on and off, a measured force that follows with noise, drops
+    out or overshoots, and a height that descends, sinks or stays."""
+    f_des = np.where((np.arange(n) // rng.integers(150, 400)) % 3 == 2, 0.0, rng.uniform(0.2, 9))
+    f_meas = np.zeros(n)
+    h = np.zeros(n)
+    level, height, dropout = 0.0, 0.01, 0
+    for k in range(n):
+        mode = rng.random()
+        if mode < 0.001:
+            dropout = int(rng.integers(10, 60))  # the force drops out (contact lost)
+        elif mode < 0.02:
+            level = f_des[k] * rng.uniform(0.5, 1.5)
+        elif height <= 0.0:
+            level += 0.02 * (f_des[k] - level)
+        height = max(height - 1e-5, -0.002) if mode > 0.0005 else -0.04 * rng.random()
+        pressed = height <= 0.0 and dropout == 0
+        f_meas[k] = max(level + 0.05 * rng.normal(), 0.0) if pressed else 0.01 * rng.normal()
+        dropout = max(dropout - 1, 0)
+        h[k] = height
+    return f_des, f_meas, h
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_compiled_laws_equal_the_python_references(seed):
+    rng = np.random.default_rng(seed)
+    settings = PhaseSettings(
+        debounce=int(rng.integers(1, 8)), loss_time=float(rng.uniform(0, 0.03))
+    )
+    ref = ContactPhaseMachine(settings, DT)
+    ref_pi = LeakyForcePI(0.3, 8.0, 1.0, 15.0, DT)
+    fn, keys = _compiled_laws()
+    s_vec = [getattr(settings, k) if k != "dt" else DT for k in PHASE_SETTINGS]
+    pi_vec = [0.3, 8.0, 1.0, 15.0]
+    state = np.zeros(len(STATE))
+    seen = set()
+    lost_ticks = 0
+    f_des, f_meas, h = _sequence(rng, 8000)
+    for k in range(len(h)):
+        fd = min(float(f_des[k]), 15.0)
+        phase = ref.update(fd, float(f_meas[k]), float(h[k]))
+        u_ref = ref_pi.step(ref.f_ref, float(f_meas[k]), active=ref.in_contact)
+        out, u = fn(state, s_vec, pi_vec, fd, f_meas[k], h[k])
+        out = np.asarray(out).ravel()
+        new = dict(zip(keys, out, strict=True))
+        assert PHASES[int(new["phase"])] is phase, k
+        assert new["f_ref"] == pytest.approx(ref.f_ref, abs=1e-12), k
+        assert bool(new["lost"]) is ref.lost, k
+        assert float(u) == pytest.approx(u_ref, abs=1e-12), k
+        assert new["integral"] == pytest.approx(ref_pi.integral, abs=1e-12), k
+        if ref.contact_height is not None:
+            assert new["has_contact_height"] == 1.0
+            assert new["contact_height"] == pytest.approx(ref.contact_height, abs=0), k
+        for i, name in enumerate(STATE):
+            if name in new:
+                state[i] = new[name]
+        seen.add(phase)
+        lost_ticks += ref.lost
+    assert seen == set(PHASE_CODE), seen  # every phase was visited
+    assert lost_ticks > 0  # and the latched loss
