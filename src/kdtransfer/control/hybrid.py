@@ -425,8 +425,8 @@ class HybridForcePositionController:
         pin.computeAllTerms(self.robot.model, self.robot.data, q, v)
         t_dyn = time.perf_counter()
         self._eval_tick()
-        out = self._tick_out.tolist()
-        if out[0] != 1.0:
+        vals = self._tick_out.tolist()
+        if vals[0] != 1.0:
             reason = self.checker.state(state)
             if not isinstance(reason, str):
                 reason = _invalid("state rejected by the value check", q, v)
@@ -450,7 +450,7 @@ class HybridForcePositionController:
             self._last_q[:] = q
         if self.latched:
             return self._hold(ControllerStatus.FAULT_LATCHED, q, v, "latched fault: call reset()")
-        if sp_error is not None or out[1] != 1.0:
+        if sp_error is not None or vals[1] != 1.0:
             why = sp_error if sp_error is not None else self.checker.setpoint(setpoint)
             if not isinstance(why, str):
                 why = "setpoint rejected by the value check"
@@ -461,13 +461,13 @@ class HybridForcePositionController:
 
         # a valid tick: the laws advance (their next state becomes the current one)
         self._state[:] = self._tick_out[_STATE_AT:]
-        _, _, x_s, y_s, z_s, u, code, f_ref, c_h, has_c_h, lost = out[:11]
+        _, _, x_s, y_s, z_s, u, code, f_ref, c_h, has_c_h, lost = vals[:11]
         phase = PHASES[int(code)]
         in_contact = 1.0 <= code <= 3.0
         mach = self.machine  # mirror of the kernel's phase state, for callers and diagnostics
         mach.phase, mach.f_ref, mach.lost = phase, f_ref, lost > 0.5
         mach.contact_height = c_h if has_c_h > 0.5 else None
-        self.force_pi.integral = out[_STATE_AT + 7]
+        self.force_pi.integral = vals[_STATE_AT + 7]
         f_cmd = max(u, 0.0)
         t_build = time.perf_counter()
         sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)

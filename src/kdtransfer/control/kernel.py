@@ -175,7 +175,7 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     tick_out = ca.vertcat(state_ok, setpoint_ok, s.p_s, u, state_next)
 
     # the decisions replace the corresponding task, limit and friction parameters
-    normal_p = group("normal")
+    normal_p: dict[str, Any] = group("normal")
     normal_p.update(position=free, velocity=0.0, z_ref=z_ref, zdot_ref=zdot_ref)
     normal_p["a_bias"] = ca.if_else(ca.logic_and(contact, u < 0.0), mo["excess_to_accel"] * -u, 0.0)
     force = group("force")

@@ -33,6 +33,8 @@ controller, ``sim_rtf``'s null controller). How:
 
 from __future__ import annotations
 
+from typing import Any
+
 import math
 
 import mujoco
@@ -55,9 +57,9 @@ WARNING_CHECK_TICKS = 10  # MuJoCo warnings are checked every 10 physics steps a
 NAN_ROW = -1  # setpoint row code of a NaN-reference tick (the table's appended NaN row)
 
 
-def _flat(a: np.ndarray) -> memoryview:
+def _flat(a: np.ndarray) -> Any:
     """A flat float/int memoryview of a C-contiguous array (writes go to the array)."""
-    return memoryview(a).cast("B").cast(a.dtype.char)
+    return memoryview(a).cast("B").cast(a.dtype.char)  # type: ignore[arg-type]
 
 
 class ClosedLoop:

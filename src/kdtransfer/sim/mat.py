@@ -207,7 +207,7 @@ class SimulatedMat:
         self._cursor = 0
         # constants of the capture, bound once (same expressions as ``cell_weights``)
         self._hx, self._hy = 0.5 * spec.rows * spec.pitch[0], 0.5 * spec.cols * spec.pitch[1]
-        self._flat = memoryview(self.frames).cast("B").cast("d")  # frame c, cell (i, j) at
+        self._flat = memoryview(self.frames).cast("B").cast("d")  # type: ignore[arg-type]  # frame c, cell (i, j) at
         self._cell_count = spec.rows * spec.cols  # c·rows·cols + i·cols + j
         self._views: tuple | None = None  # (MjData, xpos row, xmat row, contacts) of it
 

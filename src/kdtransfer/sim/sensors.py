@@ -169,7 +169,7 @@ class WristForceSource(ForceSource):
         self._empty = (empty[0], *empty[1].tolist())
         self._ring = [self._empty] * self._ring_n
         # writes through this view go to the array handed to the controller
-        self._mtan = memoryview(self.tangential_out)
+        self._mtan = memoryview(self.tangential_out)  # type: ignore[arg-type]
         bw = spec.bandwidth
         self._alpha = 1.0 if bw is None else 1.0 - float(np.exp(-2 * np.pi * bw * dt))
         self._state = (0.0, 0.0, 0.0)
