@@ -33,9 +33,8 @@ controller, ``sim_rtf``'s null controller). How:
 
 from __future__ import annotations
 
-from typing import Any
-
 import math
+from typing import Any
 
 import mujoco
 import numpy as np
