@@ -17,9 +17,10 @@ Its states and setpoints are then replayed, open loop and in order, through
 
 All variants are interleaved over repetitions; per tick the repetition with the smallest wall
 time is kept (the machine is shared with other jobs). The tick is split with the controller's
-own ``info`` timers: dynamics (input checks + Pinocchio + surface-frame kinematics), build
-(phases, tasks, QP assembly), solve, safety (output clip, info). The share spent in the
-Python interpreter is 1 − (time of the compiled kernels alone) / (tick): the kernels are
+own ``info`` timers: dynamics (input type checks, copies into the kernel input, Pinocchio),
+build (the compiled tick kernel — value checks, phases, force PI, tasks, QP assembly — and the
+time-stamp checks), solve (ProxSuite update + solve), safety (output kernel, info). The share
+spent in the Python interpreter is 1 − (time of the compiled kernels alone) / (tick); kernels:
 ``pin.computeAllTerms``, ProxSuite's ``update`` + ``solve`` and the controller's three CasADi
 tick kernels (``control/kernel.py``), timed on the recorded inputs.
 """
@@ -508,8 +509,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     rows = []
     tick_med = np.median(ours["tick_us"])
     for label, key in (
-        ("dynamics (checks + Pinocchio + kinematics)", "dynamics_us"),
-        ("build (phases, tasks, QP assembly)", "build_us"),
+        ("dynamics (input type checks + Pinocchio)", "dynamics_us"),
+        ("build (compiled tick kernel: checks, phases, PI, tasks, QP)", "build_us"),
         ("solve (ProxSuite update + solve)", "solve_us"),
         ("safety (clip, info)", "safety_us"),
         ("tick (info['tick_us'])", "tick_us"),
@@ -541,7 +542,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             ["ProxSuite update (6 arrays)", fmt(kern["update"])],
             ["ProxSuite solve (warm)", fmt(kern["solve"])],
             ["  of which ProxSuite's own solve_time", fmt(kern["solve_own"])],
-            ["CasADi tick kernels (context + build + output)", fmt(kern["casadi"])],
+            ["CasADi tick kernels (tick + output)", fmt(kern["casadi"])],
             ["sum of compiled kernels", fmt(native)],
             ["tick median", fmt(tick_med)],
             [
