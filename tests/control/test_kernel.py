@@ -8,6 +8,7 @@ import logging
 import casadi as ca
 import numpy as np
 import pinocchio as pin
+import pytest
 
 import kdtransfer as kd
 from kdtransfer.control import RobotState, Setpoint, codegen
@@ -153,3 +154,59 @@ def test_a_broken_compiler_falls_back_too(tmp_path, monkeypatch, caplog):
         (f,) = codegen.compile_functions("kd_test_tiny", [_tiny()])
     assert f.class_name() == "SXFunction" and "broken" in caplog.text
     assert not list((tmp_path / "cache").glob("*"))  # no half-written library left
+
+
+def test_active_limits_in_info_count_the_bounds_the_solution_sits_on(q_draw):
+    """info["active_limits"] recounted from the QP solution and its box; over random ticks
+    with a weak wrist, states near the joint limits and forces above the cap, every kind of
+    limit becomes active at least once."""
+    import dataclasses
+
+    weak = kd.robot.kinova_gen2()
+    torque = weak.limits.torque.copy()
+    torque[4] = 1.0
+    weak.limits = dataclasses.replace(weak.limits, torque=torque)
+    # a heavy force task, so that a saturated PI puts the force variable on its cap
+    gains = dataclasses.replace(kd.control.HybridGains.for_period(1e-3), w_force=10.0)
+    ctrl = kd.control.HybridForcePositionController(weak, dt=1e-3, force_cap=5.0, gains=gains)
+    nv, tol = weak.nv, 1e-7
+    hi_q = weak.limits.position_upper
+    rng = np.random.default_rng(8)
+    totals = dict.fromkeys(("joint", "torque", "torque_rate", "force_cap"), 0.0)
+    for k in range(400):
+        q = q_draw + rng.normal(scale=0.15, size=6)
+        if k % 4 == 0:  # close to a joint limit, moving towards it
+            j = int(rng.integers(nv))
+            q[j] = hi_q[j] - 0.03 if np.isfinite(hi_q[j]) and hi_q[j] < 4 else q[j]
+        v = rng.normal(scale=0.3, size=6)
+        v[np.isclose(q, hi_q - 0.03)] = 0.8
+        f = float(rng.uniform(0.0, 12.0))
+        sp = Setpoint(
+            p=rng.uniform(-0.07, 0.07, 2), a=rng.normal(scale=2.0, size=2), force=f, t=k * 1e-3
+        )
+        out = ctrl.step(RobotState(q, v, float(rng.uniform(0, 12)), None, k * 1e-3), sp)
+        if "qp_status" not in out.info or not out.info["active_limits"]:
+            continue
+        x, lb, ub = ctrl._x, ctrl.lb, ctrl.ub
+        on = (x <= lb + tol) | (x >= ub - tol)
+        peak = np.abs(x[nv : 2 * nv]) >= weak.limits.torque - tol
+        expected = {
+            "joint": float(on[:nv].sum()),
+            "torque": float((on[nv : 2 * nv] & peak).sum()),
+            "torque_rate": float((on[nv : 2 * nv] & ~peak).sum()),
+            "force_cap": float(x[2 * nv] >= ub[2 * nv] - tol and ub[2 * nv] > 0),
+        }
+        assert out.info["active_limits"] == expected
+        for key, n in expected.items():
+            totals[key] += n
+    # pressing at rest with 20 N asked and 5 N allowed: the PI saturates, the force sits on
+    # its cap
+    ctrl.reset()
+    for k in range(600):
+        t = 1.0 + k * 1e-3
+        sp = Setpoint(p=np.zeros(2), force=20.0, t=t)
+        out = ctrl.step(RobotState(q_draw.copy(), np.zeros(6), 2.0, None, t), sp)
+    assert out.info["phase"] is kd.control.ContactPhase.DRAW
+    totals["force_cap"] += out.info["active_limits"]["force_cap"]
+    assert ctrl._x[2 * nv] == pytest.approx(5.0, abs=1e-6)
+    assert all(n > 0 for n in totals.values()), totals

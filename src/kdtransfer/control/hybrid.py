@@ -46,6 +46,7 @@ import pinocchio as pin
 from kdtransfer.control.context import QPLayout
 from kdtransfer.control.gains import HybridGains
 from kdtransfer.control.kernel import (
+    ACTIVE_LIMITS,
     TICK_OUTPUT,
     TORQUE_DECIMALS,
     BoundFunction,
@@ -282,13 +283,18 @@ class HybridForcePositionController:
         self._tick_out = np.zeros(len(TICK_OUTPUT))
         self._tau_out = np.zeros(nv)
         self._x_ok = np.zeros(1)
+        self._active = np.zeros(len(ACTIVE_LIMITS))
         # Pinocchio's own arrays (live views of robot.data): the kernel reads them in place
         inputs = [self.params, *pinocchio_inputs(robot.model, robot.data, robot.tip_frame_id)]
         qp_buffers = (self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
         self._x = np.zeros(n)  # the QP solution, copied here for the output kernel
         self._kernels = (
             BoundFunction(tick_fn, inputs, [self._tick_out, *qp_buffers]),
-            BoundFunction(out_fn, [self._x, self.lb, self.ub], [self._tau_out, self._x_ok]),
+            BoundFunction(
+                out_fn,
+                [self._x, self.lb, self.ub, self.torque_limit.values["tau_max"]],
+                [self._tau_out, self._x_ok, self._active],
+            ),
         )
         self._eval_tick, self._eval_output = (k.call for k in self._kernels)
 
@@ -507,6 +513,9 @@ class HybridForcePositionController:
             "solve_us": sol.solve_us,
             "qp_status": sol.status,
             "relaxed": relaxed,
+            "active_limits": dict(zip(ACTIVE_LIMITS, self._active.tolist(), strict=True))
+            if sol.success
+            else {},
             "dynamics_us": (t_dyn - t_start) * 1e6,
             "build_us": (t_build - t_dyn) * 1e6,
             "tick_us": (t_end - t_start) * 1e6,

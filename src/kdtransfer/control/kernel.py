@@ -10,7 +10,9 @@ the controller calls, through CasADi's zero-copy ``Function.buffer`` interface:
 1. ``tick(P, *pin) → tick, H, g, Aᵀ, b, lb, ub``: ``tick`` = [state_ok, setpoint_ok,
    p_s (3), u, next state of the laws (:data:`~.tick_logic.STATE`)] (:data:`TICK_OUTPUT`);
    the QP data are written straight into the QP buffers;
-2. ``output(x, lb, ub) → τ, x_ok``: τ = clip(round(x_τ, 1e-9 N·m), lb_τ, ub_τ), x_ok = x finite
+2. ``output(x, lb, ub, τ̄) → τ, x_ok, active``: τ = clip(round(x_τ, 1e-9 N·m), lb_τ, ub_τ),
+   x_ok = x finite, active = how many joint-acceleration, torque (at ±τ̄) and torque-rate bounds
+   the solution sits on, and whether the force is at its cap (:data:`ACTIVE_LIMITS`)
 
 ``P`` is the flat parameter vector (:class:`~.parameters.ParameterLayout`); ``pin`` are
 Pinocchio's own arrays after ``computeAllTerms`` (``data.M``, ``data.nle``, ``data.J``, the tip
@@ -67,6 +69,8 @@ QP_PARAMETERS: dict[str, int | Shape] = {
     "f_t": 2,  # measured tangential force used as a known disturbance, N
 }
 TORQUE_DECIMALS = 9  # τ is rounded to 1e-9 N·m before the clip (bit-reproducible runs)
+ACTIVE_TOL = 1e-7  # a bound is active when the solution is this close to it (rad/s², N·m, N)
+ACTIVE_LIMITS = ("joint", "torque", "torque_rate", "force_cap")  # the output's ``active``
 TICK_OUTPUT = ("state_ok", "setpoint_ok", "x_s", "y_s", "z_s", "u", *STATE)
 
 
@@ -245,8 +249,27 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     tau = ca.floor(x[nv : 2 * nv] * scale + 0.5) / scale
     tau = ca.fmin(ca.fmax(tau, xl[nv : 2 * nv]), xu[nv : 2 * nv])
     x_ok = ca.mmin(ca.fabs(x) <= 1e300)  # false for NaN and ±inf
-    tau, x_ok = ca.densify(tau), ca.densify(x_ok)
-    out_fn = ca.Function("kd_output", [x, xl, xu], [tau, x_ok], ["x", "lb", "ub"], ["tau", "ok"])
+    # active limits: counts of bounds the solution sits on (within ACTIVE_TOL)
+    tau_max = ca.SX.sym("tau_max", nv)
+    at_lo = x <= xl + ACTIVE_TOL
+    at_hi = x >= xu - ACTIVE_TOL
+    on_box = ca.logic_or(at_lo, at_hi)
+    qdd_active = ca.sum1(on_box[:nv])
+    tau_x = x[nv : 2 * nv]
+    at_peak = ca.fabs(tau_x) >= tau_max - ACTIVE_TOL
+    torque_active = ca.sum1(ca.logic_and(on_box[nv : 2 * nv], at_peak))
+    rate_active = ca.sum1(ca.logic_and(on_box[nv : 2 * nv], ca.logic_not(at_peak)))
+    f = 2 * nv
+    cap_active = ca.logic_and(at_hi[f], xu[f] > 0.0)
+    active = ca.vertcat(qdd_active, torque_active, rate_active, cap_active)
+    tau, x_ok, active = ca.densify(tau), ca.densify(x_ok), ca.densify(active)
+    out_fn = ca.Function(
+        "kd_output",
+        [x, xl, xu, tau_max],
+        [tau, x_ok, active],
+        ["x", "lb", "ub", "tau_max"],
+        ["tau", "ok", "active"],
+    )
     return layout, [tick_fn, out_fn]
 
 
