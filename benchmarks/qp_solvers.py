@@ -382,7 +382,7 @@ def make_variants(n: int, n_eq: int, quick: bool, only: Sequence[str] | None) ->
         BackendVariant(
             "proxsuite warm (ours)",
             lambda: ProxSuiteBackend(n, n_eq),
-            "persistent dense QP, update + warm start, eps_abs 1e-9, max_iter 200",
+            "persistent dense QP, update + warm start, eps_abs 1e-9, rho 3e-8, max_iter 50/10",
         ),
         BackendVariant(
             "proxsuite persistent cold",
@@ -392,7 +392,7 @@ def make_variants(n: int, n_eq: int, quick: bool, only: Sequence[str] | None) ->
         BackendVariant(
             "proxsuite rebuilt",
             lambda: ProxSuiteRebuiltBackend(n, n_eq),
-            "new dense QP object every tick, eps_abs 1e-9",
+            "new dense QP object every tick, eps_abs 1e-9, rho 3e-8, max_iter 50/10",
         ),
     ]
     variants += [QpSolversVariant(s) for s in sorted(qpsolvers.available_solvers)]

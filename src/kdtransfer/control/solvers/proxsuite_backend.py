@@ -20,17 +20,18 @@ from kdtransfer.control.solvers.aligned import aligned_zeros, is_aligned
 from kdtransfer.control.solvers.base import FloatArray, QPBackend, QPSolution
 
 SOLVED = proxqp.QPSolverOutput.PROXQP_SOLVED
-# Proximal parameter ρ (ProxSuite's default 1e-6). Our H is positive definite (ε = 1e-8 on
-# every variable), so a small ρ is safe; it halves the iterations on the recorded nominal run
-# (mean 2.25 → 1.42) and cuts update + solve from 32.7 to 24.0 µs median (1800 recorded QPs
-# of benchmarks/controller_tick.py's run, solutions within 4e-9 relative of ρ = 1e-6's), and
-# agrees better with DAQP on 1000 random ticks (worst 1.4e-10 relative vs 5.2e-9).
-DEFAULT_RHO = 1e-9
+# Proximal parameter ρ (ProxSuite's default is 1e-6). Our H is positive definite (ε = 1e-8 on
+# every variable). Measured on the QPs of benchmarks/qp_solvers.py's runs: at ρ = 3e-8 the
+# nominal run needs fewer iterations (mean 2.25 → 1.70) and update + solve falls from 33.0 to
+# 27.1 µs median (1800 QPs, solutions within 8e-8 relative of ρ = 1e-6's); at 1e-8 and below it
+# is faster still (24 µs) but ProxSuite then reported a few QPs of the stressed run "solved"
+# with solutions up to 0.78 away from the KKT reference (at 1e-9 even nondeterministically).
+# At 3e-8 every repetition matched the reference (≤ 2.6e-7), as at 1e-6.
+DEFAULT_RHO = 3e-8
 # Iteration limits (outer, inner per outer). A QP with no solution (joint-limit acceleration
-# bounds the torque box cannot meet) runs to the limits before ProxSuite gives up; with 50/10
-# that takes 3.5 ms median (max 16.5 ms) on the 73 infeasible QPs of benchmarks/qp_solvers.py's
-# stressed run, against 10.4 ms (max 235 ms) with 200/50, while every feasible QP of the
-# nominal and stressed runs is still solved (same errors against the KKT reference).
+# bounds the torque box cannot meet) runs to the limits before ProxSuite gives up: with 50/10
+# the 73 infeasible QPs of the stressed run take 3.2 ms median (max 20 ms), against 8.0 ms
+# (max 17-20 ms) with 200/50 and ρ = 1e-6; every feasible QP of both runs is still solved.
 MAX_ITER = 50
 MAX_ITER_IN = 10
 _SOLVED_NAME = str(SOLVED)
