@@ -6,14 +6,25 @@ metrics are deterministic for a seed (no wall-clock quantity in the table).
 
     python benchmarks/scenario_table.py            # every row
     python benchmarks/scenario_table.py --quick    # one short nominal row (smoke test)
+    python benchmarks/scenario_table.py --compare-solver Newton
+
+``--compare-solver`` runs every scenario twice, with the scene's constraint solver (CG, see
+``kdtransfer.robot.mjcf``) and with the named MuJoCo solver swapped into the compiled model,
+and prints how far apart the two runs are: the largest difference of the pen's contact force
+and of the joint angles over the run, and of the table's metrics.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+from collections.abc import Iterator
 from typing import Any
 
+import mujoco
+
 import kdtransfer as kd
+import kdtransfer.sim.runner as sim_runner
 
 SCENARIOS: list[tuple[str, dict[str, Any]]] = [
     ("nominal 8 N, 1 kHz", {"force": 8.0}),
@@ -32,11 +43,17 @@ HEADER = (
     "| contact losses | peak (N) | τ violations | MuJoCo warnings |\n"
     "|---|---|---|---|---|---|---|---|---|"
 )
+COMPARED = ("force_rmse", "overshoot", "path_rmse", "path_max", "peak_force")
+SOLVERS = {"Newton": mujoco.mjtSolver.mjSOL_NEWTON, "PGS": mujoco.mjtSolver.mjSOL_PGS}
+
+
+def simulate(kwargs: dict[str, Any], seed: int = 0) -> kd.sim.TrialResult:
+    scn = kd.sim.Scenario.line_drawing(**kwargs)
+    return kd.sim.simulate(scn, seed=seed, raise_on_warning=False)
 
 
 def row(name: str, kwargs: dict[str, Any], seed: int = 0) -> str:
-    res = kd.sim.simulate(kd.sim.Scenario.line_drawing(**kwargs), seed=seed, raise_on_warning=False)
-    m = res.metrics
+    m = simulate(kwargs, seed).metrics
     return (
         f"| {name} | {m['force_rmse']:.3f} | {100 * m['force_rel_rmse']:.1f} % "
         f"| {100 * m['overshoot']:.1f} % | {1e3 * m['path_rmse']:.2f} / {1e3 * m['path_max']:.2f} "
@@ -45,14 +62,59 @@ def row(name: str, kwargs: dict[str, Any], seed: int = 0) -> str:
     )
 
 
+@contextlib.contextmanager
+def solver_swapped(solver: mujoco.mjtSolver) -> Iterator[None]:
+    """Inside: every scene ``simulate`` builds runs with ``solver`` (set on the compiled model)."""
+    build = sim_runner.build_scene
+
+    def build_with_solver(*args: Any, **kwargs: Any) -> Any:
+        scene = build(*args, **kwargs)
+        scene.model.opt.solver = solver
+        return scene
+
+    sim_runner.build_scene = build_with_solver
+    try:
+        yield
+    finally:
+        sim_runner.build_scene = build
+
+
+def compare_row(name: str, kwargs: dict[str, Any], solver: str, seed: int = 0) -> str:
+    a = simulate(kwargs, seed)
+    with solver_swapped(SOLVERS[solver]):
+        b = simulate(kwargs, seed)
+    n = min(a.n_ticks, b.n_ticks)
+    d_force = abs(a.contact_force[:n] - b.contact_force[:n]).max()
+    d_q = abs(a.q[:n] - b.q[:n]).max()
+    d_metric = max(abs(a.metrics[k] - b.metrics[k]) for k in COMPARED)
+    losses = f"{a.metrics['contact_losses']} / {b.metrics['contact_losses']}"
+    return f"| {name} | {d_force:.1e} | {d_q:.1e} | {d_metric:.1e} | {losses} |"
+
+
 def main(argv: list[str] | None = None) -> str:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="one short nominal scenario")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--compare-solver",
+        choices=sorted(SOLVERS),
+        help="differences between the scene's CG solver and this one, per scenario",
+    )
     args = parser.parse_args(argv)
     rows = [("nominal 8 N, 0.6 s line", {"force": 8.0, "duration": 0.6, "length": 0.03})]
     if not args.quick:
         rows = SCENARIOS
+    if args.compare_solver:
+        header = (
+            f"| scenario (CG vs {args.compare_solver}) | max ΔF (N) | max Δq (rad) "
+            f"| max Δ metric ({', '.join(COMPARED)}) | contact losses |\n|---|---|---|---|---|"
+        )
+        lines = [header]
+        print(header, flush=True)
+        for name, kwargs in rows:
+            lines.append(compare_row(name, kwargs, args.compare_solver, args.seed))
+            print(lines[-1], flush=True)
+        return "\n".join(lines)
     lines = [HEADER]
     print(HEADER, flush=True)
     for name, kwargs in rows:

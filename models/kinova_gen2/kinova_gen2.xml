@@ -1,6 +1,8 @@
 <mujoco model="kinova_gen2_j2s6s200">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.001" integrator="implicitfast" cone="elliptic" gravity="0 0 -9.81"/>
+  <option timestep="0.001" integrator="implicitfast" cone="elliptic" solver="CG" gravity="0 0 -9.81">
+    <flag island="disable"/>
+  </option>
   <default>
     <geom contype="2" conaffinity="0" rgba="0.13 0.13 0.14 1" condim="3"/>
   </default>
@@ -11,7 +13,7 @@
         <inertial pos="0.0 -0.001999999999999999 -0.060499999999999984" mass="0.7477" fullinertia="0.00152031725204 0.00152031725204 0.00059816 0.0 0.0 0.0"/>
         <joint name="j2s6s200_joint_1" type="hinge" axis="0 0 1" range="-6.28318530718 6.28318530718" armature="0.02" damping="0.05" frictionloss="0.0"/>
         <geom name="j2s6s200_link_1_ring" type="cylinder" size="0.04725 0.012" rgba="0.72 0.72 0.76 1" contype="0"/>
-        <geom name="j2s6s200_link_1_geom" type="capsule" size="0.045" fromto="0 0 0 0.0 0.0016 -0.11875"/>
+        <geom name="j2s6s200_link_1_geom" type="capsule" size="0.045" fromto="0 0 0 0.0 0.0016 -0.11875" contype="0" conaffinity="0"/>
         <body name="j2s6s200_link_2" pos="0.0 0.0016 -0.11875" quat="-7.312301077203115e-14 7.31230107716731e-14 -0.7071067811848163 0.7071067811882787">
           <inertial pos="0.0 -0.2065 -0.01" mass="0.99" fullinertia="0.010502207991 0.0007919999999999993 0.010502207991 0.0 0.0 0.0"/>
           <joint name="j2s6s200_joint_2" type="hinge" axis="0 0 1" range="0.820304748437 5.46288055874" armature="0.02" damping="0.05" frictionloss="0.0"/>

@@ -144,3 +144,92 @@ def test_mat_noise_is_seeded_and_of_the_configured_size(robot):
     # four cells with gain noise 5 % each: the sum's relative std is 5 % · √Σw² ∈ [2.5 %, 5 %]
     assert 0.015 < rel.std() < 0.06
     assert abs(rel.mean()) < 0.02
+
+
+def test_contact_sensor_and_contact_list_give_the_same_frames(robot, monkeypatch):
+    """The mat reads MuJoCo's surface contact sensor; without it (or with more contacts than
+    its slots) it reads MjData.contact one by one: the same frames, bit for bit."""
+    from kdtransfer.sim import mat as mat_module
+
+    scn = Scenario.line_drawing(
+        duration=0.3, start_height=0.002, settle_time=0.0, mat=MatSpec(noise_rel=0.05)
+    )
+    fast = simulate(scn, controller=PressStandin(robot, force=6.0), seed=3)
+    monkeypatch.setattr(mat_module, "surface_contact_sensor", lambda model, geom: (-1, 0))
+    slow = simulate(scn, controller=PressStandin(robot, force=6.0), seed=3)
+    assert fast.mat_sum.max() > 5.0
+    np.testing.assert_array_equal(fast.mat_frames, slow.mat_frames)
+    np.testing.assert_array_equal(fast.mat_sum, slow.mat_sum)
+
+
+def _pen_and_ball_on_the_mat(robot):
+    """The drawing scene with a 10 g ball resting on the mat beside the pressing pen tip."""
+    import mujoco
+
+    from kdtransfer.control.start_posture import start_posture
+    from kdtransfer.robot import mjcf
+    from kdtransfer.sim.scene import PEN_BODY
+
+    spec = mujoco.MjSpec.from_string(
+        mjcf.scene_xml(), include={mjcf.ROBOT_FILE: mjcf.robot_xml().encode()}
+    )
+    spec.add_exclude(bodyname1=PEN_BODY, bodyname2="world")
+    ball = spec.worldbody.add_body(pos=[0.48, 0.025, 0.0099])
+    ball.add_freejoint()
+    ball.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.01, 0, 0], mass=0.01)
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    d.qpos[:6] = start_posture(robot, xy=(-0.06, 0.0), height=-0.001)
+    d.qpos[6:9] = [0.48, 0.025, 0.0099]
+    d.qpos[9] = 1.0
+    mujoco.mj_forward(m, d)
+    return m, d, m.geom("surface").id, m.body("drawing_surface").id
+
+
+def test_several_contacts_load_the_cells_of_each(robot):
+    import mujoco
+
+    from kdtransfer.sim.mat import SimulatedMat
+
+    m, d, surface, body = _pen_and_ball_on_the_mat(robot)
+    f6, xy, fn = np.zeros(6), [], []
+    for k in range(d.ncon):
+        if surface in d.contact.geom[k]:
+            mujoco.mj_contactForce(m, d, k, f6)
+            xy.append(d.contact.pos[k][:2] - [0.45, 0.0])  # the untilted surface frame
+            fn.append(f6[0])
+    assert len(fn) == 2 and min(fn) > 0.0
+    want = cell_forces(EXACT, xy, fn)
+    for adr_slots in (None, (-1, 0)):  # the sensor, then the contact list
+        mat = SimulatedMat(EXACT, m, surface, body, 1e-3, 10, np.random.default_rng(0))
+        if adr_slots is not None:
+            mat.sensor_adr, mat.sensor_slots = adr_slots
+        assert mat.capture(d, 0.0) == pytest.approx(sum(fn), rel=1e-12)
+        np.testing.assert_allclose(mat.frames[0], want, atol=1e-12)
+    # more contacts than the sensor's slots: read one by one, the same frame
+    mat = SimulatedMat(EXACT, m, surface, body, 1e-3, 10, np.random.default_rng(0))
+    assert mat.sensor_adr >= 0 and mat.sensor_slots >= 2
+    mat.sensor_slots = 1
+    mat.capture(d, 0.0)
+    np.testing.assert_allclose(mat.frames[0], want, atol=1e-12)
+
+
+def test_the_sensor_has_a_slot_for_every_contact_the_surface_can_have():
+    import mujoco
+
+    from kdtransfer.sim import build_scene
+    from kdtransfer.sim.mat import surface_contact_sensor
+
+    scene = build_scene()
+    m, s = scene.model, scene.surface_geom
+    adr, slots = surface_contact_sensor(m, s)
+    assert adr >= 0
+    # every geom that can collide with the surface, at MuJoCo's most contacts per pair
+    most = 0
+    for g in range(m.ngeom):
+        if g != s and (
+            m.geom_contype[g] & m.geom_conaffinity[s] or m.geom_contype[s] & m.geom_conaffinity[g]
+        ):
+            if m.geom_bodyid[g] != m.geom_bodyid[s] and m.body_weldid[m.geom_bodyid[g]] != 0:
+                most += mujoco.mj_maxContact(m, g, s, 0)
+    assert most == slots == 21

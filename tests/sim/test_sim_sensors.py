@@ -124,3 +124,25 @@ def test_bad_sensor_parameters_are_rejected():
         default_sensor("camera")
     with pytest.raises(ParameterError, match="force_source"):
         Scenario(force_source="camera")
+
+
+def test_wrist_reading_in_world_axes_is_the_rotated_force_sensor(robot):
+    """The wrist source reads R f_s from the pen body's cfrc_int: MuJoCo's force sensor is that
+    vector rotated into the sensor site's frame."""
+    import mujoco
+
+    from kdtransfer.control.start_posture import start_posture
+    from kdtransfer.sim import build_scene
+
+    scene = build_scene()
+    m = scene.model
+    d = mujoco.MjData(m)
+    d.qpos[:] = start_posture(robot, xy=(-0.06, 0.0), height=-0.001)  # pressing
+    d.qvel[:] = 0.05
+    d.ctrl[:] = 2.0
+    for _ in range(3):
+        mujoco.mj_step(m, d)
+        rot = d.site_xmat[scene.mount_site].reshape(3, 3)
+        f_s = d.sensordata[scene.wrist_force_adr : scene.wrist_force_adr + 3]
+        np.testing.assert_allclose(d.cfrc_int[scene.pen_body, 3:], rot @ f_s, rtol=0, atol=1e-12)
+    assert np.linalg.norm(f_s) > 1.0

@@ -5,8 +5,28 @@ built from the URDF, and printed with full float precision. Fixed URDF links mer
 (fingers, end-effector frame) are part of link 6's inertia; the pen is its own body (welded to
 link 6) so that a scenario can change its mass. Armature and damping come from
 :mod:`kdtransfer.robot.kinova`. Collision geometry: capsules between joint origins; the arm does
-not collide with itself (``contype=2, conaffinity=0``) and collides with the surface
-(``contype=1, conaffinity=2``).
+not collide with itself (``contype=2, conaffinity=0``) and collides with the table and the
+surface (``contype=1, conaffinity=2``). Geoms that can never touch anything take no part in
+collision detection (``contype=conaffinity=0``): link 1 (it turns about the vertical through
+the base and its capsule spans z = 0.11-0.32 m whatever the joint angle) and the floor (0.75 m
+under the table top, 1.03 m below the shoulder joint, while the links reach at most 0.98 m from
+it: the five link lengths plus the last capsule's radius; the pen is excluded from the world's
+geoms by the scene builder). Links 2-6 keep colliding with the table and the surface.
+
+Solver settings (``<option>``), chosen for speed without changing the physics: the CG solver
+(``SOLVER``) and islands off (the arm is one kinematic tree, so there is one island or none
+and discovering it is pure overhead); everything else MuJoCo's defaults (dense Jacobian at
+nv = 6, warm start, tolerance 1e-8). CG minimises the same cost as the default Newton solver
+(MuJoCo's reduced primal problem) without factorising its Hessian: with the pen's 3 contact
+rows it takes 2-3 iterations where Newton takes 1, and is cheaper per step. Over the ten
+scenarios of ``benchmarks/scenario_table.py`` the pen's contact force differs from Newton's by
+at most 1.6e-4 N, the joint angles by 4.3e-6 rad and no metric by more than 1.7e-5
+(``python benchmarks/scenario_table.py --compare-solver Newton``).
+
+Sensors of the scene (read by :mod:`kdtransfer.sim` instead of looping over contacts in
+Python): ``pen_contact``, the net force of the surface on the pen tip in the world frame
+(MuJoCo's contact sensor with ``reduce="netforce"``), and ``surface_contacts``, every contact
+on the surface with its normal force and position (for the simulated mat).
 
 Re-generate the committed files with ``python -m kdtransfer.robot.mjcf models/kinova_gen2``.
 """
@@ -51,6 +71,13 @@ PEN_TIP_SOLIMP = "0.0 0.95 0.002"
 # Elliptic friction cones: isotropic Coulomb friction (pyramidal cones bias the sliding
 # direction and cost ≈ 3 mm of path error on a 12 cm line, measured).
 CONE = "elliptic"
+SOLVER = "CG"  # MuJoCo's conjugate-gradient solver: same problem as Newton, cheaper here
+PEN_CONTACT_SENSOR = "pen_contact"  # net force of the surface on the pen tip, world frame, N
+# Every contact on the surface (the simulated mat reads them): found, force, position per slot.
+# Slots for the most contacts the surface can have at once: the pen tip's sphere (1) and at most
+# 4 from MuJoCo's capsule-box collider for each of the 5 colliding link capsules (links 2-6).
+SURFACE_CONTACT_SENSOR = "surface_contacts"
+SURFACE_CONTACT_SLOTS = 1 + 4 * (len(LINK_RADII) - 1)
 
 
 def _f(x: float) -> str:
@@ -85,7 +112,9 @@ def robot_xml(robot: KinovaGen2 | None = None) -> str:
         '<mujoco model="kinova_gen2_j2s6s200">',
         '  <compiler angle="radian" autolimits="true"/>',
         f'  <option timestep="{TIMESTEP_S}" integrator="implicitfast" cone="{CONE}" '
-        'gravity="0 0 -9.81"/>',
+        f'solver="{SOLVER}" gravity="0 0 -9.81">',
+        '    <flag island="disable"/>',
+        "  </option>",
         "  <default>",
         f'    <geom contype="2" conaffinity="0" rgba="{CARBON}" condim="3"/>',
         "  </default>",
@@ -121,9 +150,11 @@ def robot_xml(robot: KinovaGen2 | None = None) -> str:
         else:
             end = np.array([0.0, 0.0, -0.12])  # the hand, up to the fingers
         if np.linalg.norm(end) > 1e-6:
+            # link 1 cannot touch anything (see the module docstring): visual only
+            never = ' contype="0" conaffinity="0"' if j == 1 else ""
             lines.append(
                 f'{ind}<geom name="{link}_geom" type="capsule" size="{_f(r)}" '
-                f'fromto="0 0 0 {_vec(end)}"/>'
+                f'fromto="0 0 0 {_vec(end)}"{never}/>'
             )
         if j + 1 == model.njoints:
             lines += _pen_lines(robot, ind)
@@ -198,8 +229,9 @@ def scene_xml(
             'offheight="960"/></visual>',
             "  <worldbody>",
             '    <light pos="0.4 -0.6 1.5" dir="0 0.4 -1"/>',
+            # the floor is out of every link's reach: visual only
             '    <geom name="floor" type="plane" size="2 2 0.05" pos="0 0 -0.75" '
-            'rgba="0.5 0.5 0.55 1" contype="1" conaffinity="2"/>',
+            'rgba="0.5 0.5 0.55 1" contype="0" conaffinity="0"/>',
             # the table top lies under the mat (the mat sits on it, it is not sunk into it)
             f'    <geom name="table" type="box" size="0.6 0.45 0.02" '
             f'pos="0.3 0 {_f(cz - SURFACE_THICKNESS - 0.02)}" '
@@ -212,6 +244,13 @@ def scene_xml(
             '      <site name="surface_frame" pos="0 0 0" size="0.004" rgba="1 0 0 1"/>',
             "    </body>",
             "  </worldbody>",
+            "  <sensor>",
+            # force of geom1 (surface) on geom2 (pen tip), summed, world frame
+            f'    <contact name="{PEN_CONTACT_SENSOR}" geom1="surface" geom2="pen_tip" '
+            'data="force" reduce="netforce"/>',
+            f'    <contact name="{SURFACE_CONTACT_SENSOR}" geom1="surface" data="found force pos" '
+            f'num="{SURFACE_CONTACT_SLOTS}"/>',
+            "  </sensor>",
             "</mujoco>",
         ]
     )

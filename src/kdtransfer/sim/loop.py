@@ -26,9 +26,11 @@ controller, ``sim_rtf``'s null controller). How:
 * **State**: ``RobotState.q``/``.v`` are read-only views of ``MjData.qpos``/``qvel``, i.e. the
   state of the tick being controlled; a controller must copy what it wants to keep (as before,
   when they were views of the log rows).
+* **Contact**: the true pen/surface force is the scene's ``pen_contact`` sensor, summed over
+  the contacts by MuJoCo (``robot/mjcf.py``) and copied like the other logs; no Python loop
+  over ``MjData.contact``.
 * MuJoCo's warning counters are read every ``WARNING_CHECK_TICKS`` steps through a persistent
-  view; the status/phase codes are looked up only when they change; the pen/surface contact
-  force is computed only when MuJoCo reports contacts.
+  view; the status/phase codes are looked up only when they change.
 """
 
 from __future__ import annotations
@@ -133,8 +135,7 @@ class ClosedLoop:
         hold = self.hold
         tab_p, tab_v, tab_a, tab_f, k_end = table
         self._table = (tab_p, tab_v)
-        step1, step2, contact_force = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_contactForce
-        step = mujoco.mj_step
+        step1, step2, step = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_step
         # mj_step1 (kinematics, collisions) before the controller only when the force source
         # reads kinematics at its read (the joint-torque source's Jacobian) or an inner-loop
         # command mode does in ``actuate``; else one mj_step
@@ -144,12 +145,12 @@ class ClosedLoop:
         if m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
             split = True  # RK4: mj_step1 + mj_step2 is not mj_step (never used by the scene)
         qpos, qvel, ctrl_in = d.qpos, d.qvel, d.ctrl
-        con = d.contact  # a live view: its fields always hold the current ``ncon`` contacts
         mq, mv, mctrl = _flat(qpos), _flat(qvel), _flat(ctrl_in)
+        adr = scene.pen_contact_adr
+        m_pen_force = _flat(d.sensordata[adr : adr + 3])
         m_tip = _flat(d.site_xpos[scene.tip_site])
         m_rot = _flat(d.site_xmat[scene.tip_site])
         tip_row = d.site_xpos[scene.tip_site]
-        tip_geom, surf_geom = scene.tip_geom, scene.surface_geom
         n_real = scene.surface.normal
         o_real = scene.surface.origin
         warn_num = d.warning.number  # a persistent (strided) view of the counters
@@ -184,7 +185,6 @@ class ClosedLoop:
         nan2.setflags(write=False)
         frozen_tan = np.zeros(2)
         frozen_f = 0.0
-        f6 = np.zeros(6)
         q_ro, v_ro = qpos.view(), qvel.view()
         q_ro.setflags(write=False)
         v_ro.setflags(write=False)
@@ -314,28 +314,7 @@ class ClosedLoop:
                 next_warn += WARNING_CHECK_TICKS
                 if any(warn_num.tolist()) or abs(d.time - t - dt) > tol_t:
                     self._check_warnings(t + dt)
-            ncon = d.ncon
-            if ncon:
-                geoms = con.geom.tolist()
-                fx = fy = fz = 0.0
-                frames = None
-                for c in range(ncon):
-                    g1, g2 = geoms[c]
-                    if g1 == tip_geom and g2 == surf_geom:
-                        sign = -1.0  # the contact force acts on geom2; the pen is geom1
-                    elif g2 == tip_geom and g1 == surf_geom:
-                        sign = 1.0
-                    else:
-                        continue
-                    contact_force(m, d, c, f6)
-                    c0, c1, c2 = f6.tolist()[:3]
-                    if frames is None:
-                        frames = con.frame.tolist()
-                    fr = frames[c]  # rows: normal, tangent 1, tangent 2
-                    fx += sign * (c0 * fr[0] + c1 * fr[3] + c2 * fr[6])
-                    fy += sign * (c0 * fr[1] + c1 * fr[4] + c2 * fr[7])
-                    fz += sign * (c0 * fr[2] + c1 * fr[5] + c2 * fr[8])
-                lcw[3 * i], lcw[3 * i + 1], lcw[3 * i + 2] = fx, fy, fz
+            lcw[3 * i : 3 * i + 3] = m_pen_force  # MuJoCo's pen_contact sensor of this step
             record(i)
             ltip[3 * i : 3 * i + 3] = m_tip
             lrot[9 * i : 9 * i + 9] = m_rot

@@ -39,6 +39,12 @@ from kdtransfer.exceptions import ParameterError, ShapeError
 FloatArray = NDArray[np.float64]
 SPREAD_MODES = ("bilinear", "point")
 NOISE_BLOCK = 4096  # gain-noise draws taken from the generator at a time
+SLOT_SIZE = 7  # numbers per contact of the surface contact sensor: found, force (3), pos (3)
+_SENSOR_DATA = (
+    (1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND))
+    | (1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE))
+    | (1 << int(mujoco.mjtConDataField.mjCONDATA_POS))
+)
 
 
 @dataclass(frozen=True)
@@ -159,6 +165,22 @@ def cell_forces(
     return grid
 
 
+def surface_contact_sensor(model: mujoco.MjModel, surface_geom: int) -> tuple[int, int]:
+    """(sensordata address, slots) of a contact sensor that reports every contact of
+    ``surface_geom`` (``geom1`` = it, no other criterion, ``data="found force pos"``,
+    ``reduce="none"``), or (−1, 0) if the model has none."""
+    for s in range(model.nsensor):
+        if (
+            model.sensor_type[s] == mujoco.mjtSensor.mjSENS_CONTACT
+            and model.sensor_objtype[s] == mujoco.mjtObj.mjOBJ_GEOM
+            and model.sensor_objid[s] == surface_geom
+            and model.sensor_refid[s] == -1
+            and list(model.sensor_intprm[s][:2]) == [_SENSOR_DATA, 0]
+        ):
+            return int(model.sensor_adr[s]), int(model.sensor_intprm[s][2])
+    return -1, 0
+
+
 class SimulatedMat:
     """Captures mat frames from a running MuJoCo simulation into preallocated buffers.
 
@@ -169,7 +191,13 @@ class SimulatedMat:
         n_ticks: the most physics ticks the run can have (sizes the buffers).
         rng: noise source (only used if ``spec.noise_rel > 0``).
 
-    Every contact of any geom with the surface geom loads the mat. Attributes (filled while
+    Every contact of any geom with the surface geom loads the mat. The contacts are read from
+    the model's contact sensor on the surface geom (the MJCF's ``surface_contacts``: any
+    ``<contact>`` sensor with ``geom1`` = the surface and no other matching criterion,
+    ``data="found force pos"``, ``reduce="none"``), which MuJoCo fills in C at every step with
+    each contact's normal force and position; a model without one, or a step with more
+    contacts than the sensor has slots, is read contact by contact from ``MjData.contact``
+    through ``mj_contactForce`` (the same numbers, slower). Attributes (filled while
     running): ``frames`` (n, rows, cols) N, ``frame_t`` (n,) s, ``frame_sum`` (n,) N — trimmed
     to the captured count by :meth:`captured`.
     """
@@ -207,9 +235,14 @@ class SimulatedMat:
         self._cursor = 0
         # constants of the capture, bound once (same expressions as ``cell_weights``)
         self._hx, self._hy = 0.5 * spec.rows * spec.pitch[0], 0.5 * spec.cols * spec.pitch[1]
-        self._flat = memoryview(self.frames).cast("B").cast("d")  # type: ignore[arg-type]  # frame c, cell (i, j) at
-        self._cell_count = spec.rows * spec.cols  # c·rows·cols + i·cols + j
-        self._views: tuple | None = None  # (MjData, xpos row, xmat row, contacts) of it
+        self._bilinear = spec.spread == "bilinear" and spec.rows >= 2 and spec.cols >= 2
+        # frame c, cell (i, j) at c·rows·cols + i·cols + j of the flat view
+        self._flat = memoryview(self.frames).cast("B").cast("d")  # type: ignore[arg-type]
+        self._cell_count = spec.rows * spec.cols
+        self._frame_t = memoryview(self.frame_t)  # writes go to the arrays
+        self._frame_sum = memoryview(self.frame_sum)
+        self.sensor_adr, self.sensor_slots = surface_contact_sensor(model, surface_geom)
+        self._views: tuple | None = None  # (MjData, xpos row, xmat row, contacts, sensor block)
 
     def due(self, tick: int) -> bool:
         """Whether a frame is captured at physics tick ``tick``."""
@@ -226,17 +259,24 @@ class SimulatedMat:
     def _weights(self, x: float, y: float) -> list[tuple[int, int, float]]:
         """``cell_weights(self.spec, x, y)`` with the spec's constants bound once."""
         spec = self.spec
-        if spec.spread != "bilinear" or spec.rows < 2 or spec.cols < 2:
+        if not self._bilinear:
             return cell_weights(spec, x, y)
         hx, hy = self._hx, self._hy
         if not (-hx <= x <= hx and -hy <= y <= hy):
             return []
         px, py = spec.pitch
         rows, cols = spec.rows, spec.cols
-        u = min(max((x + hx) / px - 0.5, 0.0), rows - 1.0)
-        w = min(max((y + hy) / py - 0.5, 0.0), cols - 1.0)
-        i0 = min(int(u), rows - 2)
-        j0 = min(int(w), cols - 2)
+        # cell_weights' min/max clamps as comparisons (same values; the builtins cost ≈ 0.25 µs
+        # a call on CPython 3.11)
+        u = (x + hx) / px - 0.5
+        u = 0.0 if u < 0.0 else (rows - 1.0 if u > rows - 1.0 else u)
+        w = (y + hy) / py - 0.5
+        w = 0.0 if w < 0.0 else (cols - 1.0 if w > cols - 1.0 else w)
+        i0, j0 = int(u), int(w)
+        if i0 > rows - 2:
+            i0 = rows - 2
+        if j0 > cols - 2:
+            j0 = cols - 2
         a, b = u - i0, w - j0
         i1, j1 = i0 + 1, j0 + 1
         return [
@@ -246,55 +286,97 @@ class SimulatedMat:
             (i1, j1, a * b),
         ]
 
-    def capture(self, d: mujoco.MjData, t: float) -> float:
-        """Capture a frame from the contacts of ``d`` at time ``t`` (s); returns its F_r (N)."""
-        c = self.count
-        total = 0.0
-        ncon = d.ncon
-        if ncon:
-            sg = self.surface_geom
-            views = self._views
-            if views is None or views[0] is not d:
-                body = self.surface_body
-                views = self._views = (d, d.xpos[body], d.xmat[body], d.contact)
-            con = views[3]  # live views of MjData: they always show the current step
-            geoms = con.geom.tolist()
-            loads: dict[tuple[int, int], float] = {}
-            pos = None
-            f6 = self._f6
-            for k in range(ncon):
-                g1, g2 = geoms[k]
-                if g1 != sg and g2 != sg:
-                    continue
+    def _bind(self, d: mujoco.MjData) -> tuple:
+        body, adr = self.surface_body, self.sensor_adr
+        block = None
+        if adr >= 0:
+            block = memoryview(d.sensordata[adr : adr + SLOT_SIZE * self.sensor_slots])
+        self._views = (d, d.xpos[body], d.xmat[body], d.contact, block)
+        return self._views
+
+    def surface_contacts(self, d: mujoco.MjData) -> list[tuple[float, float, float, float]]:
+        """(normal force N, x, y, z m world) of every contact on the surface geom in ``d``
+        with a positive normal force, in ``MjData.contact`` order."""
+        views = self._views
+        if views is None or views[0] is not d:
+            views = self._bind(d)
+        block = views[4]
+        if block is not None:
+            found = int(block[0])  # every filled slot's "found" is the number of matches
+            if found <= self.sensor_slots:
+                if not found:
+                    return []
+                v = block[: SLOT_SIZE * found].tolist()  # slot: found, force (3), pos (3)
+                return [
+                    (v[k + 1], v[k + 4], v[k + 5], v[k + 6])
+                    for k in range(0, SLOT_SIZE * found, SLOT_SIZE)
+                    if v[k + 1] > 0.0
+                ]
+        ncon = d.ncon  # no sensor, or more contacts than it has slots: one by one
+        if not ncon:
+            return []
+        con = views[3]  # a live view of MjData: it always shows the current step
+        sg, f6, out = self.surface_geom, self._f6, []
+        pos = con.pos.tolist()
+        for k, (g1, g2) in enumerate(con.geom.tolist()):
+            if g1 == sg or g2 == sg:
                 mujoco.mj_contactForce(self.model, d, k, f6)
                 fn = f6.tolist()[0]
-                if fn <= 0.0:
-                    continue
-                if pos is None:
-                    pos = con.pos.tolist()
-                    o0, o1, o2 = views[1].tolist()
-                    r = views[2].tolist()
-                p0, p1, p2 = pos[k]
+                if fn > 0.0:
+                    out.append((fn, *pos[k]))
+        return out
+
+    def capture(self, d: mujoco.MjData, t: float) -> float:
+        """Capture a frame from the contacts of ``d`` at time ``t`` (s); returns its F_r (N).
+
+        Each contact's normal force is spread over the cells (``spread``); then each loaded
+        cell gets its gain noise, dead band, rounding and saturation, in that order.
+        """
+        c = self.count
+        total = 0.0
+        contacts = self.surface_contacts(d)
+        if contacts:
+            views = self._views
+            assert views is not None
+            o0, o1, o2 = views[1].tolist()
+            r0, r1, _, r3, r4, _, r6, r7, _ = views[2].tolist()
+            weights = self._weights
+            if len(contacts) == 1:  # one contact: its cells are distinct
+                scale, p0, p1, p2 = contacts[0]
                 dx, dy, dz = p0 - o0, p1 - o1, p2 - o2
-                x = r[0] * dx + r[3] * dy + r[6] * dz  # local = Rᵀ (p − o)
-                y = r[1] * dx + r[4] * dy + r[7] * dz
-                for i, j, wk in self._weights(x, y):
-                    loads[i, j] = loads.get((i, j), 0.0) + fn * wk
+                # local = Rᵀ (p − o); load of cell (i, j) = fn · w
+                loads = weights(r0 * dx + r3 * dy + r6 * dz, r1 * dx + r4 * dy + r7 * dz)
+            else:  # several contacts may share cells: sum first, in first-seen order
+                acc: dict[tuple[int, int], float] = {}
+                for fn, p0, p1, p2 in contacts:
+                    dx, dy, dz = p0 - o0, p1 - o1, p2 - o2
+                    wts = weights(r0 * dx + r3 * dy + r6 * dz, r1 * dx + r4 * dy + r7 * dz)
+                    for i, j, wk in wts:
+                        acc[i, j] = acc.get((i, j), 0.0) + fn * wk
+                scale, loads = 1.0, [(i, j, val) for (i, j), val in acc.items()]
             spec = self.spec
             noise, res, thr, cap = spec.noise_rel, spec.resolution, spec.threshold, spec.cell_max
             flat, cols, base = self._flat, spec.cols, c * self._cell_count
-            for (i, j), val in loads.items():
-                if noise > 0.0:
-                    val *= 1.0 + noise * self._gain_noise()
+            draws, cur = self._noise, self._cursor
+            if noise > 0.0 and cur + len(loads) > len(draws):  # rest of the block + a new one
+                draws = self._noise = draws[cur:] + self.rng.standard_normal(NOISE_BLOCK).tolist()
+                cur = 0
+            for i, j, wk in loads:
+                val = scale * wk
+                if noise > 0.0:  # the stream's next draw, one per loaded cell
+                    val *= 1.0 + noise * draws[cur]
+                    cur += 1
                 if val < thr:
                     continue
                 if res > 0.0:
                     val = round(val / res) * res
-                val = min(val, cap)
+                if val > cap:
+                    val = cap
                 flat[base + i * cols + j] = val  # frames[c, i, j], preallocated zeros
                 total += val
-        self.frame_t[c] = t
-        self.frame_sum[c] = total
+            self._cursor = cur
+        self._frame_t[c] = t
+        self._frame_sum[c] = total
         self.count = c + 1
         return total
 

@@ -37,7 +37,14 @@ from numpy.typing import NDArray
 
 from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import ParameterError
-from kdtransfer.robot.mjcf import PEN_FRICTION, ROBOT_FILE, SURFACE_CENTRE, robot_xml, scene_xml
+from kdtransfer.robot.mjcf import (
+    PEN_CONTACT_SENSOR,
+    PEN_FRICTION,
+    ROBOT_FILE,
+    SURFACE_CENTRE,
+    robot_xml,
+    scene_xml,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -78,6 +85,8 @@ class Scene:
         surface_body, pen_body: body ids.
         tip_site, mount_site: site ids of the pen tip and of the wrist sensor mount.
         wrist_force_adr, wrist_torque_adr: addresses of the wrist sensors in ``sensordata``.
+        pen_contact_adr: address in ``sensordata`` of the MJCF's ``pen_contact`` sensor: the
+            net force (3,) of the surface on the pen tip, world frame, N (zero without contact).
         pen_mass: the simulated pen mass, kg.
     """
 
@@ -91,6 +100,7 @@ class Scene:
     mount_site: int
     wrist_force_adr: int
     wrist_torque_adr: int
+    pen_contact_adr: int
     pen_mass: float
 
     def remove_surface(self) -> None:
@@ -185,5 +195,6 @@ def build_scene(
         mount_site=gid(mujoco.mjtObj.mjOBJ_SITE, PEN_MOUNT_SITE),
         wrist_force_adr=int(m.sensor_adr[gid(mujoco.mjtObj.mjOBJ_SENSOR, WRIST_FORCE_SENSOR)]),
         wrist_torque_adr=int(m.sensor_adr[gid(mujoco.mjtObj.mjOBJ_SENSOR, WRIST_TORQUE_SENSOR)]),
+        pen_contact_adr=int(m.sensor_adr[gid(mujoco.mjtObj.mjOBJ_SENSOR, PEN_CONTACT_SENSOR)]),
         pen_mass=float(m.body_mass[pen_body]),
     )

@@ -6,9 +6,13 @@ Three sources (``Scenario.force_source``), each seeded, noisy and delayed:
   ``wrist_force`` at site ``pen_mount``). It measures the force f_s the hand exerts on the pen,
   in the sensor frame. Quasi-static pen balance gives the surface force on the pen
   ``f = −R f_s − m̂ g`` with the *nominal* pen mass m̂ (an unknown pen mass therefore shows up as
-  a force error, as on a real tool); the pen's inertial force is neglected. White noise
-  ``noise_std`` (N, per axis, in the sensor frame; default 0.03 N, like a small strain-gauge
-  F/T sensor) and a transport delay (default 1 ms).
+  a force error, as on a real tool); the pen's inertial force is neglected. R f_s, the reading
+  in world axes, is read where MuJoCo computes the sensor from: the force part of the pen
+  body's ``cfrc_int`` (the sensor is its rotation into the site frame; the two agree to
+  1e-14 N, ``tests/sim/test_sim_sensors.py``). White noise ``noise_std`` (N, per axis; default
+  0.03 N, like a small strain-gauge F/T sensor), drawn in world axes: isotropic white noise has
+  the same distribution in every frame, so this is the sensor-frame noise of a real sensor
+  without rotating it every step. A transport delay (default 1 ms).
 * ``"joint_torque"`` — what a real Gen2 has: an estimate from its joint torque sensors. We model
   a momentum observer on an exact model, whose residual is the external joint torque low-passed
   at the observer bandwidth, ``ṙ = K_O (τ_ext + n_τ − r)`` with K_O = 2π·``bandwidth``
@@ -156,12 +160,15 @@ class WristForceSource(ForceSource):
         rng: np.random.Generator,
     ) -> None:
         super().__init__(nominal)
-        adr = scene.wrist_force_adr
-        self._fs = d.sensordata[adr : adr + 3]  # views into MjData
-        self._rot = d.site_xmat[scene.mount_site]
+        # R f_s: the force part of the pen body's cfrc_int, world axes (a view into MjData)
+        self._fw = memoryview(d.cfrc_int[scene.pen_body, 3:6])
         g = -nominal_pen_mass * np.asarray(scene.model.opt.gravity, dtype=float)
-        self._weight = tuple(float(v) for v in g)
-        self._noise = (spec.noise_std * rng.standard_normal((n_ticks + 1, 3))).tolist()
+        noise = spec.noise_std * rng.standard_normal((n_ticks + 1, 3))
+        # per tick, in the nominal frame (rows x, y, n̂): the weight compensation minus the
+        # noise, P (m̂ g⁻ − n_k) with P = Rᵀ of the nominal surface (linear, so projecting
+        # before the filter below gives the filter's output projected)
+        axes = np.array(self._axes)
+        self._offset = ((g - noise) @ axes.T).tolist()
         # delay line of (normal, tangential x, y) in the nominal frame, ``lag`` steps deep
         self._lag = max(1, round(spec.delay / dt))
         self._ring_n = self._lag + 1
@@ -175,28 +182,20 @@ class WristForceSource(ForceSource):
         self._state = (0.0, 0.0, 0.0)
 
     def record(self, i: int) -> None:
-        """Sensor reading of this step → surface force (world), filtered, projected, queued."""
-        a0, a1, a2 = self._fs.tolist()
-        n0, n1, n2 = self._noise[i]
-        a0, a1, a2 = a0 + n0, a1 + n1, a2 + n2
-        r = self._rot.tolist()  # world from sensor, row-major
-        w0, w1, w2 = self._weight
-        f0 = w0 - (r[0] * a0 + r[1] * a1 + r[2] * a2)
-        f1 = w1 - (r[3] * a0 + r[4] * a1 + r[5] * a2)
-        f2 = w2 - (r[6] * a0 + r[7] * a1 + r[8] * a2)
+        """This step's reading → surface force in the nominal frame, filtered, queued:
+        ``P f = P (m̂ g⁻ − n_k) − P (R f_s)``, the first term tabulated per tick."""
+        c0, c1, c2 = self._fw.tolist()
+        b0, b1, b2 = self._offset[i]
+        x0, x1, x2, y0, y1, y2, n0, n1, n2 = self._axes9
+        fx = b0 - (x0 * c0 + x1 * c1 + x2 * c2)
+        fy = b1 - (y0 * c0 + y1 * c1 + y2 * c2)
+        fn = b2 - (n0 * c0 + n1 * c1 + n2 * c2)
         al = self._alpha
         if al < 1.0:
-            s0, s1, s2 = self._state
-            f0, f1, f2 = s0 + al * (f0 - s0), s1 + al * (f1 - s1), s2 + al * (f2 - s2)
-            self._state = (f0, f1, f2)
-        # the nominal-frame projection (ForceSource._project, inlined: once per physics step)
-        x0, x1, x2, y0, y1, y2, n0, n1, n2 = self._axes9
-        fn = n0 * f0 + n1 * f1 + n2 * f2
-        self._ring[i % self._ring_n] = (
-            fn if fn > 0.0 else 0.0,
-            x0 * f0 + x1 * f1 + x2 * f2,
-            y0 * f0 + y1 * f1 + y2 * f2,
-        )
+            sx, sy, sn = self._state
+            fx, fy, fn = sx + al * (fx - sx), sy + al * (fy - sy), sn + al * (fn - sn)
+            self._state = (fx, fy, fn)
+        self._ring[i % self._ring_n] = (fn if fn > 0.0 else 0.0, fx, fy)
 
     def read(self, i: int) -> tuple[float, FloatArray | None]:
         j = i - self._lag
