@@ -2,11 +2,15 @@
 timing of one physics tick, the reference clock and the stop rules).
 
 Everything the loop touches is bound to locals before it starts, and it allocates nothing per
-tick but what the controller and the force source return. Cost per 1 ms tick on the nominal
-8 N stroke with the arm held above the surface by a constant-torque controller (wrist sensor,
-2 cores, load ≈ 1.2; ``/work/venv/bin/python benchmarks/sim_rtf.py``): 20.1 µs, against
-8.9 µs for bare ``mj_step``; the loop before this layout took 40.5 µs (same process, same
-controller, ``sim_rtf``'s null controller). How:
+tick but what the controller and the force source return. Cost per 1 ms tick
+(``/work/venv/bin/python benchmarks/sim_rtf.py``, 2 cores, load ≈ 0.6): 18.7 µs with the arm
+held above the surface by a constant-torque controller (wrist sensor), against 9.1 µs for bare
+``mj_step`` (40.5 µs before the layout below); on the nominal 8 N stroke with the hybrid
+controller's torques replayed, 24.2 µs per tick in contact (median) against 14.3 µs for bare
+``mj_step`` on the same trajectory (40.2 µs before the contact sensors of ``robot/mjcf.py``
+and the sensor reads below). Inside the closed loop with the hybrid
+controller the same work costs 42 µs per tick in contact (59 µs before): the controller's
+memory traffic evicts MuJoCo's from the caches. How:
 
 * **Physics**: one ``mj_step`` per tick, split into ``mj_step1``/``mj_step2`` around the
   controller only for a force source or an inner-loop command mode with ``reads_kinematics``
@@ -27,8 +31,10 @@ controller, ``sim_rtf``'s null controller). How:
   state of the tick being controlled; a controller must copy what it wants to keep (as before,
   when they were views of the log rows).
 * **Contact**: the true pen/surface force is the scene's ``pen_contact`` sensor, summed over
-  the contacts by MuJoCo (``robot/mjcf.py``) and copied like the other logs; no Python loop
-  over ``MjData.contact``.
+  the contacts by MuJoCo (``robot/mjcf.py``) and copied like the other logs; the mat reads its
+  contacts from the ``surface_contacts`` sensor (``sim/mat.py``); no Python loop over
+  ``MjData.contact``. The wrist source's record is nine multiply-adds on the pen body's
+  ``cfrc_int`` with its noise and weight compensation tabulated per tick (``sim/sensors.py``).
 * MuJoCo's warning counters are read every ``WARNING_CHECK_TICKS`` steps through a persistent
   view; the status/phase codes are looked up only when they change.
 """

@@ -239,8 +239,9 @@ class SimulatedMat:
         # frame c, cell (i, j) at c·rows·cols + i·cols + j of the flat view
         self._flat = memoryview(self.frames).cast("B").cast("d")  # type: ignore[arg-type]
         self._cell_count = spec.rows * spec.cols
-        self._frame_t = memoryview(self.frame_t)  # writes go to the arrays
-        self._frame_sum = memoryview(self.frame_sum)
+        # writes go to the arrays
+        self._frame_t = memoryview(self.frame_t).cast("B").cast("d")  # type: ignore[arg-type]
+        self._frame_sum = memoryview(self.frame_sum).cast("B").cast("d")  # type: ignore[arg-type]
         self.sensor_adr, self.sensor_slots = surface_contact_sensor(model, surface_geom)
         self._views: tuple | None = None  # (MjData, xpos row, xmat row, contacts, sensor block)
 

@@ -9,10 +9,10 @@ Three sources (``Scenario.force_source``), each seeded, noisy and delayed:
   a force error, as on a real tool); the pen's inertial force is neglected. R f_s, the reading
   in world axes, is read where MuJoCo computes the sensor from: the force part of the pen
   body's ``cfrc_int`` (the sensor is its rotation into the site frame; the two agree to
-  1e-14 N, ``tests/sim/test_sim_sensors.py``). White noise ``noise_std`` (N, per axis; default
-  0.03 N, like a small strain-gauge F/T sensor), drawn in world axes: isotropic white noise has
-  the same distribution in every frame, so this is the sensor-frame noise of a real sensor
-  without rotating it every step. A transport delay (default 1 ms).
+  within 1e-12 N, ``tests/sim/test_sim_sensors.py``). White noise ``noise_std`` (N, per axis;
+  default 0.03 N, like a small strain-gauge F/T sensor), drawn in world axes: isotropic white
+  noise has the same distribution in every frame, so this is the sensor-frame noise of a real
+  sensor without rotating it every step. A transport delay (default 1 ms).
 * ``"joint_torque"`` — what a real Gen2 has: an estimate from its joint torque sensors. We model
   a momentum observer on an exact model, whose residual is the external joint torque low-passed
   at the observer bandwidth, ``ṙ = K_O (τ_ext + n_τ − r)`` with K_O = 2π·``bandwidth``
@@ -162,13 +162,13 @@ class WristForceSource(ForceSource):
         super().__init__(nominal)
         # R f_s: the force part of the pen body's cfrc_int, world axes (a view into MjData)
         self._fw = memoryview(d.cfrc_int[scene.pen_body, 3:6])
-        g = -nominal_pen_mass * np.asarray(scene.model.opt.gravity, dtype=float)
+        w = -nominal_pen_mass * np.asarray(scene.model.opt.gravity, dtype=float)  # −m̂ g
         noise = spec.noise_std * rng.standard_normal((n_ticks + 1, 3))
         # per tick, in the nominal frame (rows x, y, n̂): the weight compensation minus the
-        # noise, P (m̂ g⁻ − n_k) with P = Rᵀ of the nominal surface (linear, so projecting
-        # before the filter below gives the filter's output projected)
+        # noise, P (w − n_k) with P = Rᵀ of the nominal surface (linear, so projecting before
+        # the filter below gives the filter's output projected)
         axes = np.array(self._axes)
-        self._offset = ((g - noise) @ axes.T).tolist()
+        self._offset = ((w - noise) @ axes.T).tolist()
         # delay line of (normal, tangential x, y) in the nominal frame, ``lag`` steps deep
         self._lag = max(1, round(spec.delay / dt))
         self._ring_n = self._lag + 1
@@ -183,7 +183,7 @@ class WristForceSource(ForceSource):
 
     def record(self, i: int) -> None:
         """This step's reading → surface force in the nominal frame, filtered, queued:
-        ``P f = P (m̂ g⁻ − n_k) − P (R f_s)``, the first term tabulated per tick."""
+        ``P f = P (w − n_k) − P (R f_s)`` with w = −m̂ g, the first term tabulated per tick."""
         c0, c1, c2 = self._fw.tolist()
         b0, b1, b2 = self._offset[i]
         x0, x1, x2, y0, y1, y2, n0, n1, n2 = self._axes9
