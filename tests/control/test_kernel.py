@@ -210,3 +210,21 @@ def test_active_limits_in_info_count_the_bounds_the_solution_sits_on(q_draw):
     totals["force_cap"] += out.info["active_limits"]["force_cap"]
     assert ctrl._x[2 * nv] == pytest.approx(5.0, abs=1e-6)
     assert all(n > 0 for n in totals.values()), totals
+
+
+def test_codegen_rebuilds_an_unloadable_cached_library(tmp_path, monkeypatch):
+    """A truncated or foreign file where the library should be is replaced by a fresh build.
+    (The garbage goes into a second cache directory, under the same name: a path this process
+    never loaded, so the dynamic loader cannot hand back a cached handle.)"""
+    monkeypatch.delenv(codegen.MODE_ENV, raising=False)
+    monkeypatch.setenv("KDTRANSFER_CACHE_DIR", str(tmp_path / "a"))
+    codegen.compile_functions("kd_test_tiny", [_tiny()])
+    (lib,) = (tmp_path / "a").glob("kd_test_tiny-*.so")
+    bad = tmp_path / "b" / lib.name
+    bad.parent.mkdir()
+    bad.write_bytes(b"not a shared library")
+    monkeypatch.setenv("KDTRANSFER_CACHE_DIR", str(tmp_path / "b"))
+    (f,) = codegen.compile_functions("kd_test_tiny", [_tiny()])
+    assert f.class_name() != "SXFunction"
+    assert bad.read_bytes()[:4] == b"\x7fELF"  # rebuilt
+    np.testing.assert_array_equal(np.asarray(f([3.0, 4.0])).ravel(), [12.0, 2.0])

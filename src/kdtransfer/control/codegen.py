@@ -10,7 +10,9 @@ the first one on a machine costs no compilation.
 * compiler: ``$CC`` or ``cc``; flags ``-O2 -ffp-contract=off`` (no fused multiply-add, so the
   compiled kernel computes bit for bit what CasADi's interpreter computes);
 * ``KDTRANSFER_KERNELS=interpreted`` skips compilation; so does a missing or failing compiler
-  (with one logged warning). The interpreted functions give the same numbers, about 10× slower.
+  (with one logged warning). The interpreted functions give the same numbers, about 10× slower
+  (the Gen2's tick kernel: 1.5 µs compiled, 16 µs interpreted, median per call; 2,081 nodes).
+* an unloadable library in the cache (truncated, foreign) is rebuilt.
 """
 
 from __future__ import annotations
@@ -87,7 +89,13 @@ def compile_functions(name: str, functions: Sequence[ca.Function]) -> list[ca.Fu
             if not target.exists():
                 target.parent.mkdir(parents=True, exist_ok=True)
                 _build(source, target, cc)
-        return [ca.external(f.name(), str(target)) for f in functions]
+            try:
+                return [ca.external(f.name(), str(target)) for f in functions]
+            except RuntimeError:
+                # an unloadable library in the cache (truncated, foreign): build it again
+                log.warning("cached kernel library %s could not be loaded: rebuilding", target)
+                _build(source, target, cc)
+                return [ca.external(f.name(), str(target)) for f in functions]
     except (OSError, subprocess.SubprocessError, RuntimeError) as exc:
         detail = getattr(exc, "stderr", "") or exc
         log.warning("compiling kdtransfer kernels failed (%s): running interpreted", detail)
