@@ -88,6 +88,8 @@ APPROACH, LIFT = _H.APPROACH_SPEED_M_S, _H.LIFT_SPEED_M_S
 FRICTION_EPS = _H.FRICTION_SPEED_EPS_M_S
 HEIGHT_LEAD, EXCESS_TO_ACCEL = _H.MAX_HEIGHT_LEAD_M, _H.EXCESS_FORCE_TO_ACCEL
 MAX_XY_ERROR = 0.02  # m, PlanePositionTask's default saturation
+I_LIMIT_XY = 8.0  # m/s², PlanePositionTask's default bound on the integral's acceleration
+I_BAND_XY = 0.005  # m, PlanePositionTask's default: integrate only this close to the path
 
 
 class NaiveController:
@@ -126,6 +128,7 @@ class NaiveController:
         self.q_ref: np.ndarray | None = None
         self.tau_prev: np.ndarray | None = None
         self.z_target: float | None = None  # free-space height target, None in contact
+        self.i_xy = np.zeros(2)  # in-plane integral of the path error, m·s
         self.last_qp: tuple[np.ndarray, ...] | None = None
 
     @property
@@ -201,7 +204,12 @@ class NaiveController:
         if np.linalg.norm(e) > MAX_XY_ERROR:
             e = e * MAX_XY_ERROR / np.linalg.norm(e)
         w = g.omega_xy
-        a_xy = a_ref + w**2 * e + 2 * w * (v_ref - v_s[:2])
+        ki = g.omega_i_xy * w**2
+        a_xy = a_ref + w**2 * e + 2 * w * (v_ref - v_s[:2]) + ki * self.i_xy
+        bound = I_LIMIT_XY / max(ki, 1e-300)
+        e_raw = p_ref - p_s[:2]
+        if np.linalg.norm(e_raw) <= I_BAND_XY:
+            self.i_xy = np.clip(self.i_xy + self.dt * e_raw, -bound, bound)
         S_xy = np.hstack([srf.rotation[:, :2].T, np.zeros((2, 3))])
         a_n = self.normal_acceleration(phase, float(p_s[2]), float(v_s[2]), u, in_contact)
         S_n = np.concatenate([n_hat, np.zeros(3)])[None, :]

@@ -29,6 +29,10 @@ class HybridGains:
     w_posture: float = 1e-3
     w_force: float = 1e-3  # small: under torque saturation the force yields before the motion tasks
     joint_damping_hold: float = 1.5  # N·m·s/rad, joint damping in the safe hold
+    # in-plane integral action: Ki = omega_i_xy · Kp (1/s), 0 = PD only; the integral pole sits
+    # well below the PD's (Routh: Ki < Kp Kd), so it removes a steady path lag (friction, a
+    # heavier arm) over ≈ 1/omega_i_xy s without touching the transient
+    omega_i_xy: float = 0.0
 
     @classmethod
     def for_period(cls, dt: float) -> HybridGains:
@@ -43,6 +47,7 @@ class HybridGains:
             kp_force=0.3 if dt <= 2e-3 else 0.15,
             ki_force=8.0 if dt <= 2e-3 else 4.0,
             force_leak=1.0,
+            omega_i_xy=min(5.0, min(30.0, cap) / 6.0),
         )
 
     def __post_init__(self) -> None:

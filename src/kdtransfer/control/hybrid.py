@@ -86,6 +86,7 @@ REGULARISATION = 1e-8  # ε on the whole decision vector
 # makes closed-loop runs bit-reproducible across instances and processes.
 _F64 = np.dtype(np.float64)
 _STATE_AT = TICK_OUTPUT.index(STATE[0])  # where the laws' next state starts in the output
+_IXY = slice(STATE.index("ix"), STATE.index("iy") + 1)  # the in-plane integral in the state
 UNBOUNDED = 1e5  # rad/s², stands for ±∞ on relaxed acceleration bounds (1e9 upsets ProxSuite)
 APPROACH_SPEED_M_S = 0.01  # downward speed in free space before contact
 LIFT_SPEED_M_S = 0.02  # upward speed after the stroke or on contact loss
@@ -187,7 +188,9 @@ class HybridForcePositionController:
         self.machine = ContactPhaseMachine(phases or PhaseSettings(), self.dt)
         self.force_pi = LeakyForcePI(g.kp_force, g.ki_force, g.force_leak, self.force_cap, dt)
         # tasks and limits (their expressions make the compiled tick kernel)
-        self.plane = PlanePositionTask(g.omega_xy**2, 2 * g.omega_xy, g.w_xy)
+        self.plane = PlanePositionTask(
+            g.omega_xy**2, 2 * g.omega_xy, g.w_xy, ki=g.omega_i_xy * g.omega_xy**2
+        )
         self.normal = NormalMotionTask(
             g.kv_normal, g.omega_normal**2, 2 * g.omega_normal, g.kc_normal, g.w_normal
         )
@@ -575,7 +578,9 @@ class HybridForcePositionController:
         return self._remember(out)
 
     def _hold(self, status: ControllerStatus, q, v, reason: str) -> ControlOutput:
-        """Safe hold: τ = g(q) − D q̇ − J_nᵀ f_hold, f_hold ramped to zero at the force rate."""
+        """Safe hold: τ = g(q) − D q̇ − J_nᵀ f_hold, f_hold ramped to zero at the force rate.
+        The in-plane path integral is cleared: it belongs to the tracking the hold interrupts."""
+        self._state[_IXY] = 0.0
         try:
             self._f_hold = max(0.0, self._f_hold - self.machine.s.force_rate * self.dt)
             q_use = q if q is not None else self._last_q

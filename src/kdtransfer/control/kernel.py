@@ -174,7 +174,9 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     free, z_ref, zdot_ref = height_target(
         new["phase"], height, st["z_target"], st["free"], lift_height, mo, dt
     )
-    new.update(integral=integral, z_target=z_ref, free=free)
+    plane_p["integral"] = ca.vertcat(st["ix"], st["iy"])
+    i_xy = parts.plane.integral_next(s, plane_p, dt)  # type: ignore[attr-defined]
+    new.update(integral=integral, z_target=z_ref, free=free, ix=i_xy[0], iy=i_xy[1])
     state_next = ca.vertcat(*(new[k] for k in STATE))
     tick_out = ca.vertcat(state_ok, setpoint_ok, s.p_s, u, state_next)
 
@@ -194,7 +196,7 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
         ca.logic_and(contact, mo["friction_measured"] > 0.5), inputs["has_tangential"] > 0.5
     )
     qp["f_t"] = inputs["tangential"] * ca.if_else(measured_on, 1.0, 0.0)
-    roles = {"normal": normal_p}
+    roles = {"normal": normal_p, "plane": plane_p}
 
     # stacked tip tasks: Jt = S J, r = a* − S J̇v, per-row weights
     rows_S, rows_r, rows_w = [], [], []

@@ -48,6 +48,8 @@ STATE = (
     "integral",  # force PI integral, N·s
     "z_target",  # free-space height target, m
     "free",  # 1 if the last tick moved in free space (height target active)
+    "ix",  # in-plane integral of the path error, surface x, m·s
+    "iy",  # … surface y
 )
 PHASE_SETTINGS = (
     "contact_threshold",
