@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 import kdtransfer as kd
-from kdtransfer.control import RobotState, Setpoint, codegen
+from kdtransfer.control import ControllerStatus, RobotState, Setpoint, codegen
 from kdtransfer.control.kernel import BoundFunction, KernelParts, interpreted_functions
 from kdtransfer.control.parameters import ParameterLayout
 from kdtransfer.control.symbols import (
@@ -228,3 +228,32 @@ def test_codegen_rebuilds_an_unloadable_cached_library(tmp_path, monkeypatch):
     assert f.class_name() != "SXFunction"
     assert bad.read_bytes()[:4] == b"\x7fELF"  # rebuilt
     np.testing.assert_array_equal(np.asarray(f([3.0, 4.0])).ravel(), [12.0, 2.0])
+
+
+def test_in_plane_integral_band_bound_and_hold_reset(robot, q_draw):
+    """The path integral grows with a small error (within 5 mm), not with a large one, stays
+    within ±a_I/Ki, and a safe hold clears it."""
+    from kdtransfer.control.tick_logic import STATE
+
+    ctrl = kd.control.HybridForcePositionController(robot, dt=1e-3)
+    ix = STATE.index("ix")
+    p_tip = ctrl.surface.rotation.T @ (robot.tip_pose(q_draw).translation - ctrl.surface.origin)
+    ki = float(ctrl.plane.values["ki"][0])
+    bound = float(ctrl.plane.values["i_limit"][0]) / ki
+    state = RobotState(q_draw.copy(), np.zeros(6), 0.0, None, 0.0)
+
+    def run(offset: float, ticks: int, t0: float) -> float:
+        for k in range(ticks):
+            t = t0 + k * 1e-3
+            state.t = t
+            sp = Setpoint(p=p_tip[:2] + np.array([offset, 0.0]), force=0.0, t=t)
+            ctrl.step(state, sp)
+        return float(ctrl._state[ix])
+
+    small = run(0.003, 50, 0.0)
+    assert small == pytest.approx(50 * 1e-3 * 0.003, rel=1e-9)  # ∫ e dt, the state held still
+    assert run(0.01, 50, 0.05) == small  # outside the band: frozen
+    assert run(0.003, 5000, 0.1) == pytest.approx(bound, rel=1e-12)  # clipped at a_I / Ki
+    bad = RobotState(np.full(6, np.nan), np.zeros(6), 0.0, None, 6.0)
+    assert ctrl.step(bad, Setpoint(p=np.zeros(2), t=6.0)).status is ControllerStatus.INVALID_STATE
+    assert ctrl._state[ix] == 0.0
