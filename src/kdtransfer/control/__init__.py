@@ -1,6 +1,9 @@
 """Controllers: the hybrid force/position QP controller (torque level) and its pieces.
 
-``tasks/`` (objective rows), ``limits/`` (bounds), ``solvers/`` (QP backends, one per file).
+``tasks/`` (objective rows), ``limits/`` (bounds), ``solvers/`` (QP backends, one per file);
+``tick_logic.py`` (contact phases, force PI, height target as expressions), ``kernel.py`` (the
+compiled tick built from all of them), ``codegen.py`` (its compile cache), ``symbols.py`` and
+``parameters.py`` (the kernel's inputs).
 """
 
 from kdtransfer.control.admittance import AdmittanceController
