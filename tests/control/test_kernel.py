@@ -12,7 +12,7 @@ import pytest
 
 import kdtransfer as kd
 from kdtransfer.control import ControllerStatus, RobotState, Setpoint, codegen
-from kdtransfer.control.kernel import BoundFunction, KernelParts, interpreted_functions
+from kdtransfer.control.kernel import BoundFunction, interpreted_functions
 from kdtransfer.control.parameters import ParameterLayout
 from kdtransfer.control.symbols import (
     TickSymbols,
@@ -22,25 +22,11 @@ from kdtransfer.control.symbols import (
 )
 
 
-def _parts(ctrl) -> KernelParts:
-    return KernelParts(
-        checker=ctrl.checker,
-        plane=ctrl.plane,
-        normal=ctrl.normal,
-        axis=ctrl.axis,
-        posture=ctrl.posture,
-        force=ctrl.force_task,
-        force_limit=ctrl.force_limit,
-        joint_limit=ctrl.joint_limit,
-        torque_limit=ctrl.torque_limit,
-    )
-
-
 def test_compiled_kernel_equals_the_interpreted_graph(robot, q_draw):
     """After every tick, the interpreted build function evaluated on the controller's own
     inputs reproduces the QP the compiled kernel wrote, bit for bit (no FMA contraction)."""
     ctrl = kd.control.HybridForcePositionController(robot, dt=1e-3)
-    _, (tick_fn, _) = interpreted_functions(_parts(ctrl), robot.nv)
+    _, (tick_fn, _) = interpreted_functions(ctrl.kernel_parts, robot.nv)
     n, nv = ctrl.layout.n, robot.nv
     outs = [
         np.zeros((n, n)),

@@ -87,6 +87,7 @@ REGULARISATION = 1e-8  # ε on the whole decision vector
 _F64 = np.dtype(np.float64)
 _STATE_AT = TICK_OUTPUT.index(STATE[0])  # where the laws' next state starts in the output
 _IXY = slice(STATE.index("ix"), STATE.index("iy") + 1)  # the in-plane integral in the state
+_INTEGRAL = STATE.index("integral")  # the force PI's integral in the state
 UNBOUNDED = 1e5  # rad/s², stands for ±∞ on relaxed acceleration bounds (1e9 upsets ProxSuite)
 APPROACH_SPEED_M_S = 0.01  # downward speed in free space before contact
 LIFT_SPEED_M_S = 0.02  # upward speed after the stroke or on contact loss
@@ -211,7 +212,7 @@ class HybridForcePositionController:
         """Compile (or fetch) the tick kernel, lay out its parameter vector, bind every task's
         and limit's parameters to views of it and attach the QP buffers as its outputs."""
         nv, n, robot = self.nv, self.layout.n, self.robot
-        parts = KernelParts(
+        self.kernel_parts = parts = KernelParts(
             checker=self.checker,
             plane=self.plane,
             normal=self.normal,
@@ -248,7 +249,6 @@ class HybridForcePositionController:
         self._mu_u, self._f_t = qpv["mu_u"], qpv["f_t"]
         pv = self.plane.values
         self._p_in, self._pv_in, self._pa_in = pv["p_ref"], pv["v_ref"], pv["a_ref"]
-        self._tau_prev_buf = self.torque_limit.values["tau_prev"]
         # the per-tick laws: their settings, and their state (one contiguous slice of P)
         ps, pi = self.machine.s, self.force_pi
         settings = {
@@ -273,7 +273,6 @@ class HybridForcePositionController:
                 view[...] = values[name]
         first = playout.offset(f"state.{STATE[0]}")
         self._state = self.params[first : first + len(STATE)]
-        self._rate_on = self.torque_limit.values["rate_on"]
         # QP data in 64-byte aligned buffers, written by the kernel (the backend copies nothing)
         self.H = aligned_zeros((n, n))
         self.g = aligned_zeros(n)
@@ -308,7 +307,7 @@ class HybridForcePositionController:
         self.force_pi.reset()
         self.backend.reset()
         self.tau_prev: np.ndarray | None = None
-        self._rate_on[0] = 0.0
+        self.torque_limit.set_previous(None)
         self._state[:] = 0.0  # APPROACH, no reference, no contact height, integral 0, …
         self._last_q: np.ndarray | None = None
         self._last_sp_t: float | None = None
@@ -337,72 +336,22 @@ class HybridForcePositionController:
 
         Returns (q, v, f_meas, f_des, setpoint_error) or, for an unusable state, the reason.
         Plain float64 arrays of the right shapes and float forces take the fast path (their
-        *values* are checked by the context kernel); anything else goes through
+        *values* are checked by the tick kernel); anything else goes through
         :class:`InputChecker`, which converts or says why not."""
-        P = self.params
-        if type(state) is RobotState:
+        shape = self._shape
+        if (
+            type(state) is RobotState
+            and _plain(state.q, shape)
+            and _plain(state.v, shape)
+            and type(state.force) is float
+            and (state.tangential is None or _plain(state.tangential, (2,)))
+        ):
             q, v, f, tan = state.q, state.v, state.force, state.tangential
-            shape = self._shape
-            if (
-                type(q) is np.ndarray
-                and type(v) is np.ndarray
-                and q.shape == shape
-                and v.shape == shape
-                and q.dtype == _F64
-                and v.dtype == _F64
-                and type(f) is float
-            ):
-                self._q_in[:] = q
-                self._v_in[:] = v
-                P[self._i_force] = f
-                if tan is None:
-                    P[self._i_has_tan] = 0.0
-                elif type(tan) is np.ndarray and tan.shape == (2,) and tan.dtype == _F64:
-                    self._tan_in[:] = tan
-                    P[self._i_has_tan] = 1.0
-                else:
-                    parsed = self.checker.state(state)
-                    if isinstance(parsed, str):
-                        return parsed
-                    self._store_state(*parsed)
-            else:
-                parsed = self.checker.state(state)
-                if isinstance(parsed, str):
-                    return parsed
-                q, v, f, tan = parsed
-                self._store_state(q, v, f, tan)
         else:
-            return self.checker.state(state)  # type: ignore[return-value]  # the reason
-        if type(sp) is Setpoint:
-            p, vr, ar, f_des = sp.p, sp.v, sp.a, sp.force
-            if (
-                type(p) is np.ndarray
-                and type(vr) is np.ndarray
-                and type(ar) is np.ndarray
-                and p.shape == (2,)
-                and vr.shape == (2,)
-                and ar.shape == (2,)
-                and p.dtype == _F64
-                and vr.dtype == _F64
-                and ar.dtype == _F64
-                and type(f_des) is float
-            ):
-                self._p_in[:] = p
-                self._pv_in[:] = vr
-                self._pa_in[:] = ar
-                P[self._i_sp_force] = f_des
-                return q, v, f, f_des, None
-        parsed_sp = self.checker.setpoint(sp)
-        if isinstance(parsed_sp, str):
-            return q, v, f, 0.0, parsed_sp
-        p, vr, ar, f_des = parsed_sp
-        self._p_in[:] = p
-        self._pv_in[:] = vr
-        self._pa_in[:] = ar
-        P[self._i_sp_force] = f_des
-        return q, v, f, f_des, None
-
-    def _store_state(self, q, v, f, tan) -> None:
+            parsed = self.checker.state(state)
+            if isinstance(parsed, str):
+                return parsed
+            q, v, f, tan = parsed
         P = self.params
         self._q_in[:] = q
         self._v_in[:] = v
@@ -412,6 +361,25 @@ class HybridForcePositionController:
         else:
             self._tan_in[:] = tan
             P[self._i_has_tan] = 1.0
+
+        if (
+            type(sp) is Setpoint
+            and _plain(sp.p, (2,))
+            and _plain(sp.v, (2,))
+            and _plain(sp.a, (2,))
+            and type(sp.force) is float
+        ):
+            p, vr, ar, f_des = sp.p, sp.v, sp.a, sp.force
+        else:
+            parsed_sp = self.checker.setpoint(sp)
+            if isinstance(parsed_sp, str):
+                return q, v, f, 0.0, parsed_sp
+            p, vr, ar, f_des = parsed_sp
+        self._p_in[:] = p
+        self._pv_in[:] = vr
+        self._pa_in[:] = ar
+        P[self._i_sp_force] = f_des
+        return q, v, f, f_des, None
 
     def _step(self, state: Any, setpoint: Any) -> ControlOutput:
         t_start = time.perf_counter()
@@ -476,7 +444,7 @@ class HybridForcePositionController:
         mach = self.machine  # mirror of the kernel's phase state, for callers and diagnostics
         mach.phase, mach.f_ref, mach.lost = phase, f_ref, lost > 0.5
         mach.contact_height = c_h if has_c_h > 0.5 else None
-        self.force_pi.integral = vals[_STATE_AT + 7]
+        self.force_pi.integral = vals[_STATE_AT + _INTEGRAL]
         f_cmd = max(u, 0.0)
         t_build = time.perf_counter()
         sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
@@ -556,10 +524,8 @@ class HybridForcePositionController:
     # ------------------------------------------------------------------ outputs
     def _remember(self, tau: np.ndarray) -> np.ndarray:
         """τ becomes τ_prev of the next tick's torque-rate box; returns a copy."""
-        if self.tau_prev is None:
-            self.tau_prev = self._tau_prev_buf
-            self._rate_on[0] = 1.0 if self.torque_limit.rate_limit else 0.0
-        self.tau_prev[:] = tau
+        self.torque_limit.set_previous(tau)
+        self.tau_prev = self.torque_limit.values["tau_prev"]
         return tau.copy()
 
     def _emit(self, tau: np.ndarray, lo=None, hi=None) -> np.ndarray:
@@ -604,6 +570,11 @@ class HybridForcePositionController:
             out = self._emit(self.tau_prev if self.tau_prev is not None else np.zeros(self.nv))
         info = {"phase": self.machine.phase, "reason": reason, "f_hold": self._f_hold}
         return ControlOutput(out, status, info)
+
+
+def _plain(a: object, shape: tuple[int, ...]) -> bool:
+    """A float64 NumPy array of exactly this shape (the input fast path)."""
+    return type(a) is np.ndarray and a.shape == shape and a.dtype == _F64
 
 
 def _is_numeric(x: object) -> bool:

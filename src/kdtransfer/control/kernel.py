@@ -164,7 +164,8 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     # this tick's decisions: contact phase, force PI, height target, friction
     st, ph_s, pi_s, mo = group("state"), group("phases"), group("pi"), group("motion")
     dt = ph_s["dt"]
-    f_des = ca.fmin(inputs["sp_force"], pi_s["cap"])
+    fl = group("force_limit")
+    f_des = ca.fmin(inputs["sp_force"], fl["cap"])
     f_meas, height = inputs["force"], s.p_s[2]
     new = phase_step(st, f_des, f_meas, height, ph_s)
     contact = in_contact(new["phase"])
@@ -186,8 +187,6 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     normal_p["a_bias"] = ca.if_else(ca.logic_and(contact, u < 0.0), mo["excess_to_accel"] * -u, 0.0)
     force = group("force")
     force["f_target"] = ca.if_else(contact, ca.fmax(u, 0.0), 0.0)
-    fl = group("force_limit")
-    fl["hi"] = ca.if_else(contact, pi_s["cap"], 0.0)
     qp = group("qp")
     v_ref = plane_p["v_ref"]
     model_on = ca.if_else(ca.logic_and(contact, mo["friction_model"] > 0.5), 1.0, 0.0)
@@ -230,8 +229,9 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     # bounds
     qdd_lo, qdd_hi = parts.joint_limit.expressions(s.q, s.v, group("joint_limit"))  # type: ignore[attr-defined]
     tau_lo, tau_hi = parts.torque_limit.expressions(group("torque_limit"))  # type: ignore[attr-defined]
-    lb = ca.vertcat(qdd_lo, tau_lo, fl["lo"])
-    ub = ca.vertcat(qdd_hi, tau_hi, fl["hi"])
+    f_lo, f_hi = parts.force_limit.expressions(fl, contact)  # type: ignore[attr-defined]
+    lb = ca.vertcat(qdd_lo, tau_lo, f_lo)
+    ub = ca.vertcat(qdd_hi, tau_hi, f_hi)
 
     # outputs are written into dense NumPy buffers: no structural zeros may be left out
     H, g, A, b, lb, ub, tick_out = (ca.densify(e) for e in (H, g, A, b, lb, ub, tick_out))

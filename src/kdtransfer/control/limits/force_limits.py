@@ -1,10 +1,15 @@
 """Bounds on the normal-force variable: 0 ≤ f_n ≤ f_cap in contact phases, f_n = 0 otherwise.
 
 The surface can only push (f_n ≥ 0); ``f_cap`` (N) is the most the controller will ever ask
-for, whatever the reference says. The bounds are parameters ``lo``, ``hi`` of the kernel.
+for, whatever the reference says. The bounds are a CasADi expression of the kernel (its
+parameter ``cap`` and the tick's contact flag).
 """
 
 from __future__ import annotations
+
+from collections.abc import Mapping
+
+import casadi as ca
 
 from kdtransfer.control.tasks.base import Parametrised, check_gain
 
@@ -13,12 +18,11 @@ MAX_FORCE_CAP_N = 50.0
 
 class ForceLimit(Parametrised):
     def __init__(self, f_cap: float) -> None:
-        super().__init__({"lo": 1, "hi": 1})
+        super().__init__({"cap": 1})
         self.f_cap = check_gain("force_cap", f_cap, 0.1, MAX_FORCE_CAP_N)
+        self.set("cap", self.f_cap)
 
-    def bounds(self, in_contact: bool) -> tuple[float, float]:
-        return (0.0, self.f_cap if in_contact else 0.0)
-
-    def set_contact(self, in_contact: bool) -> None:
-        """Write this tick's bounds into the kernel parameters."""
-        self.values["hi"][0] = self.f_cap if in_contact else 0.0
+    @staticmethod
+    def expressions(p: Mapping[str, ca.SX], in_contact: ca.SX) -> tuple[ca.SX, ca.SX]:
+        """(lower, upper) bounds on f_n, N."""
+        return ca.SX(0.0), ca.if_else(in_contact, p["cap"], 0.0)

@@ -38,6 +38,31 @@ _SOLVED_NAME = str(SOLVED)
 _STATUS_NAMES: dict[object, str] = {}  # str() of a ProxSuite status, cached
 
 
+def new_qp(
+    n: int, n_eq: int, eps_abs: float, max_iter: int, max_iter_in: int, rho: float
+) -> proxqp.dense.QP:
+    """A dense box-constrained ProxSuite QP with our settings (absolute tolerance only,
+    iteration limits, proximal ρ, cold equality-constrained initial guess, no timings)."""
+    qp = proxqp.dense.QP(n, n_eq, 0, True)
+    st = qp.settings
+    st.eps_abs = eps_abs
+    st.eps_rel = 0.0
+    st.max_iter = max_iter
+    st.max_iter_in = max_iter_in
+    st.verbose = False
+    st.compute_timings = False
+    # Stop on the duality gap too: the residual tests alone (checked in the space scaled by the
+    # preconditioner computed at init, which we do not refresh every tick) accepted points
+    # ~2e-5 above the optimum in cost on random ticks (q̈ about the pen axis off by 0.2 rad/s²),
+    # measured against DAQP.
+    st.check_duality_gap = True
+    st.eps_duality_gap_abs = eps_abs
+    st.eps_duality_gap_rel = 0.0
+    st.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+    st.default_rho = rho
+    return qp
+
+
 class ProxSuiteBackend(QPBackend):
     """Persistent warm-started ProxSuite dense QP with box constraints."""
 
@@ -62,7 +87,6 @@ class ProxSuiteBackend(QPBackend):
         self._qp = self._make_qp()
         self._initialised = False
         self._solution = QPSolution(np.zeros(n), False, 0, 0.0, "not solved")
-        self._seen: dict[str, tuple[FloatArray, bool]] = {}
         # the arrays of the previous call and what was passed to ProxSuite for them: a
         # persistent caller passes the same six arrays every tick (checked with `is`)
         self._last_args: tuple = (None,) * 6
@@ -80,38 +104,16 @@ class ProxSuiteBackend(QPBackend):
         }
 
     def _aligned(self, name: str, a: FloatArray) -> FloatArray:
-        # Checking alignment (a.ctypes) costs µs; a persistent caller passes the same arrays
-        # every tick, so the verdict is cached per argument and reused while `a is` the same.
-        seen = self._seen.get(name)
-        if seen is not None and seen[0] is a:
-            ok = seen[1]
-        else:
-            ok = is_aligned(a)
-            self._seen[name] = (a, ok)
-        if ok:
+        """``a`` itself if 64-byte aligned, else a copy in this backend's aligned buffer (only
+        called when the caller passes new arrays: checking alignment costs µs)."""
+        if is_aligned(a):
             return a
         buf = self._buf[name]
         buf[...] = a
         return buf
 
     def _make_qp(self) -> proxqp.dense.QP:
-        qp = proxqp.dense.QP(self.n, self.n_eq, 0, True)
-        qp.settings.eps_abs = self.eps_abs
-        qp.settings.eps_rel = 0.0
-        qp.settings.max_iter = self.max_iter
-        qp.settings.max_iter_in = self.max_iter_in
-        qp.settings.verbose = False
-        qp.settings.compute_timings = False
-        # Stop on the duality gap too: the residual tests alone (checked in the space scaled by
-        # the preconditioner computed at init, which we do not refresh every tick) accepted
-        # points ~2e-5 above the optimum in cost on random ticks (q̈ about the pen axis off by
-        # 0.2 rad/s²), measured against DAQP.
-        qp.settings.check_duality_gap = True
-        qp.settings.eps_duality_gap_abs = self.eps_abs
-        qp.settings.eps_duality_gap_rel = 0.0
-        qp.settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
-        qp.settings.default_rho = self.rho
-        return qp
+        return new_qp(self.n, self.n_eq, self.eps_abs, self.max_iter, self.max_iter_in, self.rho)
 
     def reset(self) -> None:
         self._qp = self._make_qp()
@@ -208,16 +210,7 @@ class ProxSuiteRebuiltBackend(QPBackend):
 
     def solve(self, H, g, A, b, lb, ub) -> QPSolution:
         t0 = time.perf_counter()
-        qp = proxqp.dense.QP(self.n, self.n_eq, 0, True)
-        qp.settings.eps_abs = self.eps_abs
-        qp.settings.eps_rel = 0.0
-        qp.settings.max_iter = self.max_iter
-        qp.settings.max_iter_in = self.max_iter_in
-        qp.settings.verbose = False
-        qp.settings.check_duality_gap = True
-        qp.settings.eps_duality_gap_abs = self.eps_abs
-        qp.settings.eps_duality_gap_rel = 0.0
-        qp.settings.default_rho = self.rho
+        qp = new_qp(self.n, self.n_eq, self.eps_abs, self.max_iter, self.max_iter_in, self.rho)
         qp.init(H, g, A, b, None, None, None, l_box=lb, u_box=ub)
         qp.solve()
         dt_us = (time.perf_counter() - t0) * 1e6
