@@ -312,9 +312,11 @@ class RecordingBackend(QPBackend):
 
 def recording_controller(robot: kd.robot.RobotModel, **kwargs: Any) -> Any:
     """A HybridForcePositionController whose default ProxSuite backend records its QPs
-    (``ctrl.backend.qps``)."""
+    (``ctrl.backend.qps``). The closed form is off (unless ``closed_form=True`` is passed):
+    the backend sees, and records, the QP of every tick."""
     n, nv = 2 * robot.nv + 1, robot.nv
     backend = RecordingBackend(ProxSuiteBackend(n, nv))
+    kwargs.setdefault("closed_form", False)
     return kd.control.HybridForcePositionController(robot, backend=backend, **kwargs)
 
 

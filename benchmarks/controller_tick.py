@@ -8,9 +8,12 @@ A nominal drawing run of the Kinova Gen2 (approach, press 8 N, 10 cm min-jerk li
 is recorded in closed loop on the rigid-contact plant of ``tests/control/rigid_contact.py``.
 Its states and setpoints are then replayed, open loop and in order, through
 
-* ``HybridForcePositionController`` as shipped (persistent warm-started ProxSuite),
-* the same controller with ``ProxSuiteRebuiltBackend`` and with ``QpSolversBackend("proxqp")``
-  (what the persistent solver buys inside the same lean tick),
+* ``HybridForcePositionController`` as shipped: the QP in closed form inside the kernel where
+  no joint-acceleration or torque bound is active (``control/closed_form.py``), the persistent
+  warm-started ProxSuite object on the other ticks,
+* the same controller with ``closed_form=False`` (ProxSuite on every tick), and with
+  ``ProxSuiteRebuiltBackend`` and ``QpSolversBackend("proxqp")`` on every tick (what the
+  persistent solver buys inside the same lean tick),
 * :class:`NaiveController` below, the baseline of issue 5: the same QP, built each tick from
   fresh NumPy arrays (separate Pinocchio calls for M, h, J, J̇v; ``np.block``/``vstack``), solved
   by ``qpsolvers.solve_qp(..., solver="proxqp")`` at the same tolerance (eps_abs 1e-9).
@@ -66,6 +69,7 @@ from kdtransfer.control import (
     SurfaceFrame,
     hybrid,
 )
+from kdtransfer.control.hybrid import CLOSED_FORM
 from kdtransfer.control.limits.joint_limits import BRAKING_ACCELERATION_RAD_S2, POSITION_MARGIN_RAD
 from kdtransfer.control.solvers import (
     ProxSuiteBackend,
@@ -79,6 +83,8 @@ TARGET_MEDIAN_US = 60.0  # issue 5: median dynamics + build + solve
 TARGET_RATIO = 4.0  # issue 5: at least this much faster than the naive baseline
 PROXQP_OPTIONS = {"eps_abs": 1e-9, "eps_rel": 0.0}  # the controller's backend tolerance
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+OURS = "ours (closed form, else ProxSuite warm)"  # as shipped
+OURS_QP = "ours, ProxSuite warm on every tick"  # closed_form=False
 NO_ITERATIONS = {"ours + qpsolvers proxqp"}  # QpSolversBackend does not report iterations
 
 # the controller's constants, from its module (not re-typed here)
@@ -278,10 +284,15 @@ def make_variants(robot: kd.robot.RobotModel) -> dict[str, Any]:
     n, nv = 2 * robot.nv + 1, robot.nv
     Ctrl = kd.control.HybridForcePositionController
     return {
-        "ours (ProxSuite warm)": lambda: Ctrl(robot),
-        "ours + ProxSuite rebuilt": lambda: Ctrl(robot, backend=ProxSuiteRebuiltBackend(n, nv)),
+        OURS: lambda: Ctrl(robot),
+        OURS_QP: lambda: Ctrl(robot, closed_form=False),
+        "ours + ProxSuite rebuilt": lambda: Ctrl(
+            robot, backend=ProxSuiteRebuiltBackend(n, nv), closed_form=False
+        ),
         "ours + qpsolvers proxqp": lambda: Ctrl(
-            robot, backend=QpSolversBackend(n, nv, "proxqp", **PROXQP_OPTIONS)
+            robot,
+            backend=QpSolversBackend(n, nv, "proxqp", **PROXQP_OPTIONS),
+            closed_form=False,
         ),
         "naive baseline": lambda: NaiveController(robot),
     }
@@ -317,6 +328,7 @@ def measure(run: DrawingRun, factories: dict[str, Any], reps: int) -> dict[str, 
             key: info_array(chosen, key)
             for key in ("dynamics_us", "build_us", "solve_us", "safety_us", "tick_us", "iterations")
         }
+        comp["closed_form"] = np.array([i.get("qp_status") == CLOSED_FORM for i in chosen])
         comp["wall_us"] = W[best, np.arange(W.shape[1])]
         comp["core_us"] = comp["dynamics_us"] + comp["build_us"] + comp["solve_us"]
         comp["cpu_mean_us"] = float(min(cpu[name]))  # CPU time of the replay / ticks, best rep
@@ -512,14 +524,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"(bounds, via τ_prev), torques {agree['tau']:.1e} N·m."
     )
     res = measure(run, make_variants(robot), reps)
-    ours, base = res["ours (ProxSuite warm)"], res["naive baseline"]
+    ours, base = res[OURS], res["naive baseline"]
 
     rows = []
     tick_med = np.median(ours["tick_us"])
     for label, key in (
         ("dynamics (input type checks + Pinocchio)", "dynamics_us"),
         ("build (compiled tick kernel: checks, phases, PI, tasks, QP)", "build_us"),
-        ("solve (ProxSuite update + solve)", "solve_us"),
+        ("solve (ProxSuite update + solve; 0 on closed-form ticks)", "solve_us"),
         ("safety (clip, info)", "safety_us"),
         ("tick (info['tick_us'])", "tick_us"),
         ("step() wall time, caller's view", "wall_us"),
@@ -602,7 +614,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     core_med = pct(ours["core_us"], 50)
     wall_med = pct(ours["wall_us"], 50)
     ratio = base_wall / wall_med
-    it = ours["iterations"][np.isfinite(ours["iterations"])]
+    it = res[OURS_QP]["iterations"]
+    it = it[np.isfinite(it)]
+    closed_share = float(np.mean(ours["closed_form"]))
     cold = res["ours + ProxSuite rebuilt"]["iterations"]
     cold = cold[np.isfinite(cold)]
     report.table(
@@ -625,7 +639,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                 verdict(ratio >= TARGET_RATIO),
             ],
             [
-                "warm-start iterations mean / p99 / max (cold rebuilt: mean / max)",
+                "ticks solved in closed form (the rest: ProxSuite)",
+                f"{fmt(100 * closed_share)} %",
+                "–",
+            ],
+            [
+                "warm-start iterations mean / p99 / max with ProxSuite on every tick "
+                "(cold rebuilt: mean / max)",
                 f"{fmt(float(it.mean()), 2)} / {fmt(pct(it, 99))} / {fmt(float(it.max()))} "
                 f"({fmt(float(cold.mean()), 2)} / {fmt(float(cold.max()))})",
                 "–",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import kdtransfer as kd
 from kdtransfer.control import RobotState, Setpoint
@@ -23,11 +24,14 @@ def _random_tick(rng, q_draw, k):
     return RobotState(q, v, force, None, k * 1e-3), sp
 
 
-def test_proxsuite_matches_independent_solver_on_random_ticks(robot, q_draw):
-    """1000 random ticks: ProxSuite (warm-started) against DAQP (dual active set) through
-    qpsolvers. (quadprog needs a strictly positive-definite H and rejects the τ block.)"""
+@pytest.mark.parametrize("closed_form", [True, False])
+def test_solution_matches_independent_solver_on_random_ticks(robot, q_draw, closed_form):
+    """1000 random ticks: the controller's QP solution (the closed form where no q̈/τ bound is
+    active and warm-started ProxSuite elsewhere; or ProxSuite on every tick) against DAQP
+    (dual active set) through qpsolvers. (quadprog needs a strictly positive-definite H and
+    rejects the τ block.)"""
     solver = "daqp"
-    ctrl = kd.control.HybridForcePositionController(robot, dt=1e-3)
+    ctrl = kd.control.HybridForcePositionController(robot, dt=1e-3, closed_form=closed_form)
     other = QpSolversBackend(ctrl.layout.n, robot.nv, solver=solver)
     rng = np.random.default_rng(7)
     lay = ctrl.layout
@@ -39,7 +43,7 @@ def test_proxsuite_matches_independent_solver_on_random_ticks(robot, q_draw):
         assert np.all(np.abs(out.tau) <= robot.limits.torque + 1e-12)
         if "qp_status" not in out.info:
             continue  # a safe-hold tick: no QP
-        x = ctrl.backend._solution.x
+        x = ctrl.solution
         H, g, A, b, lb, ub = ctrl.H, ctrl.g, ctrl.A_eq, ctrl.b_eq, ctrl.lb, ctrl.ub
         worst_eq = max(worst_eq, float(np.abs(A @ x - b).max()))
         worst_bound = max(worst_bound, float(max(np.max(lb - x), np.max(x - ub))))
@@ -65,7 +69,7 @@ def test_dynamics_equality_holds_in_world_terms(robot, q_draw):
         out = ctrl.step(state, sp)
         if "qp_status" not in out.info:
             continue
-        x = ctrl.backend._solution.x
+        x = ctrl.solution
         qdd, tau, f = x[lay.qdd], x[lay.tau], x[lay.force]
         lhs = robot.mass_matrix(state.q) @ qdd + robot.bias(state.q, state.v)
         jn = ctrl.surface.normal @ robot.tip_jacobian(state.q)[:3]
@@ -73,7 +77,7 @@ def test_dynamics_equality_holds_in_world_terms(robot, q_draw):
 
 
 def test_backend_is_persistent_and_warm_started(robot, q_draw):
-    ctrl = kd.control.HybridForcePositionController(robot, dt=1e-3)
+    ctrl = kd.control.HybridForcePositionController(robot, dt=1e-3, closed_form=False)
     qp_object = ctrl.backend._qp
     state = RobotState(q_draw.copy(), np.zeros(6), 0.0, None, 0.0)
     iters = []

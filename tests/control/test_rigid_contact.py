@@ -28,7 +28,8 @@ def run_line(robot, q0, force=8.0, length=0.10, duration=2.0, cap=15.0, t_end=4.
     ctrl = kd.control.HybridForcePositionController(robot, dt=DT, force_cap=cap)
     sim = sim or RigidContactSim(robot, q0)
     x0 = -length / 2
-    log = {k: [] for k in ("t", "phase", "status", "force", "x_ref", "tip", "tau", "f_ref")}
+    keys = ("t", "phase", "status", "force", "x_ref", "tip", "tau", "f_ref", "qp_force")
+    log: dict = {k: [] for k in keys}
     t_draw = 0.0
     for k in range(int(t_end / DT)):
         t = k * DT
@@ -53,6 +54,7 @@ def run_line(robot, q0, force=8.0, length=0.10, duration=2.0, cap=15.0, t_end=4.
         log["tip"].append(sim.tip())
         log["tau"].append(out.tau)
         log["f_ref"].append(out.info.get("f_ref", 0.0))
+        log["qp_force"].append(out.info.get("qp_force", 0.0))
     return {k: np.array(v) if k not in ("phase", "status") else v for k, v in log.items()}
 
 
@@ -83,7 +85,14 @@ def test_reaches_holds_force_and_tracks_a_line(robot, q_draw):
 def test_force_beyond_what_torques_allow_saturates_without_exceeding():
     """Drawing at 50 N with a wrist limited to 1 N·m: the friction moment saturates joint 5.
     The torque reaches its limit and never passes it; the QP gives up force (its friction model
-    scales with f_n), contact is declared lost and the pen lifts; the cap is never exceeded."""
+    scales with f_n), contact is declared lost and the pen lifts; the cap is never exceeded.
+
+    The QP never asks for more than the cap. The rigid integrator's force may pass it by a
+    little: its contact is a hard ``z ≤ 0`` test, so the pen can float off for one tick and
+    land again with an impact. Where that tick falls depends on rounding-level differences in
+    the torques. The worst we measured was 51.05 N (2.1 % over), when it fell at the cap with
+    the closed-form QP; with ProxSuite on every tick it fell at 41.7 N and the peak was 50.05 N.
+    """
     weak = kd.robot.kinova_gen2()
     torque = weak.limits.torque.copy()
     torque[4] = 1.0
@@ -93,7 +102,8 @@ def test_force_beyond_what_torques_allow_saturates_without_exceeding():
     tau = log["tau"]
     _assert_torques_within_limits(weak, tau)
     assert np.isclose(np.abs(tau[:, 4]).max(), 1.0, rtol=1e-9)  # at the limit, not past it
-    assert log["force"].max() <= 50.0 * 1.01
+    assert np.nanmax(log["qp_force"]) <= 50.0 + 1e-9
+    assert log["force"].max() <= 50.0 * 1.03
     draw = np.array([p is ContactPhase.DRAW for p in log["phase"]])
     assert log["force"][draw].mean() < 40.0  # the request could not be met
     assert {s.value for s in log["status"]} <= {"ok", "contact_lost"}

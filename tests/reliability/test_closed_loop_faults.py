@@ -43,7 +43,10 @@ def outcome(name: str):
         robot = default_robot()
         if name == "QP fails 100 ms":
             backend = FaultyBackend(2 * robot.nv + 1, robot.nv)
-            inner = kd.control.HybridForcePositionController(robot, force_cap=CAP, backend=backend)
+            # closed form off: the backend solves (and fails) every QP of the fault window
+            inner = kd.control.HybridForcePositionController(
+                robot, force_cap=CAP, backend=backend, closed_form=False
+            )
             ctrl = FailAfterDraw(inner, backend, after=round(T_FAULT / 1e-3), ticks=100)
         else:
             ctrl = kd.control.HybridForcePositionController(robot, force_cap=CAP)

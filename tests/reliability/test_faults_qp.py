@@ -28,7 +28,10 @@ FORCE = 6.0
 
 def run_with_faulty_backend(robot, mode: str, fault_ticks: int = 100, ticks: int = 1600):
     backend = FaultyBackend(2 * robot.nv + 1, robot.nv)
-    ctrl = kd.control.HybridForcePositionController(robot, dt=DT, backend=backend)
+    # closed form off: the backend solves (and fails) every QP of the fault window
+    ctrl = kd.control.HybridForcePositionController(
+        robot, dt=DT, backend=backend, closed_form=False
+    )
     sim = RigidContactSim(robot, kd.control.start_posture(robot, xy=(-0.05, 0.0), height=0.003))
     k_fault = None
     log = {"status": [], "force": [], "tau": []}

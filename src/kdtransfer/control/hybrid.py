@@ -18,8 +18,10 @@ Using the measured velocity for û would close a high-gain positive velocity loo
 With ``"measured"`` the state's tangential force enters as a known disturbance f_t and J_c = J_n.
 Tasks (``control/tasks``): in-plane PD tracking,
 normal motion (approach / damping / lift by phase), normal force (reference + leaky PI), pen
-axis perpendicular to the surface, posture. The QP is solved by one persistent, warm-started
-ProxSuite object (``control/solvers``).
+axis perpendicular to the surface, posture. Where no joint-acceleration or torque bound is
+active at the optimum the kernel's closed form solves the QP exactly (``control/closed_form``;
+93 % of the ticks of ``benchmarks/controller_tick.py``'s nominal run); the other ticks go to one
+persistent, warm-started ProxSuite object (``control/solvers``).
 
 All of the tick's arithmetic — value checks, contact phases, force PI, height target,
 friction, task rows, dynamics and bounds — runs in one compiled CasADi function
@@ -56,7 +58,7 @@ from kdtransfer.control.kernel import (
 from kdtransfer.control.limits import ForceLimit, JointLimit, TorqueLimit
 from kdtransfer.control.phases import ContactPhaseMachine, PhaseSettings
 from kdtransfer.control.safety import V_SLACK, InputChecker, _invalid
-from kdtransfer.control.solvers import ProxSuiteBackend, QPBackend
+from kdtransfer.control.solvers import ProxSuiteBackend, QPBackend, QPSolution
 from kdtransfer.control.solvers.aligned import aligned_zeros
 from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.control.symbols import frame_parameters, pinocchio_inputs
@@ -88,6 +90,7 @@ _F64 = np.dtype(np.float64)
 _STATE_AT = TICK_OUTPUT.index(STATE[0])  # where the laws' next state starts in the output
 _IXY = slice(STATE.index("ix"), STATE.index("iy") + 1)  # the in-plane integral in the state
 _INTEGRAL = STATE.index("integral")  # the force PI's integral in the state
+CLOSED_FORM = "closed form"  # info["qp_status"] of a tick solved by the kernel's closed form
 UNBOUNDED = 1e5  # rad/s², stands for ±∞ on relaxed acceleration bounds (1e9 upsets ProxSuite)
 APPROACH_SPEED_M_S = 0.01  # downward speed in free space before contact
 LIFT_SPEED_M_S = 0.02  # upward speed after the stroke or on contact loss
@@ -113,6 +116,9 @@ class HybridForcePositionController:
         stale_timeout: s without a new setpoint time before holding (``STALE_SETPOINT``).
         latch_timeout: s without a new setpoint time before ``FAULT_LATCHED`` (needs ``reset``).
         max_qp_failures: ticks the last torque is reused after QP failures before safe hold.
+        closed_form: take the kernel's closed-form solution of the QP on ticks where no
+            joint-acceleration or torque bound is active (exact; :mod:`.closed_form`) and
+            call the backend only on the others. ``False``: the backend solves every QP.
     """
 
     def __init__(
@@ -130,6 +136,7 @@ class HybridForcePositionController:
         stale_timeout: float = 0.05,
         latch_timeout: float = 0.25,
         max_qp_failures: int = 5,
+        closed_form: bool = True,
     ) -> None:
         if not isinstance(robot, RobotModel):
             raise ParameterError("robot must be a kdtransfer RobotModel (kd.robot.kinova_gen2())")
@@ -155,6 +162,9 @@ class HybridForcePositionController:
             raise ParameterError(
                 f"max_qp_failures must be an int in [0, 100], got {max_qp_failures}"
             )
+        if not isinstance(closed_form, bool):
+            raise ParameterError(f"closed_form must be True or False, got {closed_form!r}")
+        self.closed_form = closed_form
         for name, value, kind in (
             ("surface", surface, SurfaceFrame),
             ("gains", gains, HybridGains),
@@ -289,9 +299,12 @@ class HybridForcePositionController:
         # Pinocchio's own arrays (live views of robot.data): the kernel reads them in place
         inputs = [self.params, *pinocchio_inputs(robot.model, robot.data, robot.tip_frame_id)]
         qp_buffers = (self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
-        self._x = np.zeros(n)  # the QP solution, copied here for the output kernel
+        # the QP solution: the tick kernel writes its closed form here, a backend's solution is
+        # copied here when the closed form does not hold; the output kernel reads it
+        self._x = np.zeros(n)
+        self._closed = QPSolution(self._x, True, 0, 0.0, CLOSED_FORM)
         self._kernels = (
-            BoundFunction(tick_fn, inputs, [self._tick_out, *qp_buffers]),
+            BoundFunction(tick_fn, inputs, [self._tick_out, *qp_buffers, self._x]),
             BoundFunction(
                 out_fn,
                 [self._x, self.lb, self.ub, self.torque_limit.values["tau_max"]],
@@ -321,6 +334,12 @@ class HybridForcePositionController:
     @property
     def phase(self) -> ContactPhase:
         return self.machine.phase
+
+    @property
+    def solution(self) -> np.ndarray:
+        """The last solved tick's QP solution x = [q̈ (rad/s²), τ (N·m), f_n (N)], from the
+        closed form or the backend (a live view: copy it to keep it)."""
+        return self._x
 
     # ------------------------------------------------------------------ the tick
     def step(self, state: Any, setpoint: Any) -> ControlOutput:
@@ -438,7 +457,7 @@ class HybridForcePositionController:
 
         # a valid tick: the laws advance (their next state becomes the current one)
         self._state[:] = self._tick_out[_STATE_AT:]
-        _, _, x_s, y_s, z_s, u, code, f_ref, c_h, has_c_h, lost = vals[:11]
+        _, _, closed, x_s, y_s, z_s, u, code, f_ref, c_h, has_c_h, lost = vals[:12]
         phase = PHASES[int(code)]
         in_contact = 1.0 <= code <= 3.0
         mach = self.machine  # mirror of the kernel's phase state, for callers and diagnostics
@@ -447,9 +466,13 @@ class HybridForcePositionController:
         self.force_pi.integral = vals[_STATE_AT + _INTEGRAL]
         f_cmd = max(u, 0.0)
         t_build = time.perf_counter()
-        sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
         status = ControllerStatus.CONTACT_LOST if lost > 0.5 else ControllerStatus.OK
         relaxed = False
+        if closed == 1.0 and self.closed_form:
+            sol = self._closed  # x is self._x, written by the kernel: exact, no bound active
+            sol.success = True
+        else:
+            sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
         if not sol.success:
             relaxed = True
             self._lb_qdd[:] = -UNBOUNDED
@@ -457,7 +480,8 @@ class HybridForcePositionController:
             sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
         t_solve = time.perf_counter()
         if sol.success and sol.x is not None:
-            self._x[:] = sol.x
+            if sol.x is not self._x:
+                self._x[:] = sol.x
             self._eval_output()  # τ rounded and clipped to this tick's box; x finite?
             if self._x_ok[0] != 1.0:
                 sol.success = False  # a backend claiming success with a non-finite solution
@@ -479,7 +503,7 @@ class HybridForcePositionController:
             "f_ref": f_ref,
             "f_cmd": f_cmd,
             "force_error": f_ref - f_meas if in_contact else 0.0,
-            "qp_force": float(sol.x[self._i_qp_force]) if sol.success else float("nan"),
+            "qp_force": float(self._x[self._i_qp_force]) if sol.success else float("nan"),
             "iterations": sol.iterations,
             "solve_us": sol.solve_us,
             "qp_status": sol.status,

@@ -7,9 +7,11 @@ every bound — is one CasADi graph, written by the tasks and limits themselves 
 ``expressions``), generated to C and compiled once per machine (:mod:`.codegen`). At run time
 the controller calls, through CasADi's zero-copy ``Function.buffer`` interface:
 
-1. ``tick(P, *pin) → tick, H, g, Aᵀ, b, lb, ub``: ``tick`` = [state_ok, setpoint_ok,
-   p_s (3), u, next state of the laws (:data:`~.tick_logic.STATE`)] (:data:`TICK_OUTPUT`);
-   the QP data are written straight into the QP buffers;
+1. ``tick(P, *pin) → tick, H, g, Aᵀ, b, lb, ub, x``: ``tick`` = [state_ok, setpoint_ok,
+   closed_form, p_s (3), u, next state of the laws (:data:`~.tick_logic.STATE`)]
+   (:data:`TICK_OUTPUT`); the QP data are written straight into the QP buffers; ``x`` is the
+   QP's solution in closed form (:mod:`.closed_form`), valid where ``closed_form`` is 1 (no
+   joint-acceleration or torque bound active), else ProxSuite solves the QP;
 2. ``output(x, lb, ub, τ̄) → τ, x_ok, active``: τ = clip(round(x_τ, 1e-9 N·m), lb_τ, ub_τ),
    x_ok = x finite, active = how many joint-acceleration, torque (at ±τ̄) and torque-rate bounds
    the solution sits on, and whether the force is at its cap (:data:`ACTIVE_LIMITS`)
@@ -38,6 +40,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from kdtransfer.control.closed_form import closed_form_solution
 from kdtransfer.control.codegen import compile_functions
 from kdtransfer.control.parameters import ParameterLayout, Shape
 from kdtransfer.control.symbols import (
@@ -71,7 +74,7 @@ QP_PARAMETERS: dict[str, int | Shape] = {
 TORQUE_DECIMALS = 9  # τ is rounded to 1e-9 N·m before the clip (bit-reproducible runs)
 ACTIVE_TOL = 1e-7  # a bound is active when the solution is this close to it (rad/s², N·m, N)
 ACTIVE_LIMITS = ("joint", "torque", "torque_rate", "force_cap")  # the output's ``active``
-TICK_OUTPUT = ("state_ok", "setpoint_ok", "x_s", "y_s", "z_s", "u", *STATE)
+TICK_OUTPUT = ("state_ok", "setpoint_ok", "closed_form", "x_s", "y_s", "z_s", "u", *STATE)
 
 
 @dataclass(frozen=True)
@@ -179,7 +182,7 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     i_xy = parts.plane.integral_next(s, plane_p, dt)  # type: ignore[attr-defined]
     new.update(integral=integral, z_target=z_ref, free=free, ix=i_xy[0], iy=i_xy[1])
     state_next = ca.vertcat(*(new[k] for k in STATE))
-    tick_out = ca.vertcat(state_ok, setpoint_ok, s.p_s, u, state_next)
+    tick_out = ca.vertcat(state_ok, setpoint_ok, s.p_s, u, state_next)  # closed_form: below
 
     # the decisions replace the corresponding task, limit and friction parameters
     normal_p: dict[str, Any] = group("normal")
@@ -232,17 +235,23 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     f_lo, f_hi = parts.force_limit.expressions(fl, contact)  # type: ignore[attr-defined]
     lb = ca.vertcat(qdd_lo, tau_lo, f_lo)
     ub = ca.vertcat(qdd_hi, tau_hi, f_hi)
+    x_closed, closed_ok = closed_form_solution(
+        H_qq, g_q, w_f + eps, -w_f * force["f_target"], s.M, j_c, b, eps, lb, ub
+    )
+    tick_out = ca.vertcat(tick_out[:2], closed_ok, tick_out[2:])
 
     # outputs are written into dense NumPy buffers: no structural zeros may be left out
-    H, g, A, b, lb, ub, tick_out = (ca.densify(e) for e in (H, g, A, b, lb, ub, tick_out))
+    H, g, A, b, lb, ub, tick_out, x_closed = (
+        ca.densify(e) for e in (H, g, A, b, lb, ub, tick_out, x_closed)
+    )
     args = [P, *s.inputs]
     names = ["P", "M", "h", "J_world", "oR_j", "op_j", "v_j", "a_j"]
     tick_fn = ca.Function(
         "kd_tick",
         args,
-        [tick_out, H, g, A.T, b, lb, ub],
+        [tick_out, H, g, A.T, b, lb, ub, x_closed],
         names,
-        ["tick", "H", "g", "At", "b", "lb", "ub"],
+        ["tick", "H", "g", "At", "b", "lb", "ub", "x"],
     )
 
     n = 2 * nv + 1
