@@ -207,7 +207,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     solve_opts = {k: v for k, v in solve_opts.items() if k.split()[0] in plain}
     rows: dict[str, Callable[[int], object]] = {
         "admittance step (mink + daqp)": lambda k: adm.step(ticks[k][0], ticks[k][1]),
-        "torque controller step (ProxSuite QP)": lambda k: hyb.step(ticks[k][0], ticks[k][1]),
+        "torque controller step (closed-form QP, else ProxSuite)": lambda k: hyb.step(
+            ticks[k][0], ticks[k][1]
+        ),
     }
     for name, pm in plain.items():
         rows[f"plain mink IK step ({name})"] = lambda k, pm=pm: pm.step(ticks[k])
@@ -233,7 +235,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             worst_diff[name] = max(worst_diff[name], float(np.abs(pm.step(tick) - v).max()))
 
     base = quantiles(times["plain mink IK step (daqp)"])[0]
-    torque = quantiles(times["torque controller step (ProxSuite QP)"])[0]
+    torque = quantiles(times["torque controller step (closed-form QP, else ProxSuite)"])[0]
     table = []
     for name in rows:
         med, p90, p99 = quantiles(times[name])

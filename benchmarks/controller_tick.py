@@ -22,10 +22,11 @@ All variants are interleaved over repetitions; per tick the repetition with the 
 time is kept (the machine is shared with other jobs). The tick is split with the controller's
 own ``info`` timers: dynamics (input type checks, copies into the kernel input, Pinocchio),
 build (the compiled tick kernel — value checks, phases, force PI, tasks, QP assembly — and the
-time-stamp checks), solve (ProxSuite update + solve), safety (output kernel, info). The share
-spent in the Python interpreter is 1 − (time of the compiled kernels alone) / (tick); kernels:
-``pin.computeAllTerms``, ProxSuite's ``update`` + ``solve`` and the controller's three CasADi
-tick kernels (``control/kernel.py``), timed on the recorded inputs.
+time-stamp checks), solve (ProxSuite update + solve; 0 on a closed-form tick, whose solve is
+part of the kernel), safety (output kernel, info). The share spent in the Python interpreter is
+1 − (time of the compiled kernels alone) / (tick); the kernels of a closed-form tick are
+``pin.computeAllTerms`` and the controller's two CasADi functions (``control/kernel.py``),
+timed on the recorded inputs; ProxSuite's ``update`` + ``solve`` are timed too.
 """
 
 from __future__ import annotations
@@ -553,22 +554,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
 
     kern = native_kernels(robot, run, run.qps, reps)
-    native = kern["pin"] + kern["update"] + kern["solve"] + kern["casadi"]
+    native = kern["pin"] + kern["casadi"]  # a closed-form tick calls these two
     report.table(
-        "Compiled kernels alone on the same inputs (median µs) and the Python share",
+        "Compiled kernels alone on the same inputs (median µs) and the Python share of a "
+        "closed-form tick (ProxSuite runs only on ticks with an active q̈/τ bound, or with "
+        "closed_form=False)",
         ["kernel", "median µs"],
         [
             ["pin.computeAllTerms", fmt(kern["pin"])],
-            ["ProxSuite update (6 arrays)", fmt(kern["update"])],
-            ["ProxSuite solve (warm)", fmt(kern["solve"])],
-            ["  of which ProxSuite's own solve_time", fmt(kern["solve_own"])],
-            ["CasADi tick kernels (tick + output)", fmt(kern["casadi"])],
-            ["sum of compiled kernels", fmt(native)],
-            ["tick median", fmt(tick_med)],
+            ["CasADi tick kernels (tick incl. closed form + output)", fmt(kern["casadi"])],
+            ["sum of the compiled kernels of a closed-form tick", fmt(native)],
+            ["tick median (as shipped)", fmt(tick_med)],
             [
                 "share spent in Python (interpreter + small NumPy calls) %",
                 fmt(100 * (1 - native / tick_med)),
             ],
+            ["ProxSuite update (6 arrays), when called", fmt(kern["update"])],
+            ["ProxSuite solve (warm), when called", fmt(kern["solve"])],
+            ["  of which ProxSuite's own solve_time", fmt(kern["solve_own"])],
         ],
     )
 
@@ -616,7 +619,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ratio = base_wall / wall_med
     it = res[OURS_QP]["iterations"]
     it = it[np.isfinite(it)]
-    closed_share = float(np.mean(ours["closed_form"]))
+    n_closed, n_ticks = int(np.sum(ours["closed_form"])), len(ours["closed_form"])
     cold = res["ours + ProxSuite rebuilt"]["iterations"]
     cold = cold[np.isfinite(cold)]
     report.table(
@@ -640,7 +643,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             ],
             [
                 "ticks solved in closed form (the rest: ProxSuite)",
-                f"{fmt(100 * closed_share)} %",
+                f"{n_closed} of {n_ticks} ({fmt(100 * n_closed / n_ticks, 2)} %)",
                 "–",
             ],
             [

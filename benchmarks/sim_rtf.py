@@ -22,8 +22,11 @@ Rows, all measured in this process (best of ``--repeat`` runs; the machine is sh
    controller that hands back row 7's torques and phases, i.e. everything of the nominal run
    but the controller: the simulation side of a tick, in contact for most of the run (the
    trajectory is checked to be row 7's);
-7. *nominal 1 kHz*: ``Scenario.line_drawing(force=8.0)`` with the hybrid controller at 1 kHz;
-8. *nominal 100 Hz*: the same with the controller at 100 Hz (zero-order hold of 10 steps).
+7. *nominal 1 kHz*: ``Scenario.line_drawing(force=8.0)`` with the hybrid controller at 1 kHz,
+   as shipped (the QP in closed form where no q̈/τ bound is active, ProxSuite elsewhere);
+8. the same with ``closed_form=False``: ProxSuite solves every tick's QP (the baseline of the
+   closed form);
+9. *nominal 100 Hz*: the same with the controller at 100 Hz (zero-order hold of 10 steps).
 
 RTF = simulated time / wall time of the loop (scene building and start-posture IK excluded).
 The last column is the median over the ticks with the pen in contact (MuJoCo reports a contact
@@ -56,6 +59,7 @@ from kdtransfer.sim.result import PHASES
 
 TARGET_RTF = 10.0
 NOMINAL = "nominal 1000 Hz (hybrid controller)"
+NOMINAL_QP = "nominal 1000 Hz, ProxSuite on every tick (closed_form=False)"
 
 
 class GravityHold:
@@ -251,6 +255,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                 first = res
         results[f"nominal {rate:g} Hz (hybrid controller)"] = best(runs)
     assert first is not None
+    # the same with every QP handed to ProxSuite (closed_form=False): what the closed form buys
+    every_qp = []
+    for _ in range(repeat):
+        ctrl_qp = kd.control.HybridForcePositionController(
+            robot, dt=1e-3, surface=kd.control.SurfaceFrame(), closed_form=False
+        )
+        res = kd.sim.simulate(scn, controller=ctrl_qp, seed=0)
+        every_qp.append((res.n_ticks * res.dt, res.wall_time))
+    results[NOMINAL_QP] = best(every_qp)
     # the nominal 1 kHz tick in contact: whole tick, controller step, the rest
     timed = Timed(kd.sim.runner.default_controller(robot, 1000.0, kd.control.SurfaceFrame()))
     splits = []
@@ -307,6 +320,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "runner + gravity hold",
         "runner + replayed nominal torques",
         NOMINAL,
+        NOMINAL_QP,
         "nominal 100 Hz (hybrid controller)",
     ]
     rows = []

@@ -9,7 +9,7 @@ from pathlib import Path
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "admittance_step.py"
 ROWS = (
     "admittance step (mink + daqp)",
-    "torque controller step (ProxSuite QP)",
+    "torque controller step (closed-form QP, else ProxSuite)",
     "plain mink IK step (daqp)",
     "plain mink IK step (proxqp)",
     "QP solve only (daqp)",
@@ -27,7 +27,7 @@ def test_admittance_benchmark_quick_run(capsys) -> None:
         line = next(s for s in out.splitlines() if s.startswith(f"| {row} |"))
         cells[row] = [float(c) for c in line.strip("|").split("|")[1:]]
     base = cells["plain mink IK step (daqp)"][0]
-    torque = cells["torque controller step (ProxSuite QP)"][0]
+    torque = cells["torque controller step (closed-form QP, else ProxSuite)"][0]
     for row, (med, p90, p99, x_mink, x_torque) in cells.items():
         assert 0 < med <= p90 <= p99, row
         # ratios printed with 2 decimals from medians printed with 1

@@ -19,9 +19,10 @@ With ``"measured"`` the state's tangential force enters as a known disturbance f
 Tasks (``control/tasks``): in-plane PD tracking,
 normal motion (approach / damping / lift by phase), normal force (reference + leaky PI), pen
 axis perpendicular to the surface, posture. Where no joint-acceleration or torque bound is
-active at the optimum the kernel's closed form solves the QP exactly (``control/closed_form``;
-93 % of the ticks of ``benchmarks/controller_tick.py``'s nominal run); the other ticks go to one
-persistent, warm-started ProxSuite object (``control/solvers``).
+active at the optimum the kernel's closed form solves the QP exactly (``control/closed_form``).
+That was every tick of the nominal 8 N and 2 N MuJoCo strokes, and 3,499 of the 3,500 ticks
+of ``benchmarks/controller_tick.py``'s run. The other ticks go to one persistent, warm-started
+ProxSuite object (``control/solvers``): torque or rate saturation, joint limits, faults.
 
 All of the tick's arithmetic — value checks, contact phases, force PI, height target,
 friction, task rows, dynamics and bounds — runs in one compiled CasADi function

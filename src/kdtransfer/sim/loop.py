@@ -9,8 +9,9 @@ held above the surface by a constant-torque controller (wrist sensor), against 9
 controller's torques replayed, 24.2 µs per tick in contact (median) against 14.3 µs for bare
 ``mj_step`` on the same trajectory (40.2 µs before the contact sensors of ``robot/mjcf.py``
 and the sensor reads below). Inside the closed loop with the hybrid
-controller the same work costs 42 µs per tick in contact (59 µs before): the controller's
-memory traffic evicts MuJoCo's from the caches. How:
+controller the same work costs 36 µs per tick in contact (42 µs while the controller handed
+every QP to ProxSuite, 59 µs before the layout below): the controller's memory traffic evicts
+MuJoCo's from the caches. The whole 1 kHz tick in contact takes 78 µs, 12.9× real time. How:
 
 * **Physics**: one ``mj_step`` per tick, split into ``mj_step1``/``mj_step2`` around the
   controller only for a force source or an inner-loop command mode with ``reads_kinematics``
