@@ -54,6 +54,7 @@ from kdtransfer.control.admittance_law import AdmittanceGains, normal_velocity
 from kdtransfer.control.limits import ForceLimit
 from kdtransfer.control.phases import ContactPhaseMachine, PhaseSettings
 from kdtransfer.control.safety import MAX_MEASURED_FORCE, InputChecker
+from kdtransfer.control.staleness import SetpointClock
 from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.control.types import ContactPhase, ControllerStatus, ControlOutput, RobotState
 from kdtransfer.exceptions import ParameterError
@@ -111,22 +112,15 @@ class AdmittanceController:
             raise ParameterError("gains must be an AdmittanceGains or None")
         if phases is not None and not isinstance(phases, PhaseSettings):
             raise ParameterError("phases must be a PhaseSettings or None")
-        if not (
-            isinstance(stale_timeout, (int, float))
-            and isinstance(latch_timeout, (int, float))
-            and 0.0 < stale_timeout <= latch_timeout <= 10.0
-        ):
-            raise ParameterError(
-                "stale_timeout and latch_timeout must satisfy 0 < stale <= latch <= 10 s"
-            )
+        self.clock = SetpointClock(dt, stale_timeout, latch_timeout)
         self.robot = robot
         self.nv = nv = robot.nv
         self.dt = float(dt)
         self.surface = SurfaceFrame() if surface is None else surface
         self.force_cap = ForceLimit(force_cap).f_cap
         self.gains = AdmittanceGains.for_period(self.dt) if gains is None else gains
-        self.stale_timeout = float(stale_timeout)
-        self.latch_timeout = float(latch_timeout)
+        self.stale_timeout = self.clock.stale_timeout
+        self.latch_timeout = self.clock.latch_timeout
         self.checker = InputChecker(robot.limits)
         self.machine = ContactPhaseMachine(phases or default_phases(self.dt), self.dt)
         self.ik = PenTipIK(
@@ -154,18 +148,21 @@ class AdmittanceController:
     def reset(self) -> None:
         """Back to the state right after construction (phases, faults, posture, yaw)."""
         self.machine.reset()
-        self.latched = False
+        self.clock.reset()
         self._posture_set = self._posture_given
         self._yaw_set = False
-        self._last_sp_t: float | None = None
         self._last_state_t: float | None = None
-        self._stale_time = 0.0
         self._f_hold = 0.0
         self._f_ref_prev = 0.0
 
     @property
     def phase(self) -> ContactPhase:
         return self.machine.phase
+
+    @property
+    def latched(self) -> bool:
+        """A latched fault (references stale for ``latch_timeout``): holds until ``reset()``."""
+        return self.clock.latched
 
     # ------------------------------------------------------------------ the tick
     def step(self, state: Any, setpoint: Any) -> ControlOutput:
@@ -194,7 +191,7 @@ class AdmittanceController:
         if isinstance(sp, str):
             return self._safe(ControllerStatus.INVALID_SETPOINT, q, f_meas, sp)
         p_ref, v_ref, _a_ref, f_des = sp
-        stale = self._stale_check(setpoint.t)
+        stale = self.clock.check(setpoint.t)
         if stale is not None:
             return self._safe(stale[0], q, f_meas, stale[1])
         f_des = min(f_des, self.force_cap)
@@ -273,24 +270,6 @@ class AdmittanceController:
         """The pen-perpendicular tip rotation with the yaw of ``rot`` (world from tip)."""
         m = self._rt @ rot @ np.diag([1.0, -1.0, -1.0])
         return self.surface.tool_rotation(math.atan2(m[1, 0], m[0, 0]))
-
-    def _stale_check(self, sp_t: Any) -> tuple[ControllerStatus, str] | None:
-        if sp_t is None:
-            return None
-        t = _finite_or_none(sp_t)
-        if t is None:
-            return ControllerStatus.INVALID_SETPOINT, "setpoint time not finite"
-        last = self._last_sp_t
-        if last is not None and t < last:
-            return ControllerStatus.INVALID_SETPOINT, "setpoint time went backwards"
-        self._stale_time = self._stale_time + self.dt if t == last else 0.0
-        self._last_sp_t = t
-        if self._stale_time >= self.latch_timeout:
-            self.latched = True
-            return ControllerStatus.FAULT_LATCHED, "references stale: fault latched"
-        if self._stale_time >= self.stale_timeout:
-            return ControllerStatus.STALE_SETPOINT, "stale setpoint"
-        return None
 
     # ------------------------------------------------------------------ outputs
     def _clip(self, qdot: np.ndarray, q: np.ndarray | None) -> np.ndarray:

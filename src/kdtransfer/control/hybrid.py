@@ -61,6 +61,7 @@ from kdtransfer.control.phases import ContactPhaseMachine, PhaseSettings
 from kdtransfer.control.safety import V_SLACK, InputChecker, _invalid
 from kdtransfer.control.solvers import ProxSuiteBackend, QPBackend, QPSolution
 from kdtransfer.control.solvers.aligned import aligned_zeros
+from kdtransfer.control.staleness import SetpointClock
 from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.control.symbols import frame_parameters, pinocchio_inputs
 from kdtransfer.control.tasks import (
@@ -155,10 +156,7 @@ class HybridForcePositionController:
                 f"got {friction_compensation!r}"
             )
         self.friction_compensation = friction_compensation
-        if not (0.0 < stale_timeout <= latch_timeout <= 10.0):
-            raise ParameterError(
-                "stale_timeout and latch_timeout must satisfy 0 < stale <= latch <= 10 s"
-            )
+        self.clock = SetpointClock(dt, stale_timeout, latch_timeout)
         if not (isinstance(max_qp_failures, int) and 0 <= max_qp_failures <= 100):
             raise ParameterError(
                 f"max_qp_failures must be an int in [0, 100], got {max_qp_failures}"
@@ -187,8 +185,8 @@ class HybridForcePositionController:
         self.force_cap = self.force_limit.f_cap
         self.gains = HybridGains.for_period(dt) if gains is None else gains
         self.mu = float(friction_coefficient)
-        self.stale_timeout = float(stale_timeout)
-        self.latch_timeout = float(latch_timeout)
+        self.stale_timeout = self.clock.stale_timeout
+        self.latch_timeout = self.clock.latch_timeout
         self.max_qp_failures = max_qp_failures
         nv = robot.nv
         self.nv = nv
@@ -324,10 +322,8 @@ class HybridForcePositionController:
         self.torque_limit.set_previous(None)
         self._state[:] = 0.0  # APPROACH, no reference, no contact height, integral 0, …
         self._last_q: np.ndarray | None = None
-        self._last_sp_t: float | None = None
+        self.clock.reset()
         self._last_state_t: float | None = None
-        self._stale_time = 0.0
-        self.latched = False
         self._qp_failures = 0
         self._f_hold = 0.0
         self._posture_set = self._posture_given
@@ -335,6 +331,11 @@ class HybridForcePositionController:
     @property
     def phase(self) -> ContactPhase:
         return self.machine.phase
+
+    @property
+    def latched(self) -> bool:
+        """A latched fault (references stale for ``latch_timeout``): holds until ``reset()``."""
+        return self.clock.latched
 
     @property
     def solution(self) -> np.ndarray:
@@ -435,7 +436,7 @@ class HybridForcePositionController:
             )
         st = state.t
         if st is not None:
-            if not (isinstance(st, (int, float)) and math.isfinite(st)):
+            if not isinstance(st, (int, float)) or isinstance(st, bool) or not math.isfinite(st):
                 return self._hold(ControllerStatus.INVALID_STATE, q, v, "state time not finite")
             if self._last_state_t is not None and st < self._last_state_t:
                 return self._hold(ControllerStatus.INVALID_STATE, q, v, "state time went back")
@@ -452,9 +453,9 @@ class HybridForcePositionController:
             if not isinstance(why, str):
                 why = "setpoint rejected by the value check"
             return self._hold(ControllerStatus.INVALID_SETPOINT, q, v, why)
-        stale = self._stale_check(setpoint.t)
+        stale = self.clock.check(setpoint.t)
         if stale is not None:
-            return stale(q, v)
+            return self._hold(stale[0], q, v, stale[1])
 
         # a valid tick: the laws advance (their next state becomes the current one)
         self._state[:] = self._tick_out[_STATE_AT:]
@@ -519,32 +520,6 @@ class HybridForcePositionController:
             "tip": [x_s, y_s, z_s],
         }
         return ControlOutput(out, status, info)
-
-    def _stale_check(self, sp_t: float | None):
-        if sp_t is None:
-            return None
-        if not isinstance(sp_t, (int, float)) or not math.isfinite(sp_t):
-            return lambda q, v: self._hold(
-                ControllerStatus.INVALID_SETPOINT, q, v, "setpoint time not finite"
-            )
-        last = self._last_sp_t
-        if last is not None and sp_t < last:
-            return lambda q, v: self._hold(
-                ControllerStatus.INVALID_SETPOINT, q, v, "setpoint time went backwards"
-            )
-        if last is not None and sp_t == last:
-            self._stale_time += self.dt
-        else:
-            self._stale_time = 0.0
-        self._last_sp_t = sp_t
-        if self._stale_time >= self.latch_timeout:
-            self.latched = True
-            return lambda q, v: self._hold(
-                ControllerStatus.FAULT_LATCHED, q, v, "references stale: fault latched"
-            )
-        if self._stale_time >= self.stale_timeout:
-            return lambda q, v: self._hold(ControllerStatus.STALE_SETPOINT, q, v, "stale")
-        return None
 
     # ------------------------------------------------------------------ outputs
     def _remember(self, tau: np.ndarray) -> np.ndarray:
