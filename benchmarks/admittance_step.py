@@ -41,15 +41,11 @@ import kdtransfer as kd
 from kdtransfer.control import AdmittanceController, RobotState, Setpoint
 from kdtransfer.control.admittance_ik import TIP_SITE
 from kdtransfer.robot.mjcf import robot_xml
+from kdtransfer.sim import min_jerk
 
 DT = 0.01
 K_SPRING = 5e3  # N/m
 PROXQP_TIGHT = {"eps_abs": 1e-10, "eps_rel": 0.0}
-
-
-def min_jerk(s: float) -> tuple[float, float]:
-    s = min(max(s, 0.0), 1.0)
-    return 10 * s**3 - 15 * s**4 + 6 * s**5, 30 * s**2 - 60 * s**3 + 30 * s**4
 
 
 def record_ticks(robot, length: float, duration: float) -> list[tuple]:
@@ -65,7 +61,7 @@ def record_ticks(robot, length: float, duration: float) -> list[tuple]:
         if s0 is None and ctrl.phase is kd.control.ContactPhase.DRAW:
             s0 = t
         s = 0.0 if s0 is None else t - s0
-        pos, vel = min_jerk(s / duration)
+        pos, vel, _ = min_jerk(s / duration)
         sp = Setpoint(
             p=np.array([x0 + length * pos, 0.0]),
             v=np.array([length * vel / duration, 0.0]),

@@ -28,6 +28,7 @@ import numpy as np
 import kdtransfer as kd
 from kdtransfer.control import ContactPhase, RobotState, Setpoint
 from kdtransfer.control.solvers import ProxSuiteBackend, QPBackend, QPSolution
+from kdtransfer.sim import min_jerk
 
 try:  # the controller keeps its QP in 64-byte aligned buffers (bit-reproducible solves)
     from kdtransfer.control.solvers.aligned import aligned_zeros
@@ -360,16 +361,6 @@ class DrawingRun:
             "path_rmse": float(np.sqrt(np.mean(err**2))),
             "ok": float(ok),
         }
-
-
-def min_jerk(s: float) -> tuple[float, float, float]:
-    """Minimum-jerk profile 10s³ − 15s⁴ + 6s⁵ and its first two derivatives in s ∈ [0, 1]."""
-    s = min(max(s, 0.0), 1.0)
-    return (
-        10 * s**3 - 15 * s**4 + 6 * s**5,
-        30 * s**2 - 60 * s**3 + 30 * s**4,
-        60 * s - 180 * s**2 + 120 * s**3,
-    )
 
 
 def drawing_run(

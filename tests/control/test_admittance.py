@@ -19,20 +19,12 @@ from kdtransfer.control import (
     Setpoint,
 )
 from kdtransfer.control.admittance_law import AdmittanceGains, dead_band, normal_velocity
+from kdtransfer.sim import min_jerk
 
 DT = 0.01  # the Gen2's 100 Hz velocity interface
 K_SPRING = 5e3  # N/m, stiffness of the kinematic contact model
 LINE = 0.12  # m
 DURATION = 3.0  # s
-
-
-def min_jerk(s: float) -> tuple[float, float, float]:
-    s = min(max(s, 0.0), 1.0)
-    return (
-        10 * s**3 - 15 * s**4 + 6 * s**5,
-        30 * s**2 - 60 * s**3 + 30 * s**4,
-        60 * s - 180 * s**2 + 120 * s**3,
-    )
 
 
 class KinematicContact:

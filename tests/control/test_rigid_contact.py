@@ -10,17 +10,9 @@ from rigid_contact import RigidContactSim
 
 import kdtransfer as kd
 from kdtransfer.control import ContactPhase, ControllerStatus, RobotState, Setpoint
+from kdtransfer.sim import min_jerk
 
 DT = 1e-3
-
-
-def min_jerk(s: float) -> tuple[float, float, float]:
-    s = min(max(s, 0.0), 1.0)
-    return (
-        10 * s**3 - 15 * s**4 + 6 * s**5,
-        30 * s**2 - 60 * s**3 + 30 * s**4,
-        60 * s - 180 * s**2 + 120 * s**3,
-    )
 
 
 def run_line(robot, q0, force=8.0, length=0.10, duration=2.0, cap=15.0, t_end=4.0, sim=None):
