@@ -48,22 +48,13 @@ import pinocchio as pin
 
 from kdtransfer.control.context import QPLayout
 from kdtransfer.control.gains import HybridGains
-from kdtransfer.control.kernel import (
-    ACTIVE_LIMITS,
-    TICK_OUTPUT,
-    TORQUE_DECIMALS,
-    BoundFunction,
-    KernelParts,
-    tick_functions,
-)
+from kdtransfer.control.kernel import ACTIVE_LIMITS, TICK_OUTPUT, TORQUE_DECIMALS, KernelParts
 from kdtransfer.control.limits import ForceLimit, JointLimit, TorqueLimit
 from kdtransfer.control.phases import ContactPhaseMachine, PhaseSettings
 from kdtransfer.control.safety import V_SLACK, InputChecker, _invalid
 from kdtransfer.control.solvers import ProxSuiteBackend, QPBackend, QPSolution
-from kdtransfer.control.solvers.aligned import aligned_zeros
 from kdtransfer.control.staleness import SetpointClock
 from kdtransfer.control.surface import SurfaceFrame
-from kdtransfer.control.symbols import frame_parameters, pinocchio_inputs
 from kdtransfer.control.tasks import (
     ContactForceTask,
     LeakyForcePI,
@@ -72,13 +63,12 @@ from kdtransfer.control.tasks import (
     PlanePositionTask,
     PostureTask,
 )
+from kdtransfer.control.tick_kernel import TickKernel
 from kdtransfer.control.tick_logic import PHASE_SETTINGS, PHASES, STATE
 from kdtransfer.control.types import (
     ContactPhase,
     ControllerStatus,
     ControlOutput,
-    RobotState,
-    Setpoint,
 )
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.robot.model import RobotModel
@@ -88,7 +78,6 @@ REGULARISATION = 1e-8  # ε on the whole decision vector
 # before the final clip: ProxSuite's summation order depends on where its internal buffers
 # happen to be allocated, so two controllers can differ by ~1e-17 N·m on the same QP; rounding
 # makes closed-loop runs bit-reproducible across instances and processes.
-_F64 = np.dtype(np.float64)
 _STATE_AT = TICK_OUTPUT.index(STATE[0])  # where the laws' next state starts in the output
 _IXY = slice(STATE.index("ix"), STATE.index("iy") + 1)  # the in-plane integral in the state
 _INTEGRAL = STATE.index("integral")  # the force PI's integral in the state
@@ -218,9 +207,8 @@ class HybridForcePositionController:
         self.reset()
 
     def _bind_kernel(self) -> None:
-        """Compile (or fetch) the tick kernel, lay out its parameter vector, bind every task's
-        and limit's parameters to views of it and attach the QP buffers as its outputs."""
-        nv, n, robot = self.nv, self.layout.n, self.robot
+        """Compile (or fetch) the tick kernel and bind it to this controller's tasks, limits
+        and buffers (:class:`~.tick_kernel.TickKernel`); alias what the tick uses."""
         self.kernel_parts = parts = KernelParts(
             checker=self.checker,
             plane=self.plane,
@@ -232,35 +220,35 @@ class HybridForcePositionController:
             joint_limit=self.joint_limit,
             torque_limit=self.torque_limit,
         )
-        playout, (tick_fn, out_fn) = tick_functions(parts, nv)
-        self.params = aligned_zeros(playout.size)
-        views = playout.views(self.params)
-        for role in ("plane", "normal", "axis", "posture", "force", "force_limit"):
-            getattr(parts, role).bind(playout.scoped(views, role))
-        self.joint_limit.bind(playout.scoped(views, "joint_limit"))
-        self.torque_limit.bind(playout.scoped(views, "torque_limit"))
-        for name, view in playout.scoped(views, "checker").items():
-            view[...] = self.checker.bounds[name]
-        tick = playout.scoped(views, "tick")
-        inp = playout.scoped(views, "input")
-        qpv = playout.scoped(views, "qp")
-        tick["R_s"][...] = self.surface.rotation
-        tick["origin"][...] = self.surface.origin
-        R_f, t_f, mask = frame_parameters(robot.model, robot.tip_frame_id)
-        tick["R_f"][...], tick["t_f"][...], tick["support"][...] = R_f, t_f, mask
-        qpv["eps"][...] = REGULARISATION
-        self._q_in, self._v_in = tick["q"], tick["v"]
-        self._shape = (nv,)
-        self._i_force = playout.offset("input.force")
-        self._i_has_tan = playout.offset("input.has_tangential")
-        self._i_sp_force = playout.offset("input.sp_force")
-        self._tan_in = inp["tangential"]
-        self._mu_u, self._f_t = qpv["mu_u"], qpv["f_t"]
-        pv = self.plane.values
-        self._p_in, self._pv_in, self._pa_in = pv["p_ref"], pv["v_ref"], pv["a_ref"]
-        # the per-tick laws: their settings, and their state (one contiguous slice of P)
+        self.kernel = k = TickKernel(
+            parts, self.robot, self.surface, self._law_settings(), REGULARISATION
+        )
+        nv = self.nv
+        self.params, self._state, self._load = k.params, k.state, k.load
+        self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub = (
+            k.H,
+            k.g,
+            k.A_eq,
+            k.b_eq,
+            k.lb,
+            k.ub,
+        )
+        self._lb_qdd, self._ub_qdd = k.lb[:nv], k.ub[:nv]
+        self._lb_tau, self._ub_tau = k.lb[nv : 2 * nv], k.ub[nv : 2 * nv]
+        self._tick_out, self._tau_out, self._x_ok, self._active, self._x = (
+            k.tick_out,
+            k.tau,
+            k.x_ok,
+            k.active,
+            k.x,
+        )
+        self._closed = QPSolution(self._x, True, 0, 0.0, CLOSED_FORM)
+        self._eval_tick, self._eval_output = k.eval_tick, k.eval_output
+
+    def _law_settings(self) -> dict[str, dict[str, float]]:
+        """The settings of the per-tick laws (contact phases, force PI, motion, friction)."""
         ps, pi = self.machine.s, self.force_pi
-        settings = {
+        return {
             "phases": {
                 **{k: getattr(ps, k) for k in PHASE_SETTINGS if k != "dt"},
                 "dt": self.dt,
@@ -277,40 +265,6 @@ class HybridForcePositionController:
                 "speed_eps": FRICTION_SPEED_EPS_M_S,
             },
         }
-        for group, values in settings.items():
-            for name, view in playout.scoped(views, group).items():
-                view[...] = values[name]
-        first = playout.offset(f"state.{STATE[0]}")
-        self._state = self.params[first : first + len(STATE)]
-        # QP data in 64-byte aligned buffers, written by the kernel (the backend copies nothing)
-        self.H = aligned_zeros((n, n))
-        self.g = aligned_zeros(n)
-        self.A_eq = aligned_zeros((nv, n))  # C order = column-major Aᵀ, the kernel's output
-        self.b_eq = aligned_zeros(nv)
-        self.lb = aligned_zeros(n)
-        self.ub = aligned_zeros(n)
-        self._lb_qdd, self._ub_qdd = self.lb[:nv], self.ub[:nv]
-        self._lb_tau, self._ub_tau = self.lb[nv : 2 * nv], self.ub[nv : 2 * nv]
-        self._tick_out = np.zeros(len(TICK_OUTPUT))
-        self._tau_out = np.zeros(nv)
-        self._x_ok = np.zeros(1)
-        self._active = np.zeros(len(ACTIVE_LIMITS))
-        # Pinocchio's own arrays (live views of robot.data): the kernel reads them in place
-        inputs = [self.params, *pinocchio_inputs(robot.model, robot.data, robot.tip_frame_id)]
-        qp_buffers = (self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
-        # the QP solution: the tick kernel writes its closed form here, a backend's solution is
-        # copied here when the closed form does not hold; the output kernel reads it
-        self._x = np.zeros(n)
-        self._closed = QPSolution(self._x, True, 0, 0.0, CLOSED_FORM)
-        self._kernels = (
-            BoundFunction(tick_fn, inputs, [self._tick_out, *qp_buffers, self._x]),
-            BoundFunction(
-                out_fn,
-                [self._x, self.lb, self.ub, self.torque_limit.values["tau_max"]],
-                [self._tau_out, self._x_ok, self._active],
-            ),
-        )
-        self._eval_tick, self._eval_output = (k.call for k in self._kernels)
 
     # ------------------------------------------------------------------ lifecycle
     def reset(self) -> None:
@@ -350,57 +304,6 @@ class HybridForcePositionController:
             return self._step(state, setpoint)
         except Exception as exc:  # last line of defence: a bug must not reach the robot
             return self._hold(ControllerStatus.SAFE_HOLD, None, None, f"internal error: {exc!r}")
-
-    def _load(self, state: Any, sp: Any) -> tuple[Any, Any, float, float, str | None] | str:
-        """Copy the state (q, v, measured forces) and the setpoint (the plane task's
-        references, the requested force) into the kernel's parameters.
-
-        Returns (q, v, f_meas, f_des, setpoint_error) or, for an unusable state, the reason.
-        Plain float64 arrays of the right shapes and float forces take the fast path (their
-        *values* are checked by the tick kernel); anything else goes through
-        :class:`InputChecker`, which converts or says why not."""
-        shape = self._shape
-        if (
-            type(state) is RobotState
-            and _plain(state.q, shape)
-            and _plain(state.v, shape)
-            and type(state.force) is float
-            and (state.tangential is None or _plain(state.tangential, (2,)))
-        ):
-            q, v, f, tan = state.q, state.v, state.force, state.tangential
-        else:
-            parsed = self.checker.state(state)
-            if isinstance(parsed, str):
-                return parsed
-            q, v, f, tan = parsed
-        P = self.params
-        self._q_in[:] = q
-        self._v_in[:] = v
-        P[self._i_force] = f
-        if tan is None:
-            P[self._i_has_tan] = 0.0
-        else:
-            self._tan_in[:] = tan
-            P[self._i_has_tan] = 1.0
-
-        if (
-            type(sp) is Setpoint
-            and _plain(sp.p, (2,))
-            and _plain(sp.v, (2,))
-            and _plain(sp.a, (2,))
-            and type(sp.force) is float
-        ):
-            p, vr, ar, f_des = sp.p, sp.v, sp.a, sp.force
-        else:
-            parsed_sp = self.checker.setpoint(sp)
-            if isinstance(parsed_sp, str):
-                return q, v, f, 0.0, parsed_sp
-            p, vr, ar, f_des = parsed_sp
-        self._p_in[:] = p
-        self._pv_in[:] = vr
-        self._pa_in[:] = ar
-        P[self._i_sp_force] = f_des
-        return q, v, f, f_des, None
 
     def _step(self, state: Any, setpoint: Any) -> ControlOutput:
         t_start = time.perf_counter()
@@ -570,11 +473,6 @@ class HybridForcePositionController:
             out = self._emit(self.tau_prev if self.tau_prev is not None else np.zeros(self.nv))
         info = {"phase": self.machine.phase, "reason": reason, "f_hold": self._f_hold}
         return ControlOutput(out, status, info)
-
-
-def _plain(a: object, shape: tuple[int, ...]) -> bool:
-    """A float64 NumPy array of exactly this shape (the input fast path)."""
-    return type(a) is np.ndarray and a.shape == shape and a.dtype == _F64
 
 
 def _is_numeric(x: object) -> bool:
