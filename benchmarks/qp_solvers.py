@@ -62,7 +62,12 @@ from common import (
     shifted_geomean,
 )
 from kdtransfer.control import PhaseSettings
-from kdtransfer.control.solvers import ProxSuiteBackend, ProxSuiteRebuiltBackend, QPBackend
+from kdtransfer.control.solvers import (
+    DaqpBackend,
+    ProxSuiteBackend,
+    ProxSuiteRebuiltBackend,
+    QPBackend,
+)
 
 NAME = "qp_solvers"
 NAN = float("nan")
@@ -390,6 +395,11 @@ def make_variants(n: int, n_eq: int, quick: bool, only: Sequence[str] | None) ->
             "persistent dense QP, update, equality-constrained initial guess",
         ),
         BackendVariant(
+            "daqp persistent (DaqpBackend)",
+            lambda: DaqpBackend(n, n_eq),
+            "persistent daqp.Model, update + hot start, primal_tol 1e-9, iter_limit 200",
+        ),
+        BackendVariant(
             "proxsuite rebuilt",
             lambda: ProxSuiteRebuiltBackend(n, n_eq),
             "new dense QP object every tick, eps_abs 1e-9, rho 3e-8, max_iter 50/10",
@@ -485,6 +495,7 @@ def solver_table(
         "err p50",
         "err max",
         "ok on infeas.",
+        "infeas. p50 / max µs",
         "settings",
     ]
     rows, summary = [], {}
@@ -522,6 +533,9 @@ def solver_table(
                 f"{pct(errs, 50):.1e}",
                 f"{s['err_max']:.1e}",
                 f"{claims}/{int((~feasible).sum())}",
+                f"{fmt(pct(t[~feasible], 50))} / {fmt(float(np.max(t[~feasible])))}"
+                if (~feasible).any()
+                else "–",
                 v.note,
             ]
         )
