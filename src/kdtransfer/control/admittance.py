@@ -25,8 +25,8 @@ building the problem. But ProxQP at its default tolerances is off by up to 0.65 
 random ticks with active velocity limits (3e-5 rad/s only with eps_abs = 1e-10, eps_rel = 0):
 Δq = q̇·dt is of order 1e-3 rad, so its default absolute tolerance is loose here. quadprog
 matches daqp to 1e-14 but needs a strictly positive-definite Hessian (here only the small
-damping λ guarantees it). The admittance step costs 1.41× the plain mink step and 1.30× the
-torque controller's step (same run).
+damping λ guarantees it). The admittance step costs 1.34× the plain mink step and 6.85× the
+torque controller's step (last run, with the torque controller's closed-form QP; 1.30× before).
 
 In contact, a measured force below the phase machine's contact threshold means the contact has
 not built up (or has faded): the normal velocity is then at least the approach speed into the
