@@ -4,8 +4,8 @@ never another exception type, never a partial file left by a failed save.
 
 Corruption is injected with seeded generators: single-bit flips and scrambled blocks anywhere in
 a saved .npz, truncation at random lengths, byte flips in the CSVs of a folder session.
-Behaviour that falls short is pinned by strict xfails with the reason (reported to the lead);
-findings fixed since are kept as regressions.
+Behaviour that falls short is pinned by a strict xfail with the reason (reported to the lead);
+findings fixed since are kept as regressions, their docstrings say so (none is open now).
 """
 
 from __future__ import annotations
@@ -135,14 +135,10 @@ def test_folder_byte_flips_give_an_error_or_load_never_crash(folder_outcomes, re
     assert tally.get("error", 0) > 0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="folder format: no per-stream checksum or row count in manifest.json, so a CSV "
-    "digit changed in place or a file cut at a line boundary loads as a different (shorter) "
-    "trial without any error; suggestion: save_session writes sha256 and row counts per stream, "
-    "load_session verifies them when present (hand-written folders stay valid)",
-)
 def test_folder_corruption_never_loads_as_different_data(small, folder_outcomes, tmp_path):
+    """Found by this suite (a strict xfail until the manifest recorded each file's SHA-256 and
+    row count): a digit changed in place or a file cut at a line boundary loaded silently as
+    different, shorter data."""
     tally = folder_outcomes
     src = kd.io.save_session(small, tmp_path / "src")
     emg = src / "trial_01" / "emg.csv"
@@ -150,6 +146,12 @@ def test_folder_corruption_never_loads_as_different_data(small, folder_outcomes,
     emg.write_text("".join(lines[: len(lines) // 2]))  # cut at a line boundary
     tally_cut = outcome(lambda: kd.io.load_session(src), small)
     assert "different" not in tally and tally_cut == "error", (tally, tally_cut)
+    kept = len(lines) // 2 - 1  # data rows left after the header
+    with pytest.raises(
+        SessionFormatError,
+        match=rf"trial_01/emg.csv: has {kept} rows, the manifest says {len(lines) - 1}",
+    ):
+        kd.io.load_session(src)
 
 
 def test_truncated_csv_mid_row_names_the_file_and_row(small, tmp_path):

@@ -3,6 +3,8 @@
 Writing uses 17 significant digits (``%.17g``), enough to restore every float64 exactly, and
 ``nan`` for missing values. Reading accepts empty fields and ``nan``/``NaN`` as missing and
 reports the first bad row precisely: wrong field count, or a value that is not a number.
+A file is read once, as bytes; the SHA-256 of exactly those bytes and the number of data rows
+parsed from them are returned with the columns (see :mod:`kdtransfer.io.integrity`).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from kdtransfer.io.integrity import FileDigest
 from kdtransfer.io.validate import fail
 
 FloatArray = NDArray[np.float64]
@@ -29,14 +32,18 @@ def format_table(columns: Sequence[str], data: FloatArray) -> str:
     return buf.getvalue()
 
 
-def read_table(path: Path, where: str, required: Sequence[str]) -> dict[str, FloatArray]:
-    """Columns of the CSV at ``path`` by name; ``required`` must all be present.
+def read_table(
+    path: Path, where: str, required: Sequence[str]
+) -> tuple[dict[str, FloatArray], FileDigest]:
+    """Columns of the CSV at ``path`` by name (``required`` must all be present) and the
+    digest (SHA-256 of the bytes parsed, number of non-blank data rows).
 
     Raises:
         SessionFormatError naming ``where`` with the missing column or the bad row.
     """
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes()
+        text = raw.decode("utf-8")
     except FileNotFoundError:
         fail(where, "file not found")
     except (OSError, UnicodeDecodeError) as exc:
@@ -56,7 +63,8 @@ def read_table(path: Path, where: str, required: Sequence[str]) -> dict[str, Flo
     if not body:
         fail(where, "no data rows")
     data = _parse(body, header, where)
-    return {name: data[:, header.index(name)] for name in header}
+    columns = {name: data[:, header.index(name)] for name in header}
+    return columns, FileDigest.of(raw, len(body))
 
 
 def _parse(body: list[str], header: list[str], where: str) -> FloatArray:

@@ -1,4 +1,9 @@
-"""The folder back end: manifest.json plus one CSV per stream per trial (see ``io.format``)."""
+"""The folder back end: manifest.json plus one CSV per stream per trial (see ``io.format``).
+
+Each trial's manifest entry also records the SHA-256 and row count of its files
+(:mod:`kdtransfer.io.integrity`); loading checks them after the content checks, so a malformed
+file still reports its bad row and a well-formed but changed or shortened one is caught too.
+"""
 
 from __future__ import annotations
 
@@ -11,7 +16,9 @@ import numpy as np
 from kdtransfer.datasets.session import Demonstration, Trial, TrialTruth
 from kdtransfer.io.csv_table import format_table, read_table
 from kdtransfer.io.format import FINGERTIP_COLUMNS, MANIFEST, dumps, mat_columns
+from kdtransfer.io.integrity import INTEGRITY, FileDigest, parse_integrity, verify
 from kdtransfer.io.manifest import (
+    STREAMS,
     build_manifest,
     build_session,
     build_trial,
@@ -38,25 +45,33 @@ def write_folder(session: Demonstration, root: Path) -> None:
             "fingertip": f"{sub}/fingertip.csv",
             "truth": None,
         }
-        _write(
-            root / entry["emg"],
-            ["t", *session.channel_names],
-            np.column_stack([tr.emg_t, tr.emg.T]),
-        )
+        digests = {
+            "emg": _write(
+                root / entry["emg"],
+                ["t", *session.channel_names],
+                np.column_stack([tr.emg_t, tr.emg.T]),
+            )
+        }
         mat = tr.mat.reshape(tr.mat.shape[0], -1)
-        _write(root / entry["mat"], ["t", *cells], np.column_stack([tr.mat_t, mat]))
+        digests["mat"] = _write(
+            root / entry["mat"], ["t", *cells], np.column_stack([tr.mat_t, mat])
+        )
         ft = np.column_stack([tr.fingertip_t, tr.fingertip.T, tr.fingertip_confidence])
-        _write(root / entry["fingertip"], list(FINGERTIP_COLUMNS), ft)
+        digests["fingertip"] = _write(root / entry["fingertip"], list(FINGERTIP_COLUMNS), ft)
         if tr.truth is not None:
             entry["truth"] = {"file": f"{sub}/truth.csv", **truth_entry(tr.truth)}
             cols, data = _truth_table(tr.truth)
-            _write(root / entry["truth"]["file"], cols, data)
+            digests["truth"] = _write(root / entry["truth"]["file"], cols, data)
+        entry[INTEGRITY] = {stream: d.entry() for stream, d in digests.items()}
         entries.append(entry)
     (root / MANIFEST).write_text(dumps(build_manifest(session, entries)), encoding="utf-8")
 
 
-def _write(path: Path, columns: list[str], data: np.ndarray) -> None:
-    path.write_text(format_table(columns, data), encoding="utf-8")
+def _write(path: Path, columns: list[str], data: np.ndarray) -> FileDigest:
+    """Write the table as UTF-8 bytes (no newline translation) and return their digest."""
+    raw = format_table(columns, data).encode("utf-8")
+    path.write_bytes(raw)
+    return FileDigest.of(raw, data.shape[0])
 
 
 def _truth_table(truth: TrialTruth) -> tuple[list[str], np.ndarray]:
@@ -80,15 +95,29 @@ def read_folder(root: Path) -> Demonstration:
         fail(MANIFEST, f"not valid JSON ({exc})")
     man = parse_manifest(obj, MANIFEST)
     names, shape = man["channel_names"], man["mat_shape"]
-    trials = [_read_trial(root, entry, names, shape) for entry in man["trials"]]
+    checks = [
+        parse_integrity(
+            entry.get(INTEGRITY),
+            j,
+            (*STREAMS, "truth") if entry.get("truth") else STREAMS,
+            MANIFEST,
+        )
+        for j, entry in enumerate(man["trials"])
+    ]
+    trials = [
+        _read_trial(root, entry, names, shape, check)
+        for entry, check in zip(man["trials"], checks, strict=True)
+    ]
     return build_session(man, trials)
 
 
-def _read_trial(root: Path, entry: dict, names: list[str], shape: tuple[int, int]) -> Trial:
-    where = {s: entry[s] for s in ("emg", "mat", "fingertip")}
-    emg = read_table(root / where["emg"], where["emg"], ["t", *names])
+def _read_trial(
+    root: Path, entry: dict, names: list[str], shape: tuple[int, int], check: dict[str, dict]
+) -> Trial:
+    where = {s: entry[s] for s in STREAMS}
+    emg, emg_d = read_table(root / where["emg"], where["emg"], ["t", *names])
     cells = mat_columns(shape)
-    mat = read_table(root / where["mat"], where["mat"], ["t"])
+    mat, mat_d = read_table(root / where["mat"], where["mat"], ["t"])
     found = [c for c in mat if _CELL.match(c)]
     if len(found) != len(cells):
         fail(
@@ -99,20 +128,26 @@ def _read_trial(root: Path, entry: dict, names: list[str], shape: tuple[int, int
     missing = [c for c in cells if c not in mat]
     if missing:
         fail(where["mat"], f"missing cell column(s) {missing[:5]}")
-    ft = read_table(root / where["fingertip"], where["fingertip"], list(FINGERTIP_COLUMNS))
+    ft, ft_d = read_table(root / where["fingertip"], where["fingertip"], list(FINGERTIP_COLUMNS))
+    read = {
+        "emg": (where["emg"], emg_d),
+        "mat": (where["mat"], mat_d),
+        "fingertip": (where["fingertip"], ft_d),
+    }
     truth = None
     if entry.get("truth"):
         tinfo = entry["truth"]
         if not isinstance(tinfo, dict) or not isinstance(tinfo.get("file"), str):
             fail(MANIFEST, "a trial's 'truth' must be null or an object with a 'file'")
         tw = tinfo["file"]
-        tab = read_table(root / tw, tw, ["t", "force", "c1", "x", "y", "z"])
+        tab, truth_d = read_table(root / tw, tw, ["t", "force", "c1", "x", "y", "z"])
+        read["truth"] = (tw, truth_d)
         n = sum(1 for c in tab if re.fullmatch(r"c\d+", c))
         acts = np.column_stack([tab[f"c{i + 1}"] for i in range(n)])
         xyz = np.column_stack([tab["x"], tab["y"], tab["z"]])
         surf = np.column_stack([tab["xs"], tab["ys"], tab["zs"]]) if "xs" in tab else None
         truth = build_truth(tw, tab["t"], tab["force"], acts, xyz, surf, tinfo)
-    return build_trial(
+    trial = build_trial(
         entry["label"],
         where,
         names,
@@ -126,3 +161,6 @@ def _read_trial(root: Path, entry: dict, names: list[str], shape: tuple[int, int
         ft["confidence"],
         truth,
     )
+    for stream, (file, digest) in read.items():  # after the content checks (see module doc)
+        verify(file, check.get(stream), digest)
+    return trial

@@ -40,14 +40,28 @@ its own time stamps (they need not line up; ``kd.io.align_session`` resamples th
       "trials": [
         {"label": "weak", "emg": "trial_01/emg.csv", "mat": "trial_01/mat.csv",
          "fingertip": "trial_01/fingertip.csv",
-         "truth": null}                          # or {"file": ..., "fingertip_outliers": [...],
-      ],                                         #     "fingertip_dropouts": [...]}
+         "truth": null,                          # or {"file": ..., "fingertip_outliers": [...],
+                                                 #     "fingertip_dropouts": [...]}
+         "integrity": {                          # optional; written by save_session
+           "emg": {"sha256": "9f86d0…", "rows": 625},        # per stream file (and "truth")
+           "mat": {...}, "fingertip": {...}}}
+      ],
       "meta": {},                                # free-form; arrays as {"__ndarray__": ...}
       "synergies": null, "force_synergy": null   # ground truth W (16 × n) and its force index
     }
 
 Only ``format``, ``version``, the three rates and ``trials`` (with ``label``, ``emg``, ``mat``,
 ``fingertip``) are required; the rest defaults as in :class:`~kdtransfer.datasets.Demonstration`.
+
+A trial's ``integrity`` is optional, and so is each of its parts: ``save_session`` writes, for
+every stream file of the trial (``emg``, ``mat``, ``fingertip``, and ``truth`` when there is
+one), the SHA-256 of the file's bytes (64 hex digits) and its number of data rows (non-blank
+lines after the header). ``load_session`` checks whatever is present after the content checks,
+so a file changed in place or cut at a line boundary (which would otherwise load as different,
+shorter data) is a ``SessionFormatError`` naming the file. A hand-written folder needs none of
+it; **a file you edit by hand after saving must have its entry removed (or updated)**, otherwise
+it is rejected. The .npz form does not use it (the zip's CRC-32 covers every entry).
+
 Loading validates everything and raises :class:`~kdtransfer.exceptions.SessionFormatError` naming
 the file, column and row (data rows are numbered from 1; the header is line 1, so row N is line
 N+1). Saving writes to a temporary name and renames it into place, so a failed save never
