@@ -142,12 +142,13 @@ def test_surface_rising_2_mm_is_absorbed():
 
 def test_force_sensor_dropout_nan_holds_then_recovers(reliability_numbers):
     """The NaN reading makes every tick INVALID_STATE: safe hold, force ramped down at 20 N/s,
-    no position tracking while the reference moves on. Measured: a transient 6.2-8.3 N on
-    entering the hold, then force down to 4.6 N at the ramp's rate, path error up
-    to 13 mm at the end of the dropout, peak 9.7 N on recovery, back within 5 % and 1 mm
-    0.3 s after the sensor returns (0.73 mm measured: the in-plane integral, which removes the
-    path lag under friction and mass errors, integrates the last 5 mm of the recovery; without
-    it this was 0.5 mm)."""
+    no position tracking while the reference moves on. Measured: a transient 6.8-8.0 N on
+    entering the hold (6.2-8.3 N before the hold's fade, see
+    test_safe_hold_never_presses_harder_than_at_the_fault), then force down to 4.6 N at the
+    ramp's rate, path error up to 12.7 mm at the end of the dropout, peak 9.9 N on recovery,
+    back within 5 % and 1 mm 0.3 s after the sensor returns (0.72 mm measured: the in-plane
+    integral, which removes the path lag under friction and mass errors, integrates the last
+    5 mm of the recovery; without it this was 0.5 mm)."""
     res, _ = outcome("sensor dropout 200 ms (NaN)")
     te = t_fault(res)
     drop = window(res, te, te + 0.2)
@@ -179,7 +180,8 @@ def test_force_sensor_frozen_for_200_ms_keeps_drawing():
 
 def test_stale_references_hold_then_latch_until_reset():
     """Measured: STALE 49 ms after the references freeze, FAULT_LATCHED from 249 ms, held to
-    the end although the references resume after 500 ms; force ramped to 0 (peak 8.8 N)."""
+    the end although the references resume after 500 ms; force ramped to 0 (peak 7.99 N,
+    before the hold begins; 8.75 N in the hold before its normal-free damping and fade)."""
     res, ctrl = outcome("references stale 500 ms")
     te = res.events["stale_reference"]
     st = res.statuses
@@ -225,8 +227,9 @@ def test_heavier_arm_still_tracks_the_path_within_2_mm():
 
 def test_qp_failing_mid_stroke_holds_and_recovers():
     """The MuJoCo version of test_faults_qp: 5 ticks QP_RELAXED, then SAFE_HOLD. Measured: the
-    force dips to 7.0 N, rises to 9.4 N 32 ms into the hold, falls to 6.1 N; back within 5 %
-    and OK 0.3 s after the solver returns."""
+    force falls from 8.0 N to 6.6 N 40 ms into the hold, back to 7.1 N, then down to 6.0 N
+    (before the hold's normal-free damping and fade it rose to 9.4 N 32 ms into the hold);
+    back within 5 % and OK 0.3 s after the solver returns."""
     res, _ = outcome("QP fails 100 ms")
     te = t_fault(res)
     st = res.statuses
@@ -248,16 +251,13 @@ HOLD_ENTRIES = {  # scenario → the status of its first held tick
 }
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="hybrid.py _hold: entering the safe hold mid-stroke (gravity compensation − D q̇ − "
-    "J_nᵀ f_hold) makes the MuJoCo contact force overshoot the force it had when the fault "
-    "began although f_hold only ramps down: measured 8.31 N (sensor dropout), 8.78 N (stale "
-    "references), 9.39 N (QP failure) for 8.0 N, 20-35 ms after entry (the rigid-contact "
-    "integrator shows no overshoot)",
-)
 @pytest.mark.parametrize("name", list(HOLD_ENTRIES))
 def test_safe_hold_never_presses_harder_than_at_the_fault(name):
+    """Was a strict xfail: the hold (g(q) − D q̇ − J_nᵀ f_hold, switched in at once) pressed
+    8.31 N (sensor dropout), 8.75 N (stale references), 9.40 N (QP failure) for 8.01, 7.95,
+    8.00 N the tick before, 20-30 ms after entry. The joint damping's normal part is now tip
+    damping and the last torque fades into the hold over 50 ms (``HybridForcePositionController
+    ._hold``). Measured peaks: 7.97, 7.92, 7.98 N, each on the first held tick."""
     res, _ = outcome(name)
     st = res.statuses
     i0 = next(i for i, s in enumerate(st) if s is HOLD_ENTRIES[name])
@@ -265,3 +265,73 @@ def test_safe_hold_never_presses_harder_than_at_the_fault(name):
     i1 = ok[0] if ok else i0 + 150  # the hold ends when the controller is OK again
     f = res.contact_force
     assert f[i0:i1].max() <= f[i0 - 1] * 1.02
+
+
+def _hold_at_the_qp_fault():
+    """A SafeHold as the controller builds it, and the arm state on the QP failure's first held
+    tick (mid-stroke, in contact, sliding)."""
+    from kdtransfer.control.safe_hold import SafeHold
+
+    res, ctrl = outcome("QP fails 100 ms")
+    inner = ctrl.ctrl
+    i0 = next(i for i, s in enumerate(res.statuses) if s is ControllerStatus.SAFE_HOLD)
+    hold = SafeHold(
+        inner.robot,
+        inner.surface.normal,
+        inner.gains.joint_damping_hold,
+        inner.gains.kc_normal,
+        inner._v_hold_max,
+        inner.dt,
+    )
+    return hold, inner, res.q[i0].copy(), res.v[i0].copy(), res.tau[i0 - 1].copy()
+
+
+def test_hold_damping_puts_no_force_on_the_surface_but_damps_the_normal_speed():
+    """J_n M⁻¹ (τ_hold − g + J_nᵀ f_hold) = −k_n v_n: the damping accelerates the tip along the
+    normal only as the tip damping asks (plain joint damping D v gave Λ_n J_n M⁻¹ D v ≈ 1.1 N
+    here), and stays within ±D v_max per joint for an absurd velocity."""
+    import pinocchio as pin
+
+    hold, ctrl, q, v, _ = _hold_at_the_qp_fault()
+    robot = ctrl.robot
+    m = pin.crba(robot.model, robot.data, q)
+    m = np.triu(m) + np.triu(m, 1).T
+    jac = pin.computeFrameJacobian(
+        robot.model, robot.data, q, robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
+    )
+    j_n = ctrl.surface.normal @ jac[:3]
+    g = robot.gravity(q)
+    for vel in (v, v + np.array([0.0, 0.0, 0.0, 0.0, 0.3, 0.0]), -2.0 * v):
+        tau_d = hold.law(q, vel, 5.0) - g + j_n * 5.0
+        a_n = j_n @ np.linalg.solve(m, tau_d)
+        want = -ctrl.gains.kc_normal * (j_n @ vel)
+        assert a_n == pytest.approx(want, rel=1e-9, abs=1e-12)
+        plain = j_n @ np.linalg.solve(m, -ctrl.gains.joint_damping_hold * vel)  # D v alone
+        assert abs(plain - want) > 0.1
+    huge = np.full(robot.nv, 1e6)
+    tau_d = hold.law(q, huge, 0.0) - g
+    assert np.all(np.abs(tau_d) <= hold.tau_damp_max + 1e-12)
+    assert np.array_equal(hold.law(q, None, 2.0), g - j_n * 2.0)
+
+
+def test_hold_fades_from_the_last_torque_and_restarts_on_a_new_entry():
+    hold, ctrl, q, v, tau_prev = _hold_at_the_qp_fault()
+    n = round(0.05 / ctrl.dt)
+    law = hold.law(q, v, 6.0)
+    first = hold.torque(q, v, 6.0, tau_prev)
+    np.testing.assert_allclose(first, law + (1 - 1 / n) * (tau_prev - law), atol=1e-12)
+    hold.sent(first)
+    sent = first
+    for k in range(2, n + 2):
+        sent = hold.torque(q, v, 6.0, sent)
+        hold.sent(sent)
+        beta = max(0.0, 1 - k / n)
+        np.testing.assert_allclose(sent, law + beta * (tau_prev - law), atol=1e-12)
+    np.testing.assert_allclose(sent, law, atol=1e-12)  # faded out after 50 ms
+    # a torque the hold did not send (a valid tick came in between): a new fade from it
+    other = tau_prev + 0.5
+    np.testing.assert_allclose(
+        hold.torque(q, v, 6.0, other), law + (1 - 1 / n) * (other - law), atol=1e-12
+    )
+    hold.sent(None)
+    np.testing.assert_array_equal(hold.torque(q, v, 6.0, None), law)  # no last torque: no fade

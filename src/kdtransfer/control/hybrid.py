@@ -447,30 +447,63 @@ class HybridForcePositionController:
         return self._remember(out)
 
     def _hold(self, status: ControllerStatus, q, v, reason: str) -> ControlOutput:
-        """Safe hold: τ = g(q) − D q̇ − J_nᵀ f_hold, f_hold ramped to zero at the force rate.
-        The in-plane path integral is cleared: it belongs to the tracking the hold interrupts."""
+        """Safe hold (:mod:`.safe_hold`): f_hold ramped to zero at the force rate and
+
+            τ = g(q) − D v_s − J_nᵀ (f_hold + Λ_n (k_n J_n v_s − J_n M⁻¹ D v_s)) + β Δ
+
+        with D = ``gains.joint_damping_hold``, v_s = v clipped to 3 × the speed limit, Λ_n the
+        tip's effective mass along n̂, k_n = ``gains.kc_normal`` and Δ = τ_prev − τ_hold on the
+        first held tick, faded out by β: 1 → 0 over ``HOLD_FADE_S`` = 50 ms. q unknown: at the
+        last valid q (no q ever: the last torque); v unknown: no damping terms. The in-plane
+        path integral is cleared: it belongs to the tracking the hold interrupts.
+
+        It was g(q) − D v_s − J_nᵀ f_hold. Entered mid-stroke (8 N, pen sliding at 60 mm/s on
+        the MuJoCo mat), the contact force rose above its value at the fault although f_hold
+        only ramps down, for two reasons. (1) The joint damping braking the slide projects
+        onto the normal: Λ_n J_n M⁻¹ D v ≈ 1.1 N of extra push (measured on the logged states),
+        hence the damping's normal part is replaced by tip damping k_n along n̂. (2) The
+        instant switch drops the tangential drive that balanced friction; the soft contact
+        loses ≈ 2 N within 3 ms, the pen sinks and the force overshoots (this is all of it
+        when v is unknown, e.g. a NaN force reading) — hence the fade. Coriolis terms
+        (h(q, v) for g(q)) change the peak by < 0.001 N. Peak force during the hold / force
+        the tick before, seed 0 (``tests/reliability/test_closed_loop_faults.py``
+        ``test_safe_hold_never_presses_harder_than_at_the_fault``):
+
+            scenario                 before            tip damping only   + 50 ms fade
+            sensor dropout (NaN)     8.31 N / 8.01 N   8.31 N (no v)      7.97 N (0.995)
+            references stale         8.75 N / 7.95 N   7.96 N             7.92 N (0.997)
+            QP fails 100 ms          9.40 N / 8.00 N   7.82 N             7.98 N (0.997)
+
+        The fade alone (joint damping kept) needs ≥ 100 ms (80 ms: 8.16 N on the QP failure);
+        the tip damping with a 30 ms fade leaves 8.04 N on the dropout; 40-150 ms all pass.
+        """
         self._state[_IXY] = 0.0
+        hold = getattr(self, "_safe_hold", None)
         try:
+            if hold is None:
+                from kdtransfer.control.safe_hold import SafeHold
+
+                hold = self._safe_hold = SafeHold(
+                    self.robot,
+                    self.surface.normal,
+                    self.gains.joint_damping_hold,
+                    self.gains.kc_normal,
+                    self._v_hold_max,
+                    self.dt,
+                )
             self._f_hold = max(0.0, self._f_hold - self.machine.s.force_rate * self.dt)
             q_use = q if q is not None else self._last_q
             if q_use is None:
                 tau = self.tau_prev if self.tau_prev is not None else np.zeros(self.nv)
+                hold.sent(None)
+                out = self._emit(tau)
             else:
-                model, data = self.robot.model, self.robot.data
-                tau = np.array(pin.computeGeneralizedGravity(model, data, q_use))
-                if v is not None:
-                    # damp with the velocity saturated at the validity bound (3 × the speed
-                    # limit): an absurd reading (a sensor glitch) must not command full torque
-                    v_sat = np.clip(v, -self._v_hold_max, self._v_hold_max)
-                    tau -= self.gains.joint_damping_hold * v_sat
-                if self._f_hold > 0.0:
-                    jac = pin.computeFrameJacobian(
-                        model, data, q_use, self.robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
-                    )
-                    tau -= (self.surface.normal @ jac[:3]) * self._f_hold
-            out = self._emit(tau)
+                out = self._emit(hold.torque(q_use, v, self._f_hold, self.tau_prev))
+                hold.sent(out)
         except Exception:  # even the hold must not raise
             out = self._emit(self.tau_prev if self.tau_prev is not None else np.zeros(self.nv))
+            if hold is not None:
+                hold.sent(None)
         info = {"phase": self.machine.phase, "reason": reason, "f_hold": self._f_hold}
         return ControlOutput(out, status, info)
 

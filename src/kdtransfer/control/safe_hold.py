@@ -1,0 +1,126 @@
+"""The hybrid controller's safe hold: a QP-free torque that never presses harder than the fault.
+
+The hold law (q, v measured; f_hold ≥ 0 the pressing force the hold keeps, ramped down by the
+caller; n̂ the surface's outward normal)
+
+    τ_hold = g(q) − D v_s − J_nᵀ (f_hold + Λ_n (k_n J_n v_s − J_n M⁻¹ D v_s))
+
+with v_s = clip(v, ±v_max) (an absurd reading cannot command much torque), J_n = n̂ᵀ J_lin the
+normal row of the tip Jacobian, Λ_n = (J_n M⁻¹ J_nᵀ)⁻¹ the tip's effective mass along n̂ (kg)
+and k_n the normal damping rate (1/s). It is joint damping D v_s with its normal part
+J_nᵀ Λ_n J_n M⁻¹ D v_s — the force the damping of a sliding arm puts on the surface — replaced by
+tip damping Λ_n k_n v_n along the normal: on a rigid contact the arm presses with
+f_hold + Λ_n k_n v_n (less while it sinks into the surface), not f_hold plus whatever the
+braking of the slide projects onto the normal. The velocity terms are clipped to ±D v_max per
+joint, the bound of plain saturated joint damping. Without v the law is g(q) − J_nᵀ f_hold.
+
+Bumpless transfer: on the first held tick the difference Δ = τ_prev − τ_hold between the last
+output and the law is kept, and the output is τ_hold + β Δ with β falling linearly from 1 to 0
+over ``fade`` seconds. Switching at once (τ_prev → τ_hold in one tick) drops the tangential
+drive that balanced friction; in MuJoCo's soft contact that takes the normal force from 8.0 to
+6.3 N within 3 ms (NaN force dropout at 8 N, logged contact force), the pen sinks into the
+compliant surface and the force overshoots to 8.3 N. The price: the last output's drive goes
+on, fading, for ``fade`` seconds (the arm brakes a little later).
+
+A hold is *entered* when the last torque sent is not the one this object computed last (a
+valid tick, a reset, a tick with q unknown came in between): detected by comparing ``tau_prev``
+with the remembered output, so the controller needs no extra bookkeeping.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from kdtransfer.robot.model import RobotModel
+
+FloatArray = NDArray[np.float64]
+HOLD_FADE_S = 0.05  # s, bumpless transfer from the last torque to the hold law
+_MIN_INV_MASS = 1e-9  # 1/kg: J_n M⁻¹ J_nᵀ below this, the tip cannot move along n̂
+
+
+class SafeHold:
+    """Hold-law torques with a bumpless fade from the last output (see the module docstring).
+
+    Args:
+        robot: the arm (Pinocchio model and data; the data is overwritten).
+        normal: the surface's outward unit normal n̂, world frame.
+        damping: D, joint damping, N·m·s/rad (scalar or per joint).
+        normal_rate: k_n, tip damping along n̂, 1/s.
+        v_max: per-joint velocity saturation of the damping, rad/s.
+        dt: control period, s.
+        fade: bumpless-transfer time, s (0: switch at once).
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        normal: FloatArray,
+        damping: float | FloatArray,
+        normal_rate: float,
+        v_max: FloatArray,
+        dt: float,
+        fade: float = HOLD_FADE_S,
+    ) -> None:
+        self.robot = robot
+        self.normal = np.asarray(normal, dtype=float)
+        self.damping = np.broadcast_to(np.asarray(damping, dtype=float), (robot.nv,)).copy()
+        self.normal_rate = float(normal_rate)
+        self.v_max = np.asarray(v_max, dtype=float)
+        self.tau_damp_max = self.damping * self.v_max
+        self.fade_ticks = max(fade / dt, 1.0)
+        self._sent: FloatArray | None = None  # the last torque this hold produced
+        self._offset = np.zeros(robot.nv)
+        self._k = 0  # held ticks since entry
+
+    def law(self, q: FloatArray, v: FloatArray | None, f_hold: float) -> FloatArray:
+        """τ_hold, N·m (before the fade and the controller's torque/rate clip)."""
+        model, data = self.robot.model, self.robot.data
+        tau = np.array(pin.computeGeneralizedGravity(model, data, q))
+        jac = pin.computeFrameJacobian(
+            model, data, q, self.robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
+        )
+        j_n = self.normal @ jac[:3]
+        f_n = f_hold
+        if v is not None:
+            v_s = np.clip(v, -self.v_max, self.v_max)
+            tau_damp = -self.damping * v_s
+            m = pin.crba(model, data, q)
+            m = np.triu(m) + np.triu(m, 1).T
+            minv_jn = np.linalg.solve(m, j_n)  # M⁻¹ J_nᵀ
+            inv_mass = float(j_n @ minv_jn)
+            if inv_mass > _MIN_INV_MASS:
+                lam = 1.0 / inv_mass
+                # replace the damping's normal force by damping of the tip's normal speed
+                f_damp = lam * (self.normal_rate * float(j_n @ v_s) + float(minv_jn @ tau_damp))
+                tau_damp -= j_n * f_damp
+            np.clip(tau_damp, -self.tau_damp_max, self.tau_damp_max, out=tau_damp)
+            tau += tau_damp
+        tau -= j_n * f_n
+        return tau
+
+    def torque(
+        self, q: FloatArray, v: FloatArray | None, f_hold: float, tau_prev: FloatArray | None
+    ) -> FloatArray:
+        """The hold's torque this tick: τ_hold + β Δ (module docstring), N·m."""
+        tau = self.law(q, v, f_hold)
+        entering = (
+            self._sent is None or tau_prev is None or not np.array_equal(tau_prev, self._sent)
+        )
+        if entering:
+            self._k = 0
+            if tau_prev is None:
+                self._offset[:] = 0.0
+            else:
+                np.subtract(tau_prev, tau, out=self._offset)
+        self._k += 1
+        beta = max(0.0, 1.0 - self._k / self.fade_ticks)
+        if beta > 0.0:
+            tau += beta * self._offset
+        return tau
+
+    def sent(self, tau: FloatArray | None) -> None:
+        """Remember the torque actually output (after the clip), or None when the output was
+        not this hold's (the next hold tick then starts a new fade)."""
+        self._sent = None if tau is None else tau.copy()
