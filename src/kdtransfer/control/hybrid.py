@@ -33,7 +33,9 @@ phase machine's and the PI's state live in the kernel's parameter vector; ``self
 
 ``step`` never raises. Invalid input, stale references, QP failures and contact loss all end
 in a defined output: a relaxed re-solve, the last torque for at most ``max_qp_failures`` ticks,
-or the *safe hold* τ = g(q) − D q̇ − J_nᵀ f_hold, with f_hold ramped to zero at the force rate.
+or the *safe hold* (:mod:`.safe_hold`): gravity compensation, joint damping without its push on
+the surface, tip damping along the normal and − J_nᵀ f_hold with f_hold ramped to zero at the
+force rate, faded in from the last torque over 50 ms.
 Every output passes the torque and torque-rate clip last, so |τ| ≤ τ̄ always holds.
 """
 
@@ -51,6 +53,7 @@ from kdtransfer.control.gains import HybridGains
 from kdtransfer.control.kernel import ACTIVE_LIMITS, TICK_OUTPUT, TORQUE_DECIMALS, KernelParts
 from kdtransfer.control.limits import ForceLimit, JointLimit, TorqueLimit
 from kdtransfer.control.phases import ContactPhaseMachine, PhaseSettings
+from kdtransfer.control.safe_hold import SafeHold
 from kdtransfer.control.safety import V_SLACK, InputChecker, _invalid
 from kdtransfer.control.solvers import ProxSuiteBackend, QPBackend, QPSolution
 from kdtransfer.control.staleness import SetpointClock
@@ -203,6 +206,14 @@ class HybridForcePositionController:
             self.posture.q_ref[:] = np.asarray(posture, dtype=float)
         self.backend = backend if backend is not None else ProxSuiteBackend(n, nv)
         self._v_hold_max = V_SLACK * robot.limits.velocity
+        self._safe_hold = SafeHold(
+            robot,
+            self.surface.normal,
+            self.gains.joint_damping_hold,
+            self.gains.kc_normal,
+            self._v_hold_max,
+            self.dt,
+        )
         self._bind_kernel()
         self.reset()
 
@@ -274,6 +285,7 @@ class HybridForcePositionController:
         self.backend.reset()
         self.tau_prev: np.ndarray | None = None
         self.torque_limit.set_previous(None)
+        self._safe_hold.sent(None)  # the next hold is a new entry
         self._state[:] = 0.0  # APPROACH, no reference, no contact height, integral 0, …
         self._last_q: np.ndarray | None = None
         self.clock.reset()
@@ -478,19 +490,8 @@ class HybridForcePositionController:
         the tip damping with a 30 ms fade leaves 8.04 N on the dropout; 40-150 ms all pass.
         """
         self._state[_IXY] = 0.0
-        hold = getattr(self, "_safe_hold", None)
+        hold = self._safe_hold
         try:
-            if hold is None:
-                from kdtransfer.control.safe_hold import SafeHold
-
-                hold = self._safe_hold = SafeHold(
-                    self.robot,
-                    self.surface.normal,
-                    self.gains.joint_damping_hold,
-                    self.gains.kc_normal,
-                    self._v_hold_max,
-                    self.dt,
-                )
             self._f_hold = max(0.0, self._f_hold - self.machine.s.force_rate * self.dt)
             q_use = q if q is not None else self._last_q
             if q_use is None:
@@ -502,8 +503,7 @@ class HybridForcePositionController:
                 hold.sent(out)
         except Exception:  # even the hold must not raise
             out = self._emit(self.tau_prev if self.tau_prev is not None else np.zeros(self.nv))
-            if hold is not None:
-                hold.sent(None)
+            hold.sent(None)
         info = {"phase": self.machine.phase, "reason": reason, "f_hold": self._f_hold}
         return ControlOutput(out, status, info)
 
