@@ -4,23 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from random_ticks import random_tick
 
 import kdtransfer as kd
 from kdtransfer.control import ControllerStatus, RobotState, Setpoint
 from kdtransfer.control.solvers import DaqpBackend, QpSolversBackend
-
-
-def _random_tick(rng, q_draw, k):
-    q = q_draw + rng.normal(scale=0.15, size=6)
-    v = rng.normal(scale=0.2, size=6)
-    sp = Setpoint(
-        p=rng.uniform(-0.07, 0.07, size=2),
-        v=rng.normal(scale=0.05, size=2),
-        a=rng.normal(scale=0.2, size=2),
-        force=float(rng.uniform(0.0, 12.0)),
-        t=k * 1e-3,
-    )
-    return RobotState(q, v, float(rng.uniform(0.0, 12.0)), None, k * 1e-3), sp
 
 
 def test_controller_qps_match_qpsolvers_and_the_model_persists(robot, q_draw):
@@ -36,7 +24,7 @@ def test_controller_qps_match_qpsolvers_and_the_model_persists(robot, q_draw):
     rng = np.random.default_rng(21)
     models, compared, failures = set(), 0, 0
     for k in range(500):
-        out = ctrl.step(*_random_tick(rng, q_draw, k))
+        out = ctrl.step(*random_tick(rng, q_draw, k))
         assert np.all(np.abs(out.tau) <= robot.limits.torque)
         if "qp_status" not in out.info or out.info["relaxed"]:
             failures += out.info.get("relaxed", False)

@@ -4,24 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from random_ticks import random_tick
 
 import kdtransfer as kd
 from kdtransfer.control import RobotState, Setpoint
 from kdtransfer.control.solvers import QpSolversBackend
-
-
-def _random_tick(rng, q_draw, k):
-    q = q_draw + rng.normal(scale=0.15, size=6)
-    v = rng.normal(scale=0.2, size=6)
-    force = float(rng.uniform(0.0, 12.0))
-    sp = Setpoint(
-        p=rng.uniform(-0.07, 0.07, size=2),
-        v=rng.normal(scale=0.05, size=2),
-        a=rng.normal(scale=0.2, size=2),
-        force=float(rng.uniform(0.0, 12.0)),
-        t=k * 1e-3,
-    )
-    return RobotState(q, v, force, None, k * 1e-3), sp
 
 
 @pytest.mark.parametrize("closed_form", [True, False])
@@ -37,7 +24,7 @@ def test_solution_matches_independent_solver_on_random_ticks(robot, q_draw, clos
     lay = ctrl.layout
     worst_eq = worst_bound = worst_diff = 0.0
     for k in range(1000):
-        state, sp = _random_tick(rng, q_draw, k)
+        state, sp = random_tick(rng, q_draw, k)
         out = ctrl.step(state, sp)
         assert np.all(np.isfinite(out.tau))
         assert np.all(np.abs(out.tau) <= robot.limits.torque + 1e-12)
@@ -65,7 +52,7 @@ def test_dynamics_equality_holds_in_world_terms(robot, q_draw):
     rng = np.random.default_rng(3)
     lay = ctrl.layout
     for k in range(50):
-        state, sp = _random_tick(rng, q_draw, k)
+        state, sp = random_tick(rng, q_draw, k)
         out = ctrl.step(state, sp)
         if "qp_status" not in out.info:
             continue

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -12,23 +11,6 @@ import pytest
 
 import kdtransfer as kd
 from kdtransfer.exceptions import SessionFormatError
-
-
-@pytest.fixture(scope="module")
-def session() -> kd.datasets.Demonstration:
-    return kd.datasets.pilot_session(seed=3, n_weak=1, n_strong=1)
-
-
-@pytest.fixture(scope="module")
-def saved(session, tmp_path_factory) -> Path:
-    return kd.io.save_session(session, tmp_path_factory.mktemp("s") / "pilot")
-
-
-@pytest.fixture
-def copy(saved, tmp_path) -> Path:
-    dst = tmp_path / "copy"
-    shutil.copytree(saved, dst)
-    return dst
 
 
 def _manifest(root: Path) -> dict:
@@ -152,7 +134,7 @@ def test_save_load_save_is_byte_identical(saved, session, tmp_path) -> None:
         assert (saved / name).read_bytes() == (again / name).read_bytes(), name
 
 
-def test_each_file_is_opened_once(saved, monkeypatch) -> None:
+def test_each_file_is_opened_once(saved, session, monkeypatch) -> None:
     """The SHA-256 is of the bytes parsed: one open per file (pathlib reads go via Path.open)."""
     opened: list[str] = []
     real = Path.open
@@ -164,7 +146,8 @@ def test_each_file_is_opened_once(saved, monkeypatch) -> None:
     monkeypatch.setattr(Path, "open", counting)
     kd.io.load_session(saved)
     streams = ("emg", "mat", "fingertip", "truth")
-    expected = [f"trial_0{j}/{s}.csv" for j in (1, 2) for s in streams] + ["manifest.json"]
+    trials = range(1, len(session.trials) + 1)
+    expected = [f"trial_0{j}/{s}.csv" for j in trials for s in streams] + ["manifest.json"]
     assert sorted(opened) == sorted(expected)
 
 

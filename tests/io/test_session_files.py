@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -13,23 +12,6 @@ import kdtransfer as kd
 from kdtransfer.exceptions import SessionFormatError
 from kdtransfer.io import folder as folder_backend
 from kdtransfer.io import npz as npz_backend
-
-
-@pytest.fixture(scope="module")
-def session() -> kd.datasets.Demonstration:
-    return kd.datasets.pilot_session(seed=2, n_weak=2, n_strong=1)
-
-
-@pytest.fixture(scope="module")
-def saved(session, tmp_path_factory) -> Path:
-    return kd.io.save_session(session, tmp_path_factory.mktemp("s") / "pilot")
-
-
-@pytest.fixture
-def copy(saved, tmp_path) -> Path:
-    dst = tmp_path / "copy"
-    shutil.copytree(saved, dst)
-    return dst
 
 
 @pytest.mark.parametrize("name", ["folder_session", "compact.npz"])
