@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -210,3 +211,27 @@ def test_bad_setpoint_gives_safe_hold(robot, q_draw, bad):
 def test_bad_construction_raises_with_valid_range(robot, kwargs):
     with pytest.raises(kd.KdTransferError, match=r"\[|must"):
         kd.control.HybridForcePositionController(robot, **kwargs)
+
+
+@pytest.mark.parametrize("bad", [{"force": math.nan}, {"tangential": np.array([np.inf, 0.0])}])
+def test_a_bad_force_reading_holds_with_the_measured_q_and_v(robot, q_draw, bad):
+    """Only the force reading is bad: the safe hold still uses the state's q and v (gravity at
+    the current q, damping of the current v), not the last valid q without damping."""
+    outs = []
+    for v5 in (0.0, 0.5):
+        ctrl = kd.control.HybridForcePositionController(robot, dt=DT)
+        sp = Setpoint(p=np.array([-0.05, 0.0]), t=0.0)
+        ctrl.step(RobotState(q_draw.copy(), np.zeros(6), 0.0, None, 0.0), sp)
+        v = np.zeros(6)
+        v[4] = v5
+        q = q_draw.copy()
+        q[1] += 0.01  # moved since the last valid tick
+        kwargs = {"q": q, "v": v, "force": 0.0, "t": DT} | bad
+        out = ctrl.step(RobotState(**kwargs), Setpoint(p=np.array([-0.05, 0.0]), t=DT))
+        assert out.status is ControllerStatus.INVALID_STATE
+        hold = ctrl._safe_hold
+        outs.append((out.tau, hold.law(q, v, 0.0), hold.law(q_draw, None, 0.0)))
+    (tau_a, law_a, stale_a), (tau_b, law_b, _) = outs
+    assert not np.allclose(law_a, stale_a)  # the current q matters for the law...
+    assert not np.allclose(tau_a, tau_b)  # ...and so does the current v (damping)
+    assert law_b[4] < law_a[4]  # damping opposes the joint-5 velocity

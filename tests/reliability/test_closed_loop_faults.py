@@ -142,11 +142,13 @@ def test_surface_rising_2_mm_is_absorbed():
 
 def test_force_sensor_dropout_nan_holds_then_recovers(reliability_numbers):
     """The NaN reading makes every tick INVALID_STATE: safe hold, force ramped down at 20 N/s,
-    no position tracking while the reference moves on. Measured: a transient 6.8-8.0 N on
-    entering the hold (6.2-8.3 N before the hold's fade, see
-    test_safe_hold_never_presses_harder_than_at_the_fault), then force down to 4.6 N at the
-    ramp's rate, path error up to 12.7 mm at the end of the dropout, peak 9.9 N on recovery,
-    back within 5 % and 1 mm 0.3 s after the sensor returns (0.72 mm measured: the in-plane
+    no position tracking while the reference moves on; q and v of the state are still valid,
+    so the hold uses them (gravity at the current q, damping). Measured: a transient 6.6-8.0 N
+    on entering the hold (8.01 N the tick before; see
+    test_safe_hold_never_presses_harder_than_at_the_fault), then force down to 4.0 N at the
+    ramp's rate, path error up to 11.4 mm during the dropout, peak 9.06 N on recovery (12.7 mm
+    and 9.9 N while the hold ignored q and v), back within 5 % and 1 mm 0.3 s after the sensor
+    returns (0.73 mm measured: the in-plane
     integral, which removes the path lag under friction and mass errors, integrates the last
     5 mm of the recovery; without it this was 0.5 mm)."""
     res, _ = outcome("sensor dropout 200 ms (NaN)")

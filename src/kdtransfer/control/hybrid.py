@@ -475,14 +475,16 @@ class HybridForcePositionController:
         onto the normal: Λ_n J_n M⁻¹ D v ≈ 1.1 N of extra push (measured on the logged states),
         hence the damping's normal part is replaced by tip damping k_n along n̂. (2) The
         instant switch drops the tangential drive that balanced friction; the soft contact
-        loses ≈ 2 N within 3 ms, the pen sinks and the force overshoots (this is all of it
-        when v is unknown, e.g. a NaN force reading) — hence the fade. Coriolis terms
+        loses ≈ 2 N within 3 ms, the pen sinks and the force overshoots (this was all of it
+        when the hold got no v, as on a NaN force reading before the input check passed the
+        state's valid q and v on) — hence the fade. Coriolis terms
         (h(q, v) for g(q)) change the peak by < 0.001 N. Peak force during the hold / force
         the tick before, seed 0 (``tests/reliability/test_closed_loop_faults.py``
         ``test_safe_hold_never_presses_harder_than_at_the_fault``):
 
             scenario                 before            tip damping only   + 50 ms fade
             sensor dropout (NaN)     8.31 N / 8.01 N   8.31 N (no v)      7.97 N (0.995)
+            … with q, v passed on    –                 –                  7.99 N (0.997)
             references stale         8.75 N / 7.95 N   7.96 N             7.92 N (0.997)
             QP fails 100 ms          9.40 N / 8.00 N   7.82 N             7.98 N (0.997)
 

@@ -159,13 +159,16 @@ class InputChecker:
         if not _in_box(vl, self.v_lo, self.v_hi):
             return _invalid("v exceeds 3x the joint speed limits", q, v)
         f = _scalar(s.force)
+        # q and v are valid from here on: a reason carries them (the safe hold uses them)
         if f is None or abs(f) > MAX_MEASURED_FORCE:
-            return "measured force is not finite or absurd"
+            return _invalid("measured force is not finite or absurd", q, v)
         tan = None
         if s.tangential is not None:
             tan = _vector(s.tangential, 2)
             if tan is None or not _in_box(tan.tolist(), self._t_lo, self._t_hi):
-                return "tangential force must be finite with shape (2,), |f| <= 1000 N"
+                return _invalid(
+                    "tangential force must be finite with shape (2,), |f| <= 1000 N", q, v
+                )
         return q, v, f, tan
 
     def setpoint(self, sp: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | str:
