@@ -1,9 +1,12 @@
 """Controllers: the hybrid force/position QP controller (torque level) and its pieces.
 
 ``tasks/`` (objective rows), ``limits/`` (bounds), ``solvers/`` (QP backends, one per file);
-``tick_logic.py`` (contact phases, force PI, height target as expressions), ``kernel.py`` (the
-compiled tick built from all of them), ``codegen.py`` (its compile cache), ``symbols.py`` and
-``parameters.py`` (the kernel's inputs).
+``tick_logic.py`` (contact phases, force PI, height target as expressions), ``closed_form.py``
+(the QP's exact solution when no q̈/τ bound is active), ``kernel.py`` (the compiled tick built
+from all of them), ``codegen.py`` (its compile cache), ``symbols.py`` and ``parameters.py``
+(the kernel's inputs), ``tick_kernel.py`` (the kernel bound to one controller's arrays);
+``safety.py`` (input checks), ``staleness.py`` (setpoint time stamps), ``safe_hold.py`` (the
+QP-free hold every failure ends in).
 """
 
 from kdtransfer.control.admittance import AdmittanceController
