@@ -24,7 +24,8 @@ from kdtransfer.control.symbols import (
 
 def test_compiled_kernel_equals_the_interpreted_graph(robot, q_draw):
     """After every tick, the interpreted build function evaluated on the controller's own
-    inputs reproduces the QP the compiled kernel wrote, bit for bit (no FMA contraction)."""
+    inputs reproduces the QP and the closed-form solution the compiled kernel wrote, bit for
+    bit (no FMA contraction)."""
     ctrl = kd.control.HybridForcePositionController(robot, dt=1e-3)
     _, (tick_fn, _) = interpreted_functions(ctrl.kernel_parts, robot.nv)
     n, nv = ctrl.layout.n, robot.nv
@@ -35,6 +36,7 @@ def test_compiled_kernel_equals_the_interpreted_graph(robot, q_draw):
         np.zeros(nv),
         np.zeros(n),
         np.zeros(n),
+        np.zeros(n),  # the closed-form solution
     ]
     inputs = [ctrl.params, *pinocchio_inputs(robot.model, robot.data, robot.tip_frame_id)]
     tick_out = np.zeros_like(ctrl._tick_out)
@@ -63,6 +65,7 @@ def test_compiled_kernel_equals_the_interpreted_graph(robot, q_draw):
             np.testing.assert_array_equal(before, after)
         np.testing.assert_array_equal(ctrl.lb, outs[4])
         np.testing.assert_array_equal(ctrl.ub, outs[5])
+        np.testing.assert_array_equal(ctrl.solution, outs[6])  # re-written by _eval_tick
         compared += 1
     assert compared > 150
 
