@@ -15,7 +15,7 @@ def test_controller_qps_match_qpsolvers_and_the_model_persists(robot, q_draw):
     """500 random ticks with DAQP solving every QP (closed form off): the solutions equal
     qpsolvers' DAQP (a separate call path and workspace) to 1e-9, satisfy the dynamics to
     1e-9 and the box to DAQP's primal tolerance. Random ticks are often infeasible (the rate
-    box); the daqp.Model is created again only after such a failure."""
+    box); the daqp.Model is still created once."""
     backend = DaqpBackend(13, robot.nv)
     ctrl = kd.control.HybridForcePositionController(
         robot, dt=1e-3, backend=backend, closed_form=False
@@ -38,7 +38,7 @@ def test_controller_qps_match_qpsolvers_and_the_model_persists(robot, q_draw):
         assert np.all(x >= ctrl.lb - 1e-9) and np.all(x <= ctrl.ub + 1e-9)
         compared += 1
     assert compared > 150 and failures > 0
-    assert len(models) <= 1 + failures
+    assert len(models) == 1
 
 
 class StatusLog(DaqpBackend):
@@ -75,14 +75,15 @@ def test_infeasible_qp_is_reported_and_the_relaxed_solve_takes_over(
     assert np.all(np.abs(out.tau - first.tau) <= robot.limits.torque_rate * 1e-3 * (1 + 1e-12))
 
 
-def test_infeasible_box_gives_infeasible_status_and_a_fresh_model_next():
+def test_infeasible_box_gives_infeasible_status_and_the_same_model_recovers():
     """Directly: x₀ = 1 by the equality but x₀ ≤ 0.5 by the box."""
     backend = DaqpBackend(2, 1)
     H, g = np.eye(2), np.zeros(2)
     A, b = np.array([[1.0, 0.0]]), np.array([1.0])
     sol = backend.solve(H, g, A, b, np.array([-1.0, -1.0]), np.array([0.5, 1.0]))
     assert not sol.success and sol.status == "infeasible"
-    assert backend._model is None
+    model = backend._model
     sol = backend.solve(H, g, A, b, np.array([-1.0, -1.0]), np.array([2.0, 1.0]))
     assert sol.success and sol.status == "solved"
     np.testing.assert_allclose(sol.x, [1.0, 0.0], atol=1e-12)
+    assert backend._model is model  # no new setup after the failure

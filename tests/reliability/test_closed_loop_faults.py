@@ -85,7 +85,7 @@ def test_no_limit_violated_and_no_warning(name, reliability_numbers):
 
 
 def test_surface_removed_is_reported_and_the_pen_lifts():
-    """Measured: reported after 15 ms, 2.6 mm overtravel, pen 14.5 mm above the old surface."""
+    """Measured: reported after 15 ms, 2.6 mm overtravel, pen 14.4 mm above the old surface."""
     res, _ = outcome("surface removed")
     m = res.metrics
     assert m["removal_report_delay"] <= 0.05

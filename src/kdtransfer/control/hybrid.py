@@ -387,7 +387,6 @@ class HybridForcePositionController:
         relaxed = False
         if closed == 1.0 and self.closed_form:
             sol = self._closed  # x is self._x, written by the kernel: exact, no bound active
-            sol.success = True
         else:
             sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
         if not sol.success:
@@ -396,13 +395,13 @@ class HybridForcePositionController:
             self._ub_qdd[:] = UNBOUNDED
             sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
         t_solve = time.perf_counter()
-        if sol.success and sol.x is not None:
+        solved = sol.success and sol.x is not None
+        if solved:
             if sol.x is not self._x:
                 self._x[:] = sol.x
             self._eval_output()  # τ rounded and clipped to this tick's box; x finite?
-            if self._x_ok[0] != 1.0:
-                sol.success = False  # a backend claiming success with a non-finite solution
-        if not sol.success:
+            solved = self._x_ok[0] == 1.0  # not a backend claiming success with a non-finite x
+        if not solved:
             self._qp_failures += 1
             if self._qp_failures > self.max_qp_failures or self.tau_prev is None:
                 return self._hold(ControllerStatus.SAFE_HOLD, q, v, "QP failed repeatedly")
@@ -420,13 +419,13 @@ class HybridForcePositionController:
             "f_ref": f_ref,
             "f_cmd": f_cmd,
             "force_error": f_ref - f_meas if in_contact else 0.0,
-            "qp_force": float(self._x[self._i_qp_force]) if sol.success else float("nan"),
+            "qp_force": float(self._x[self._i_qp_force]) if solved else float("nan"),
             "iterations": sol.iterations,
             "solve_us": sol.solve_us,
             "qp_status": sol.status,
             "relaxed": relaxed,
             "active_limits": dict(zip(ACTIVE_LIMITS, self._active.tolist(), strict=True))
-            if sol.success
+            if solved
             else {},
             "dynamics_us": (t_dyn - t_start) * 1e6,
             "build_us": (t_build - t_dyn) * 1e6,

@@ -182,7 +182,6 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     i_xy = parts.plane.integral_next(s, plane_p, dt)  # type: ignore[attr-defined]
     new.update(integral=integral, z_target=z_ref, free=free, ix=i_xy[0], iy=i_xy[1])
     state_next = ca.vertcat(*(new[k] for k in STATE))
-    tick_out = ca.vertcat(state_ok, setpoint_ok, s.p_s, u, state_next)  # closed_form: below
 
     # the decisions replace the corresponding task, limit and friction parameters
     normal_p: dict[str, Any] = group("normal")
@@ -238,7 +237,7 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     x_closed, closed_ok = closed_form_solution(
         H_qq, g_q, w_f + eps, -w_f * force["f_target"], s.M, j_c, b, eps, lb, ub
     )
-    tick_out = ca.vertcat(tick_out[:2], closed_ok, tick_out[2:])
+    tick_out = ca.vertcat(state_ok, setpoint_ok, closed_ok, s.p_s, u, state_next)
 
     # outputs are written into dense NumPy buffers: no structural zeros may be left out
     H, g, A, b, lb, ub, tick_out, x_closed = (

@@ -2,7 +2,9 @@
 
 DAQP's ``Model`` allocates its workspace once in ``setup`` and solves without heap
 allocation; every later call hands it the new data through ``update`` and keeps the previous
-solve's active set as the starting working set (its hot start). The QP's box is passed as
+solve's active set as the starting working set (its hot start). After a failed solve the next
+``update`` passes the constraint types again, which restarts from an empty working set in the
+same workspace. The QP's box is passed as
 DAQP's simple bounds and the dynamics as equality rows (sense 5)::
 
     lb ≤ x ≤ ub,   b ≤ A x ≤ b.
@@ -61,6 +63,7 @@ class DaqpBackend(QPBackend):
 
     def reset(self) -> None:
         self._model: daqp.Model | None = None
+        self._cold = True  # the next update restarts from an empty working set
 
     def _setup(self, H, g, A) -> daqp.Model:
         model = daqp.Model()
@@ -68,7 +71,7 @@ class DaqpBackend(QPBackend):
         settings["primal_tol"] = self.primal_tol
         settings["iter_limit"] = self.iter_limit
         model.settings = settings
-        model.setup(H, g, A, self._upper, self._lower, self._sense.copy())
+        model.setup(H, g, A, self._upper, self._lower, self._sense)
         return model
 
     def solve(self, H, g, A, b, lb, ub) -> QPSolution:
@@ -80,6 +83,8 @@ class DaqpBackend(QPBackend):
         model = self._model
         if model is None:
             model = self._model = self._setup(H, g, A)
+        elif self._cold:
+            model.update(H=H, f=g, A=A, bupper=up, blower=lo, sense=self._sense)
         else:
             model.update(H=H, f=g, A=A, bupper=up, blower=lo)
         x, _fval, flag, info = model.solve()
@@ -87,8 +92,7 @@ class DaqpBackend(QPBackend):
         if ok:
             self._x[:] = x
             ok = math.isfinite(math.fsum(self._x.tolist()))
-        if not ok:
-            self._model = None  # start the next QP from a fresh working set
+        self._cold = not ok
         sol = self._solution
         sol.success = ok
         sol.iterations = int(info.get("iterations", 0))
