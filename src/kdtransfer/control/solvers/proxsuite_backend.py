@@ -31,10 +31,10 @@ DEFAULT_RHO = 3e-8
 # Iteration limits (outer, inner per outer). A QP with no solution (joint-limit acceleration
 # bounds the torque box cannot meet) runs to the limits before ProxSuite gives up (it never
 # certified infeasibility on these QPs, whatever eps_primal_inf): with 50/10 the 86 infeasible
-# QPs of the last stressed run took 5.5 ms median (max 21 ms), against 8.0 ms (max 17-20 ms)
+# QPs of the last stressed run took 5.6 ms median (max 21 ms), against 8.0 ms (max 17-20 ms)
 # with 200/50 and ρ = 1e-6 in an earlier run; every feasible QP of both runs is still solved.
 # 15/5 would be the lowest limits that kept every feasible QP (1.4 ms median), 10/5 loses
-# some. DaqpBackend reports the same QPs infeasible in 29 µs.
+# some. DaqpBackend reports the same QPs infeasible in 24 µs.
 MAX_ITER = 50
 MAX_ITER_IN = 10
 _SOLVED_NAME = str(SOLVED)
