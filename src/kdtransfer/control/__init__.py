@@ -17,6 +17,7 @@ from kdtransfer.control.start_posture import start_posture
 from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.control.types import (
     ContactPhase,
+    ControlFlag,
     ControllerStatus,
     ControlOutput,
     RobotState,
@@ -26,6 +27,7 @@ from kdtransfer.control.types import (
 __all__ = [
     "AdmittanceController",
     "ContactPhase",
+    "ControlFlag",
     "ContactPhaseMachine",
     "ControlOutput",
     "ControllerStatus",

@@ -35,6 +35,23 @@ class ControllerStatus(enum.Enum):
         return self is ControllerStatus.OK
 
 
+class ControlFlag(enum.IntFlag):
+    """Conditions a tick reports beside its status (``ControlOutput.flags``; 0 = none).
+
+    A tick is healthy (``ControlOutput.ok``) only when its status is ``OK`` and no flag is set.
+    Thresholds are the controller's documented constants (:mod:`kdtransfer.control.honesty`).
+    """
+
+    NONE = 0
+    FORCE_CAPPED = enum.auto()  # the requested force is above the force cap; the cap is used
+    REFERENCE_INFEASIBLE = enum.auto()  # setpoint too far, too fast or too sharp: tracked at the limit
+    TRACKING_DEGRADED = enum.auto()  # path/force error above threshold or a limit active too long
+    APPROACH_TIMEOUT = enum.auto()  # no contact within the approach timeout
+    FORCE_SENSOR_IMPLAUSIBLE = enum.auto()  # force reading contradicts the kinematics or sign
+    JOINT_LIMIT_SOFT = enum.auto()  # the joint limits could only be met as soft bounds this tick
+    CONTACT_CHATTER = enum.auto()  # repeated short contact losses
+
+
 class ContactPhase(enum.Enum):
     """Phase of the drawing task as the controller sees it."""
 
@@ -94,9 +111,16 @@ class ControlOutput:
         status: health of this tick.
         info: diagnostics (``solve_us``, ``iterations``, ``phase``, ``force_error`` ...).
         qdot: joint velocity command, shape (nv,), rad/s, for velocity-level controllers.
+        flags: :class:`ControlFlag` conditions of this tick (0 when none).
     """
 
     tau: FloatArray
     status: ControllerStatus
     info: dict[str, Any] = field(default_factory=dict)
     qdot: FloatArray | None = None
+    flags: ControlFlag = ControlFlag.NONE
+
+    @property
+    def ok(self) -> bool:
+        """True when the status is ``OK`` and no :class:`ControlFlag` is raised."""
+        return self.status is ControllerStatus.OK and not self.flags
