@@ -27,8 +27,8 @@ from kdtransfer.control.types import (
 __all__ = [
     "AdmittanceController",
     "ContactPhase",
-    "ControlFlag",
     "ContactPhaseMachine",
+    "ControlFlag",
     "ControlOutput",
     "ControllerStatus",
     "HybridForcePositionController",

@@ -50,12 +50,18 @@ import pinocchio as pin
 
 from kdtransfer.control.context import QPLayout
 from kdtransfer.control.gains import HybridGains
+from kdtransfer.control.honesty import (
+    CARTESIAN_ACCEL_LIMIT_M_S2,
+    CARTESIAN_SPEED_LIMIT_M_S,
+    TickMonitor,
+)
 from kdtransfer.control.kernel import ACTIVE_LIMITS, TICK_OUTPUT, TORQUE_DECIMALS, KernelParts
 from kdtransfer.control.limits import ForceLimit, JointLimit, TorqueLimit
 from kdtransfer.control.phases import ContactPhaseMachine, PhaseSettings
 from kdtransfer.control.safe_hold import SafeHold
 from kdtransfer.control.safety import V_SLACK, InputChecker, _invalid
 from kdtransfer.control.solvers import ProxSuiteBackend, QPBackend, QPSolution
+from kdtransfer.control.solvers.soft_limits import SoftJointLimitQP
 from kdtransfer.control.staleness import SetpointClock
 from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.control.tasks import (
@@ -70,6 +76,7 @@ from kdtransfer.control.tick_kernel import TickKernel
 from kdtransfer.control.tick_logic import PHASE_SETTINGS, PHASES, STATE
 from kdtransfer.control.types import (
     ContactPhase,
+    ControlFlag,
     ControllerStatus,
     ControlOutput,
 )
@@ -82,11 +89,36 @@ REGULARISATION = 1e-8  # ε on the whole decision vector
 # happen to be allocated, so two controllers can differ by ~1e-17 N·m on the same QP; rounding
 # makes closed-loop runs bit-reproducible across instances and processes.
 _STATE_AT = TICK_OUTPUT.index(STATE[0])  # where the laws' next state starts in the output
+_HOLD_FLAGS = ControlFlag.APPROACH_TIMEOUT | ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
 _IXY = slice(STATE.index("ix"), STATE.index("iy") + 1)  # the in-plane integral in the state
 _INTEGRAL = STATE.index("integral")  # the force PI's integral in the state
 CLOSED_FORM = "closed form"  # info["qp_status"] of a tick solved by the kernel's closed form
-UNBOUNDED = 1e5  # rad/s², stands for ±∞ on relaxed acceleration bounds (1e9 upsets ProxSuite)
+NAN = float("nan")
+# the keys of every tick's ``info`` (NaN, "" or None where a value does not apply this tick)
+INFO_KEYS = (
+    "phase",
+    "f_ref",
+    "f_cmd",
+    "force_error",
+    "qp_force",
+    "iterations",
+    "solve_us",
+    "qp_status",
+    "relaxed",
+    "joint_slack",
+    "active_limits",
+    "dynamics_us",
+    "build_us",
+    "tick_us",
+    "safety_us",
+    "tip",
+    "force_bias",
+    "braking",
+    "reason",
+    "f_hold",
+)
 APPROACH_SPEED_M_S = 0.01  # downward speed in free space before contact
+APPROACH_PLANE_SPEED_M_S = 0.15  # in-plane speed towards a far target (below the 0.2 m/s cap)
 LIFT_SPEED_M_S = 0.02  # upward speed after the stroke or on contact loss
 FRICTION_SPEED_EPS_M_S = 2e-3  # smoothing of sign(v) in the Coulomb model
 MAX_HEIGHT_LEAD_M = 0.01  # a free-space height target never leads the tip by more than this
@@ -113,6 +145,8 @@ class HybridForcePositionController:
         closed_form: take the kernel's closed-form solution of the QP on ticks where no
             joint-acceleration or torque bound is active (exact; :mod:`.closed_form`) and
             call the backend only on the others. ``False``: the backend solves every QP.
+        approach_timeout: s in APPROACH without contact before ``APPROACH_TIMEOUT`` and the
+            safe hold (``math.inf``: never), > 0.
     """
 
     def __init__(
@@ -131,6 +165,7 @@ class HybridForcePositionController:
         latch_timeout: float = 0.25,
         max_qp_failures: int = 5,
         closed_form: bool = True,
+        approach_timeout: float = 10.0,
     ) -> None:
         if not isinstance(robot, RobotModel):
             raise ParameterError("robot must be a kdtransfer RobotModel (kd.robot.kinova_gen2())")
@@ -156,6 +191,11 @@ class HybridForcePositionController:
         if not isinstance(closed_form, bool):
             raise ParameterError(f"closed_form must be True or False, got {closed_form!r}")
         self.closed_form = closed_form
+        if not (isinstance(approach_timeout, (int, float)) and approach_timeout > 0.0):
+            raise ParameterError(
+                f"approach_timeout must be a number of seconds > 0, got {approach_timeout!r}"
+            )
+        self.approach_timeout = float(approach_timeout)
         for name, value, kind in (
             ("surface", surface, SurfaceFrame),
             ("gains", gains, HybridGains),
@@ -190,8 +230,15 @@ class HybridForcePositionController:
         self.machine = ContactPhaseMachine(phases or PhaseSettings(), self.dt)
         self.force_pi = LeakyForcePI(g.kp_force, g.ki_force, g.force_leak, self.force_cap, dt)
         # tasks and limits (their expressions make the compiled tick kernel)
+        # far targets are approached at ≤ Kp e_max / Kd = ω e_max / 2 ≤ APPROACH_PLANE_SPEED
         self.plane = PlanePositionTask(
-            g.omega_xy**2, 2 * g.omega_xy, g.w_xy, ki=g.omega_i_xy * g.omega_xy**2
+            g.omega_xy**2,
+            2 * g.omega_xy,
+            g.w_xy,
+            ki=g.omega_i_xy * g.omega_xy**2,
+            max_error=min(0.02, 2.0 * APPROACH_PLANE_SPEED_M_S / max(g.omega_xy, 1e-9)),
+            max_speed=CARTESIAN_SPEED_LIMIT_M_S,
+            max_accel=CARTESIAN_ACCEL_LIMIT_M_S2,
         )
         self.normal = NormalMotionTask(
             g.kv_normal, g.omega_normal**2, 2 * g.omega_normal, g.kc_normal, g.w_normal
@@ -205,6 +252,8 @@ class HybridForcePositionController:
         if posture is not None:
             self.posture.q_ref[:] = np.asarray(posture, dtype=float)
         self.backend = backend if backend is not None else ProxSuiteBackend(n, nv)
+        self._soft = SoftJointLimitQP(nv)
+        self.monitor = TickMonitor(self.dt, self.force_cap, self.approach_timeout)
         self._v_hold_max = V_SLACK * robot.limits.velocity
         self._safe_hold = SafeHold(
             robot,
@@ -213,6 +262,8 @@ class HybridForcePositionController:
             self.gains.kc_normal,
             self._v_hold_max,
             self.dt,
+            speed_limit=robot.limits.velocity,
+            joint_bounds=self.joint_limit.bounds,
         )
         self._bind_kernel()
         self.reset()
@@ -255,6 +306,8 @@ class HybridForcePositionController:
         )
         self._closed = QPSolution(self._x, True, 0, 0.0, CLOSED_FORM)
         self._eval_tick, self._eval_output = k.eval_tick, k.eval_output
+        self._i_force = k._i_force
+        self._p_ref, self._v_ref, self._a_ref = k._p_in, k._pv_in, k._pa_in
 
     def _law_settings(self) -> dict[str, dict[str, float]]:
         """The settings of the per-tick laws (contact phases, force PI, motion, friction)."""
@@ -283,6 +336,8 @@ class HybridForcePositionController:
         self.machine.reset()
         self.force_pi.reset()
         self.backend.reset()
+        self._soft.reset()
+        self.monitor.reset()
         self.tau_prev: np.ndarray | None = None
         self.torque_limit.set_previous(None)
         self._safe_hold.sent(None)  # the next hold is a new entry
@@ -293,6 +348,8 @@ class HybridForcePositionController:
         self._qp_failures = 0
         self._f_hold = 0.0
         self._posture_set = self._posture_given
+        self._tip_z = -math.inf  # tip height of the last valid tick (none yet: no tare)
+        self._t_start = time.perf_counter()
 
     @property
     def phase(self) -> ContactPhase:
@@ -318,7 +375,7 @@ class HybridForcePositionController:
             return self._hold(ControllerStatus.SAFE_HOLD, None, None, f"internal error: {exc!r}")
 
     def _step(self, state: Any, setpoint: Any) -> ControlOutput:
-        t_start = time.perf_counter()
+        self._t_start = t_start = time.perf_counter()
         loaded = self._load(state, setpoint)
         if isinstance(loaded, str):
             return self._hold(
@@ -327,7 +384,13 @@ class HybridForcePositionController:
                 getattr(loaded, "v", None),
                 loaded,
             )
-        q, v, f_meas, _f_des, sp_error = loaded
+        q, v, f_raw, f_des, sp_error = loaded
+        mon = self.monitor
+        f_meas = f_raw
+        if math.isfinite(f_raw):  # tare in free space (:mod:`.honesty`); NaN: rejected below
+            f_meas = mon.tare(f_raw, self.machine.phase, self._tip_z)
+            if f_meas != f_raw:
+                self.params[self._i_force] = f_meas
         if not self._posture_set:
             # the posture reference is the first valid state's q (an invalid state's q written
             # here is replaced by the next state's, as _posture_set stays False)
@@ -371,10 +434,13 @@ class HybridForcePositionController:
         stale = self.clock.check(setpoint.t)
         if stale is not None:
             return self._hold(stale[0], q, v, stale[1])
+        if mon.sensor_fault:
+            return self._hold(ControllerStatus.SAFE_HOLD, q, v, "force sensor implausible")
 
         # a valid tick: the laws advance (their next state becomes the current one)
         self._state[:] = self._tick_out[_STATE_AT:]
         _, _, closed, x_s, y_s, z_s, u, code, f_ref, c_h, has_c_h, lost = vals[:12]
+        self._tip_z = z_s
         phase = PHASES[int(code)]
         in_contact = 1.0 <= code <= 3.0
         mach = self.machine  # mirror of the kernel's phase state, for callers and diagnostics
@@ -385,15 +451,16 @@ class HybridForcePositionController:
         t_build = time.perf_counter()
         status = ControllerStatus.CONTACT_LOST if lost > 0.5 else ControllerStatus.OK
         relaxed = False
+        slack = 0.0
         if closed == 1.0 and self.closed_form:
             sol = self._closed  # x is self._x, written by the kernel: exact, no bound active
         else:
             sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
         if not sol.success:
+            # the joint limits become soft bounds (torque and force boxes stay hard)
             relaxed = True
-            self._lb_qdd[:] = -UNBOUNDED
-            self._ub_qdd[:] = UNBOUNDED
-            sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
+            sol = self._soft.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
+            slack = self._soft.max_slack
         t_solve = time.perf_counter()
         solved = sol.success and sol.x is not None
         if solved:
@@ -413,27 +480,47 @@ class HybridForcePositionController:
             if relaxed:
                 status = ControllerStatus.QP_RELAXED
         self._f_hold = f_cmd if in_contact else 0.0
+        active = self._active.tolist() if solved else [NAN] * len(ACTIVE_LIMITS)
+        flags = mon.flags(
+            phase,
+            f_des,
+            f_meas,
+            f_ref,
+            self._p_ref.tolist(),
+            self._v_ref.tolist(),
+            self._a_ref.tolist(),
+            (x_s, y_s, z_s),
+            active[0] > 0.0 or active[1] > 0.0,
+        )
+        if relaxed and self._soft.slack_active:
+            flags |= ControlFlag.JOINT_LIMIT_SOFT
+        if flags & _HOLD_FLAGS:
+            why = "approach timeout" if flags & ControlFlag.APPROACH_TIMEOUT else "force sensor"
+            return self._hold(ControllerStatus.SAFE_HOLD, q, v, why, flags)
         t_end = time.perf_counter()
         info = {
             "phase": phase,
             "f_ref": f_ref,
             "f_cmd": f_cmd,
             "force_error": f_ref - f_meas if in_contact else 0.0,
-            "qp_force": float(self._x[self._i_qp_force]) if solved else float("nan"),
+            "qp_force": float(self._x[self._i_qp_force]) if solved else NAN,
             "iterations": sol.iterations,
             "solve_us": sol.solve_us,
             "qp_status": sol.status,
             "relaxed": relaxed,
-            "active_limits": dict(zip(ACTIVE_LIMITS, self._active.tolist(), strict=True))
-            if solved
-            else {},
+            "joint_slack": slack,
+            "active_limits": dict(zip(ACTIVE_LIMITS, active, strict=True)),
             "dynamics_us": (t_dyn - t_start) * 1e6,
             "build_us": (t_build - t_dyn) * 1e6,
             "tick_us": (t_end - t_start) * 1e6,
             "safety_us": (t_end - t_solve) * 1e6,
             "tip": [x_s, y_s, z_s],
+            "force_bias": mon.bias,
+            "braking": False,
+            "reason": "",
+            "f_hold": NAN,
         }
-        return ControlOutput(out, status, info)
+        return ControlOutput(out, status, info, None, flags)
 
     # ------------------------------------------------------------------ outputs
     def _remember(self, tau: np.ndarray) -> np.ndarray:
@@ -457,7 +544,14 @@ class HybridForcePositionController:
             np.maximum(out, lo, out=out)
         return self._remember(out)
 
-    def _hold(self, status: ControllerStatus, q, v, reason: str) -> ControlOutput:
+    def _hold(
+        self,
+        status: ControllerStatus,
+        q,
+        v,
+        reason: str,
+        flags: ControlFlag = ControlFlag.NONE,
+    ) -> ControlOutput:
         """Safe hold (:mod:`.safe_hold`): f_hold ramped to zero at the force rate and
 
             τ = g(q) − D v_s − J_nᵀ (f_hold + Λ_n (k_n J_n v_s − J_n M⁻¹ D v_s)) + β Δ
@@ -505,8 +599,23 @@ class HybridForcePositionController:
         except Exception:  # even the hold must not raise
             out = self._emit(self.tau_prev if self.tau_prev is not None else np.zeros(self.nv))
             hold.sent(None)
-        info = {"phase": self.machine.phase, "reason": reason, "f_hold": self._f_hold}
-        return ControlOutput(out, status, info)
+        if self.monitor.sensor_fault:
+            flags |= ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
+        info = dict.fromkeys(INFO_KEYS, NAN)
+        info.update(
+            phase=self.machine.phase,
+            qp_status="",
+            relaxed=False,
+            active_limits=dict.fromkeys(ACTIVE_LIMITS, NAN),
+            tip=[NAN, NAN, NAN],
+            force_bias=self.monitor.bias,
+            braking=hold.braking,
+            reason=str(reason),
+            f_hold=self._f_hold,
+            iterations=0,
+            tick_us=(time.perf_counter() - self._t_start) * 1e6,
+        )
+        return ControlOutput(out, status, info, None, flags)
 
 
 def _is_numeric(x: object) -> bool:

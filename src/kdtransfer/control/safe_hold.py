@@ -22,6 +22,23 @@ drive that balanced friction; in MuJoCo's soft contact that takes the normal for
 compliant surface and the force overshoots to 8.3 N. The price: the last output's drive goes
 on, fading, for ``fade`` seconds (the arm brakes a little later).
 
+Braking with authority: when a joint is faster than its speed limit v̄, or when the law above
+would accelerate a joint past its discrete-time joint-limit bounds q̈⁻(q, v) ≤ q̈ ≤ q̈⁺(q, v)
+(:mod:`~kdtransfer.control.limits.joint_limits`, evaluated with the free-space model
+q̈ = M⁻¹ (τ − h)), the hold brakes instead:
+
+    τ_brake = M(q) q̈_b + h(q, v) − J_nᵀ f_hold,   q̈_b = clip(−v / T_b, q̈⁻, q̈⁺),   T_b = 2 dt
+
+with no fade. The controller's final clip to the torque and torque-rate box then makes this the
+fastest stop the boxes allow along −v: every joint's torque moves towards its braking value at
+the full rate ρ and saturates at ±τ̄. Worst-case stopping time from a joint speed v₀ (per joint,
+with a_min = (τ̄ − |h|) / M_ii the least braking acceleration the box leaves, Δτ₀ the torque
+swing from the last command to the braking torque):
+
+    t_stop ≤ Δτ₀ / ρ + |v₀| / a_min          (s; Δτ₀ ≤ 2 τ̄)
+
+Once every joint is within its limit and the law's q̈ within the bounds, the law above resumes.
+
 A hold is *entered* when the last torque sent is not the one this object computed last (a
 valid tick, a reset, a tick with q unknown came in between): detected by comparing ``tau_prev``
 with the remembered output, so the controller needs no extra bookkeeping.
@@ -29,14 +46,20 @@ with the remembered output, so the controller needs no extra bookkeeping.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
 from kdtransfer.robot.model import RobotModel
 
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
 FloatArray = NDArray[np.float64]
 HOLD_FADE_S = 0.05  # s, bumpless transfer from the last torque to the hold law
+BRAKE_TICKS = 2.0  # T_b / dt of the braking law
 _MIN_INV_MASS = 1e-9  # 1/kg: J_n M⁻¹ J_nᵀ below this, the tip cannot move along n̂
 
 
@@ -51,6 +74,9 @@ class SafeHold:
         v_max: per-joint velocity saturation of the damping, rad/s.
         dt: control period, s.
         fade: bumpless-transfer time, s (0: switch at once).
+        speed_limit: v̄, per-joint speed limit, rad/s (default: ``v_max``).
+        joint_bounds: (q, v) → (q̈⁻, q̈⁺), the joint-limit acceleration bounds (rad/s²);
+            None: only the speed limit triggers braking.
     """
 
     def __init__(
@@ -62,6 +88,9 @@ class SafeHold:
         v_max: FloatArray,
         dt: float,
         fade: float = HOLD_FADE_S,
+        speed_limit: FloatArray | None = None,
+        joint_bounds: Callable[[FloatArray, FloatArray], tuple[FloatArray, FloatArray]]
+        | None = None,
     ) -> None:
         self.robot = robot
         self.normal = np.asarray(normal, dtype=float)
@@ -70,6 +99,10 @@ class SafeHold:
         self.v_max = np.asarray(v_max, dtype=float)
         self.tau_damp_max = self.damping * self.v_max
         self.fade_ticks = max(fade / dt, 1.0)
+        self.speed_limit = self.v_max if speed_limit is None else np.asarray(speed_limit, float)
+        self.joint_bounds = joint_bounds
+        self.brake_time = BRAKE_TICKS * dt
+        self.braking = False  # the last torque() call braked
         self._sent: FloatArray | None = None  # the last torque this hold produced
         self._offset = np.zeros(robot.nv)
         self._k = 0  # held ticks since entry
@@ -100,11 +133,40 @@ class SafeHold:
         tau -= j_n * f_n
         return tau
 
+    def brake(self, q: FloatArray, v: FloatArray, tau_law: FloatArray, f_hold: float):
+        """τ_brake (module docstring) if braking is needed for ``tau_law``, else None."""
+        model, data = self.robot.model, self.robot.data
+        over = bool(np.any(np.abs(v) > self.speed_limit))
+        lo = hi = None
+        if self.joint_bounds is not None:
+            lo, hi = self.joint_bounds(q, v)
+            if not over:
+                qdd = pin.aba(model, data, q, v, tau_law)
+                over = bool(np.any(qdd < lo - 1e-9) or np.any(qdd > hi + 1e-9))
+        if not over:
+            return None
+        qdd_b = -v / self.brake_time
+        if lo is not None:
+            qdd_b = np.minimum(np.maximum(qdd_b, lo), hi)
+        tau = np.array(pin.rnea(model, data, q, v, qdd_b))
+        if f_hold > 0.0:
+            jac = pin.computeFrameJacobian(
+                model, data, q, self.robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
+            )
+            tau -= (self.normal @ jac[:3]) * f_hold
+        return tau
+
     def torque(
         self, q: FloatArray, v: FloatArray | None, f_hold: float, tau_prev: FloatArray | None
     ) -> FloatArray:
-        """The hold's torque this tick: τ_hold + β Δ (module docstring), N·m."""
+        """The hold's torque this tick: τ_brake when braking is needed, else τ_hold + β Δ
+        (module docstring), N·m."""
         tau = self.law(q, v, f_hold)
+        braked = self.brake(q, v, tau, f_hold) if v is not None else None
+        self.braking = braked is not None
+        if braked is not None:
+            self._k = int(self.fade_ticks)  # a brake ends any fade
+            return braked
         entering = (
             self._sent is None or tau_prev is None or not np.array_equal(tau_prev, self._sent)
         )

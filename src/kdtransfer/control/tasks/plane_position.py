@@ -2,7 +2,8 @@
 
 Desired in-plane acceleration (surface frame, m/s²)::
 
-    a* = a_ref + Kp sat(p_ref − p) + Kd (v_ref − ṗ) + Ki I,   sat(e) = e · e_max / max(|e|, e_max)
+    a* = sat_a(a_ref) + Kp sat(p_ref − p) + Kd (sat_v(v_ref) − ṗ) + Ki I
+    sat(e) = e · e_max / max(|e|, e_max),  sat_v: the same with v_max,  sat_a: with a_max
     I ← clip(I + dt · e · [|e| ≤ e_I], ±a_I / Ki)   (per axis; m·s; e = p_ref − p)
 
 The integral (state of the controller's kernel, advanced on valid ticks only) removes a steady
@@ -12,7 +13,10 @@ a_I (m/s²), so jumps and holds do not wind it up.
 
 Selection rows: the surface x̂ and ŷ axes on the linear part (S = [x̂ᵀ 0; ŷᵀ 0]). The position
 error is saturated at ``max_error`` (m), so a far or jumping target produces a bounded
-acceleration demand instead of a torque spike.
+acceleration demand instead of a torque spike; the reference's feed-forward is saturated at
+``max_speed`` (m/s, the arm's Cartesian speed limit) and ``max_accel`` (m/s²), so a reference
+faster than the arm is tracked at the limit (the controller flags it, :mod:`..honesty`). With
+Kp e_max / Kd below ``max_speed`` a far target is approached at most at the limit too.
 """
 
 from __future__ import annotations
@@ -38,6 +42,8 @@ class PlanePositionTask(TipTask):
         kd: float,
         weight: float = 1.0,
         max_error: float = 0.02,
+        max_speed: float = 0.2,
+        max_accel: float = 5.0,
         ki: float = 0.0,
         i_limit: float = 8.0,
         i_band: float = 0.005,
@@ -49,6 +55,8 @@ class PlanePositionTask(TipTask):
             "i_limit": 1,
             "i_band": 1,
             "max_error": 1,
+            "max_speed": 1,
+            "max_accel": 1,
             "p_ref": 2,
             "v_ref": 2,
             "a_ref": 2,
@@ -61,6 +69,8 @@ class PlanePositionTask(TipTask):
         self.set("i_limit", check_gain("i_limit_xy", i_limit, 0.0, 100.0))
         self.set("i_band", check_gain("i_band_xy", i_band, 0.0, 1.0))
         self.set("max_error", check_gain("max_error", max_error, 1e-4, 1.0))
+        self.set("max_speed", check_gain("max_speed", max_speed, 1e-3, 10.0))
+        self.set("max_accel", check_gain("max_accel", max_accel, 1e-3, 1e3))
 
     def set_reference(self, p: FloatArray, v: FloatArray, a: FloatArray) -> None:
         """Reference position (m), velocity (m/s), acceleration (m/s²) in the surface plane."""
@@ -89,12 +99,10 @@ class PlanePositionTask(TipTask):
 
     def expressions(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
         e_sat = self.saturated_error(s, p)
-        a_star = (
-            p["a_ref"]
-            + p["kp"] * e_sat
-            + p["kd"] * (p["v_ref"] - s.v_s[:2])
-            + p["ki"] * p["integral"]
-        )
+        v_ref, a_ref, v_max, a_max = p["v_ref"], p["a_ref"], p["max_speed"], p["max_accel"]
+        v_sat = v_ref * (v_max / ca.fmax(ca.norm_2(v_ref), v_max))
+        a_sat = a_ref * (a_max / ca.fmax(ca.norm_2(a_ref), a_max))
+        a_star = a_sat + p["kp"] * e_sat + p["kd"] * (v_sat - s.v_s[:2]) + p["ki"] * p["integral"]
         zeros = ca.SX.zeros(2, 3)
         S = ca.horzcat(s.R_s[:, :2].T, zeros)
         return S, a_star

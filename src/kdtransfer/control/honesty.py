@@ -1,0 +1,160 @@
+"""What a tick reports beside its status: the :class:`~kdtransfer.control.types.ControlFlag` laws.
+
+Every threshold is a named constant here (units in the name or the comment). Per tick, from the
+setpoint as given, the tip in the believed surface frame (x, y in the plane, z the height
+above it) and the phase:
+
+* ``FORCE_CAPPED``: requested force > f_cap (the cap is used instead).
+* ``REFERENCE_INFEASIBLE``: |v_ref| > ``CARTESIAN_SPEED_LIMIT_M_S``, |a_ref| >
+  ``CARTESIAN_ACCEL_LIMIT_M_S2``, or the in-plane distance from the tip to p_ref >
+  ``REFERENCE_DISTANCE_M``: the reference is tracked at the limits (the plane task's saturated
+  error and reference), not jumped to.
+* ``TRACKING_DEGRADED``: in DRAW, |f_ref − f| > max(``FORCE_ERROR_N``, ``FORCE_ERROR_REL`` f_ref)
+  or the in-plane error > ``PATH_ERROR_M``, or a joint or torque bound active, for longer than
+  ``DEGRADED_AFTER_S`` without a break.
+* ``APPROACH_TIMEOUT``: longer than the controller's ``approach_timeout`` in APPROACH.
+* ``FORCE_SENSOR_IMPLAUSIBLE``: the (tared) force < −``NEGATIVE_FORCE_N`` (wrong sign), or the
+  tip is more than :func:`contact_tolerance` below the believed surface while the force says
+  there is no contact (f < ``NO_CONTACT_FORCE_N``), or in contact the reading repeats exactly
+  for ``FROZEN_AFTER_S`` (a frozen sensor).
+
+The tolerance below the believed plane covers an untold offset of ``SURFACE_OFFSET_TOL_M`` and an
+untold tilt of ``SURFACE_TILT_TOL_DEG`` about any in-plane axis through the surface origin:
+tol(x, y) = offset + tan(tilt) · ‖(x, y)‖ + ``SINK_TOL_M`` (the contact's own compliance).
+
+The force-sensor tare: in APPROACH, while the tip is more than ``TARE_HEIGHT_M`` above the
+believed plane (no contact possible within the tolerances above), the reading is averaged with
+time constant ``TARE_TIME_S``; the bias, limited to ±``MAX_TARE_N``, is subtracted from every
+later reading until ``reset()``. A larger free-space reading is implausible.
+"""
+
+from __future__ import annotations
+
+import math
+
+from kdtransfer.control.types import ContactPhase, ControlFlag
+from kdtransfer.tracking.limits import GEN2_MAX_LINEAR_SPEED
+
+CARTESIAN_SPEED_LIMIT_M_S = GEN2_MAX_LINEAR_SPEED  # Gen2 spec sheet (tracking.limits' table)
+CARTESIAN_ACCEL_LIMIT_M_S2 = 5.0  # the largest reference acceleration tracked as given
+REFERENCE_DISTANCE_M = 0.01  # in-plane tip-to-reference distance tracked as given
+FORCE_ERROR_N = 1.0
+FORCE_ERROR_REL = 0.25
+PATH_ERROR_M = 0.005
+DEGRADED_AFTER_S = 0.1
+NEGATIVE_FORCE_N = 0.5
+NO_CONTACT_FORCE_N = 0.2
+FROZEN_AFTER_S = 0.05
+SURFACE_OFFSET_TOL_M = 0.01
+SURFACE_TILT_TOL_DEG = 15.0
+SINK_TOL_M = 0.005
+TARE_HEIGHT_M = 0.03
+TARE_TIME_S = 0.05
+MAX_TARE_N = 1.5
+_TAN_TILT = math.tan(math.radians(SURFACE_TILT_TOL_DEG))
+
+_CONTACT = (ContactPhase.RAMP_UP, ContactPhase.DRAW, ContactPhase.RAMP_DOWN)
+
+
+def contact_tolerance(x: float, y: float) -> float:
+    """How far (m) below the believed plane the tip may be, at (x, y) in it, before a force
+    reading of no contact is implausible (module docstring)."""
+    return SURFACE_OFFSET_TOL_M + _TAN_TILT * math.hypot(x, y) + SINK_TOL_M
+
+
+class TickMonitor:
+    """Raises the flags of the module docstring; one per controller, ``reset()`` with it.
+
+    Args:
+        dt: control period, s.
+        force_cap: the controller's force cap, N.
+        approach_timeout: s in APPROACH before ``APPROACH_TIMEOUT`` (``math.inf``: never).
+    """
+
+    def __init__(self, dt: float, force_cap: float, approach_timeout: float) -> None:
+        self.dt = dt
+        self.force_cap = force_cap
+        self.approach_timeout = approach_timeout
+        self._tare_gain = min(1.0, dt / TARE_TIME_S)
+        self.reset()
+
+    def reset(self) -> None:
+        self.bias = 0.0  # N, the tared force-sensor offset
+        self._tare_ticks = 0
+        self._approach_s = 0.0
+        self._degraded_s = 0.0
+        self._frozen_s = 0.0
+        self._last_f = math.nan
+        self.sensor_fault = False  # latched: the force reading cannot be trusted
+
+    def tare(self, f_raw: float, phase: ContactPhase, height: float) -> float:
+        """Update the bias in free space (module docstring); returns the tared reading, N."""
+        if phase is ContactPhase.APPROACH and height > TARE_HEIGHT_M:
+            self._tare_ticks += 1
+            gain = max(self._tare_gain, 1.0 / self._tare_ticks)
+            self.bias += gain * (f_raw - self.bias)
+            if abs(self.bias) > MAX_TARE_N:
+                self.sensor_fault = True
+                self.bias = math.copysign(MAX_TARE_N, self.bias)
+        return f_raw - self.bias
+
+    def flags(
+        self,
+        phase: ContactPhase,
+        f_request: float,
+        f_meas: float,
+        f_ref: float,
+        p_ref: tuple[float, float],
+        v_ref: tuple[float, float],
+        a_ref: tuple[float, float],
+        tip: tuple[float, float, float],
+        limit_active: bool,
+    ) -> ControlFlag:
+        """This tick's flags. Arguments: the phase after this tick, the requested force and
+        the tared measured force (N), the rate-limited force reference (N), the setpoint's
+        p (m), v (m/s), a (m/s²) in the plane, the tip (x, y, z) in the believed surface
+        frame (m), and whether a joint or torque bound is active at the solution."""
+        flags = ControlFlag.NONE
+        dt = self.dt
+        if f_request > self.force_cap:
+            flags |= ControlFlag.FORCE_CAPPED
+        ex, ey = p_ref[0] - tip[0], p_ref[1] - tip[1]
+        dist = math.hypot(ex, ey)
+        if (
+            math.hypot(v_ref[0], v_ref[1]) > CARTESIAN_SPEED_LIMIT_M_S
+            or math.hypot(a_ref[0], a_ref[1]) > CARTESIAN_ACCEL_LIMIT_M_S2
+            or dist > REFERENCE_DISTANCE_M
+        ):
+            flags |= ControlFlag.REFERENCE_INFEASIBLE
+        if phase is ContactPhase.APPROACH:
+            self._approach_s += dt
+            if self._approach_s > self.approach_timeout:
+                flags |= ControlFlag.APPROACH_TIMEOUT
+        else:
+            self._approach_s = 0.0
+        if phase is ContactPhase.DRAW:
+            bad_force = abs(f_ref - f_meas) > max(FORCE_ERROR_N, FORCE_ERROR_REL * f_ref)
+            if bad_force or dist > PATH_ERROR_M or limit_active:
+                self._degraded_s += dt
+            else:
+                self._degraded_s = 0.0
+            if self._degraded_s > DEGRADED_AFTER_S:
+                flags |= ControlFlag.TRACKING_DEGRADED
+        else:
+            self._degraded_s = 0.0
+        in_contact = phase in _CONTACT
+        if in_contact and f_meas == self._last_f:
+            self._frozen_s += dt
+        else:
+            self._frozen_s = 0.0
+        self._last_f = f_meas
+        below = tip[2] < -contact_tolerance(tip[0], tip[1])
+        if (
+            f_meas < -NEGATIVE_FORCE_N
+            or (below and f_meas < NO_CONTACT_FORCE_N)
+            or self._frozen_s > FROZEN_AFTER_S
+        ):
+            self.sensor_fault = True
+        if self.sensor_fault:
+            flags |= ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
+        return flags
