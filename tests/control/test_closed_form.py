@@ -45,7 +45,7 @@ def _ticks(rng, q_draw, n, jump_every=250):
 def _check_against_daqp(ctrl, out, daqp, counts) -> None:
     """Where the controller took the closed form, it equals DAQP's solution of the same QP
     to 1e-9 (relative); where it did not, DAQP's optimum sits on a q̈ or τ bound."""
-    if "qp_status" not in out.info or out.info["relaxed"]:
+    if not out.info["qp_status"] or out.info["relaxed"]:
         return
     nv = ctrl.nv
     ref = daqp.solve(ctrl.H, ctrl.g, ctrl.A_eq, ctrl.b_eq, ctrl.lb, ctrl.ub)
@@ -112,7 +112,7 @@ def test_backend_sees_only_the_qps_the_closed_form_leaves(robot, q_draw, closed_
         outs = [ctrl.step(s, sp) for s, sp in _ticks(np.random.default_rng(9), q_draw, 400)]
         runs[flag] = (backend.calls, outs)
     calls, outs = runs[closed_form]
-    solved = [o for o in outs if "qp_status" in o.info]
+    solved = [o for o in outs if o.info["qp_status"]]
     by_backend = sum(o.info["qp_status"] != CLOSED_FORM for o in solved)
     relaxed = sum(o.info["relaxed"] for o in solved)
     assert calls == by_backend + relaxed

@@ -26,7 +26,7 @@ def test_controller_qps_match_qpsolvers_and_the_model_persists(robot, q_draw):
     for k in range(500):
         out = ctrl.step(*random_tick(rng, q_draw, k))
         assert np.all(np.abs(out.tau) <= robot.limits.torque)
-        if "qp_status" not in out.info or out.info["relaxed"]:
+        if not out.info["qp_status"] or out.info["relaxed"]:
             failures += out.info.get("relaxed", False)
             continue
         models.add(id(backend._model))
@@ -58,7 +58,7 @@ def test_infeasible_qp_is_reported_and_the_relaxed_solve_takes_over(
 ):
     """A joint moving fast towards its limit: stopping it needs more torque than the rate box
     allows. DAQP reports the QP infeasible, the relaxed re-solve succeeds (QP_RELAXED, τ
-    within the torque and rate box), and the next ordinary tick is solved again."""
+    within the torque and rate box) with the joint limits as soft bounds."""
     backend = StatusLog(13, robot.nv)
     ctrl = kd.control.HybridForcePositionController(robot, dt=1e-3, backend=backend)
     sp = Setpoint(p=np.array([-0.05, 0.0]), t=0.0)
@@ -69,8 +69,9 @@ def test_infeasible_qp_is_reported_and_the_relaxed_solve_takes_over(
     v[joint] = speed
     before = len(backend.statuses)
     out = ctrl.step(RobotState(q, v, 0.0, None, 1e-3), Setpoint(p=np.array([-0.05, 0.0]), t=1e-3))
-    assert backend.statuses[before:] == ["infeasible", "solved"]
+    assert backend.statuses[before:] == ["infeasible"]  # the relaxed problem is not its job
     assert out.status is ControllerStatus.QP_RELAXED and out.info["relaxed"]
+    assert out.info["qp_status"] == "relaxed: soft joint limits"
     assert np.all(np.abs(out.tau) <= robot.limits.torque)
     assert np.all(np.abs(out.tau - first.tau) <= robot.limits.torque_rate * 1e-3 * (1 + 1e-12))
 

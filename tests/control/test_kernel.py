@@ -49,7 +49,7 @@ def test_compiled_kernel_equals_the_interpreted_graph(robot, q_draw):
         sp = Setpoint(p=rng.uniform(-0.05, 0.05, 2), force=float(rng.uniform(0, 10)), t=k * 1e-3)
         state_before = ctrl._state.copy()
         out = ctrl.step(RobotState(q, v, float(rng.uniform(0, 10)), None, k * 1e-3), sp)
-        if "qp_status" not in out.info or out.info["relaxed"]:
+        if not out.info["qp_status"] or out.info["relaxed"]:
             continue
         # the compiled kernel again on this tick's inputs (the laws' state as it was before)
         state_after = ctrl._state.copy()
@@ -174,7 +174,7 @@ def test_active_limits_in_info_count_the_bounds_the_solution_sits_on(q_draw):
             p=rng.uniform(-0.07, 0.07, 2), a=rng.normal(scale=2.0, size=2), force=f, t=k * 1e-3
         )
         out = ctrl.step(RobotState(q, v, float(rng.uniform(0, 12)), None, k * 1e-3), sp)
-        if "qp_status" not in out.info or not out.info["active_limits"]:
+        if not out.info["qp_status"]:
             continue
         x, lb, ub = ctrl._x, ctrl.lb, ctrl.ub
         on = (x <= lb + tol) | (x >= ub - tol)

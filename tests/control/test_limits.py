@@ -75,7 +75,7 @@ def test_compiled_qp_box_is_the_limits_box(robot, q_draw):
         v = rng.normal(scale=0.3, size=6)
         tau_prev = None if ctrl.tau_prev is None else ctrl.tau_prev.copy()
         out = ctrl.step(RobotState(q, v, 0.0, None, k * 1e-3), Setpoint(p=np.zeros(2), t=k * 1e-3))
-        if "qp_status" not in out.info or out.info["relaxed"]:
+        if not out.info["qp_status"] or out.info["relaxed"]:
             continue
         lo, hi = ctrl.joint_limit.bounds(q, v)
         np.testing.assert_allclose(ctrl.lb[:nv], lo, rtol=1e-14, atol=1e-12)

@@ -23,14 +23,22 @@ def test_solution_matches_independent_solver_on_random_ticks(robot, q_draw, clos
     rng = np.random.default_rng(7)
     lay = ctrl.layout
     worst_eq = worst_bound = worst_diff = 0.0
+    relaxed = 0
     for k in range(1000):
         state, sp = random_tick(rng, q_draw, k)
         out = ctrl.step(state, sp)
         assert np.all(np.isfinite(out.tau))
         assert np.all(np.abs(out.tau) <= robot.limits.torque + 1e-12)
-        if "qp_status" not in out.info:
+        if not out.info["qp_status"]:
             continue  # a safe-hold tick: no QP
         x = ctrl.solution
+        if out.info["relaxed"]:
+            # joint bounds soft: dynamics exact, torque and force boxes hard
+            np.testing.assert_allclose(ctrl.A_eq @ x, ctrl.b_eq, rtol=0, atol=1e-8)
+            box = slice(robot.nv, None)
+            assert np.all(x[box] >= ctrl.lb[box] - 1e-8) and np.all(x[box] <= ctrl.ub[box] + 1e-8)
+            relaxed += 1
+            continue
         H, g, A, b, lb, ub = ctrl.H, ctrl.g, ctrl.A_eq, ctrl.b_eq, ctrl.lb, ctrl.ub
         worst_eq = max(worst_eq, float(np.abs(A @ x - b).max()))
         worst_bound = max(worst_bound, float(max(np.max(lb - x), np.max(x - ub))))
@@ -44,6 +52,7 @@ def test_solution_matches_independent_solver_on_random_ticks(robot, q_draw, clos
     assert worst_eq <= 1e-8
     assert worst_bound <= 1e-8
     assert worst_diff <= 1e-6
+    assert relaxed > 0
 
 
 def test_dynamics_equality_holds_in_world_terms(robot, q_draw):
@@ -54,7 +63,7 @@ def test_dynamics_equality_holds_in_world_terms(robot, q_draw):
     for k in range(50):
         state, sp = random_tick(rng, q_draw, k)
         out = ctrl.step(state, sp)
-        if "qp_status" not in out.info:
+        if not out.info["qp_status"]:
             continue
         x = ctrl.solution
         qdd, tau, f = x[lay.qdd], x[lay.tau], x[lay.force]

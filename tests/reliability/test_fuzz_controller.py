@@ -112,7 +112,7 @@ def check_tick(out, prev, ctrl, oracle_status, tally: Tally, before, s, sp) -> n
         tally.valid += 1
         tally.valid_ok += out.status is ControllerStatus.OK
         assert out.status not in INVALID, (out.status, reason)
-        if "f_ref" in out.info:
+        if out.info["qp_status"]:
             assert out.info["f_ref"] <= ctrl.force_cap
             qf = out.info.get("qp_force", math.nan)
             assert math.isnan(qf) or qf <= ctrl.force_cap * (1 + 1e-6) + 1e-6, qf

@@ -13,10 +13,14 @@ above it) and the phase:
   or the in-plane error > ``PATH_ERROR_M``, or a joint or torque bound active, for longer than
   ``DEGRADED_AFTER_S`` without a break.
 * ``APPROACH_TIMEOUT``: longer than the controller's ``approach_timeout`` in APPROACH.
-* ``FORCE_SENSOR_IMPLAUSIBLE``: the (tared) force < −``NEGATIVE_FORCE_N`` (wrong sign), or the
-  tip is more than :func:`contact_tolerance` below the believed surface while the force says
-  there is no contact (f < ``NO_CONTACT_FORCE_N``), or in contact the reading repeats exactly
-  for ``FROZEN_AFTER_S`` (a frozen sensor).
+* ``FORCE_SENSOR_IMPLAUSIBLE``: for longer than ``IMPLAUSIBLE_AFTER_S`` without a break, the
+  (tared) force < −``NEGATIVE_FORCE_N`` (wrong sign), or the tip more than
+  :func:`contact_tolerance` below the believed surface while the force says there is no
+  contact (f < ``NO_CONTACT_FORCE_N``); or, in DRAW with the reference moving faster than
+  ``FROZEN_MIN_SPEED_M_S``, the reading repeating exactly for ``FROZEN_AFTER_S`` (a frozen
+  sensor: a sliding contact never gives the same reading twice in a row for that long). This latches (:attr:`TickMonitor.sensor_fault`) until
+  ``reset()``: the controller then holds. A free-space reading above the tare range raises the
+  flag for that tick only.
 
 The tolerance below the believed plane covers an untold offset of ``SURFACE_OFFSET_TOL_M`` and an
 untold tilt of ``SURFACE_TILT_TOL_DEG`` about any in-plane axis through the surface origin:
@@ -24,8 +28,8 @@ tol(x, y) = offset + tan(tilt) · ‖(x, y)‖ + ``SINK_TOL_M`` (the contact's o
 
 The force-sensor tare: in APPROACH, while the tip is more than ``TARE_HEIGHT_M`` above the
 believed plane (no contact possible within the tolerances above), the reading is averaged with
-time constant ``TARE_TIME_S``; the bias, limited to ±``MAX_TARE_N``, is subtracted from every
-later reading until ``reset()``. A larger free-space reading is implausible.
+time constant ``TARE_TIME_S`` (readings within ±``MAX_TARE_N`` of the bias only); the bias,
+limited to ±``MAX_TARE_N``, is subtracted from every later reading until ``reset()``.
 """
 
 from __future__ import annotations
@@ -44,7 +48,9 @@ PATH_ERROR_M = 0.005
 DEGRADED_AFTER_S = 0.1
 NEGATIVE_FORCE_N = 0.5
 NO_CONTACT_FORCE_N = 0.2
-FROZEN_AFTER_S = 0.05
+FROZEN_AFTER_S = 0.1
+FROZEN_MIN_SPEED_M_S = 0.005
+IMPLAUSIBLE_AFTER_S = 0.02
 SURFACE_OFFSET_TOL_M = 0.01
 SURFACE_TILT_TOL_DEG = 15.0
 SINK_TOL_M = 0.005
@@ -52,8 +58,6 @@ TARE_HEIGHT_M = 0.03
 TARE_TIME_S = 0.05
 MAX_TARE_N = 1.5
 _TAN_TILT = math.tan(math.radians(SURFACE_TILT_TOL_DEG))
-
-_CONTACT = (ContactPhase.RAMP_UP, ContactPhase.DRAW, ContactPhase.RAMP_DOWN)
 
 
 def contact_tolerance(x: float, y: float) -> float:
@@ -84,18 +88,22 @@ class TickMonitor:
         self._approach_s = 0.0
         self._degraded_s = 0.0
         self._frozen_s = 0.0
+        self._implausible_s = 0.0
+        self._tare_outlier = False
         self._last_f = math.nan
         self.sensor_fault = False  # latched: the force reading cannot be trusted
 
     def tare(self, f_raw: float, phase: ContactPhase, height: float) -> float:
         """Update the bias in free space (module docstring); returns the tared reading, N."""
+        self._tare_outlier = False
         if phase is ContactPhase.APPROACH and height > TARE_HEIGHT_M:
-            self._tare_ticks += 1
-            gain = max(self._tare_gain, 1.0 / self._tare_ticks)
-            self.bias += gain * (f_raw - self.bias)
-            if abs(self.bias) > MAX_TARE_N:
-                self.sensor_fault = True
-                self.bias = math.copysign(MAX_TARE_N, self.bias)
+            if abs(f_raw - self.bias) <= MAX_TARE_N:
+                self._tare_ticks += 1
+                gain = max(self._tare_gain, 1.0 / self._tare_ticks)
+                bias = self.bias + gain * (f_raw - self.bias)
+                self.bias = min(MAX_TARE_N, max(-MAX_TARE_N, bias))
+            else:
+                self._tare_outlier = True
         return f_raw - self.bias
 
     def flags(
@@ -142,19 +150,19 @@ class TickMonitor:
                 flags |= ControlFlag.TRACKING_DEGRADED
         else:
             self._degraded_s = 0.0
-        in_contact = phase in _CONTACT
-        if in_contact and f_meas == self._last_f:
+        speed = math.hypot(v_ref[0], v_ref[1])
+        if phase is ContactPhase.DRAW and speed > FROZEN_MIN_SPEED_M_S and f_meas == self._last_f:
             self._frozen_s += dt
         else:
             self._frozen_s = 0.0
         self._last_f = f_meas
         below = tip[2] < -contact_tolerance(tip[0], tip[1])
-        if (
-            f_meas < -NEGATIVE_FORCE_N
-            or (below and f_meas < NO_CONTACT_FORCE_N)
-            or self._frozen_s > FROZEN_AFTER_S
-        ):
+        if f_meas < -NEGATIVE_FORCE_N or (below and f_meas < NO_CONTACT_FORCE_N):
+            self._implausible_s += dt
+        else:
+            self._implausible_s = 0.0
+        if self._implausible_s > IMPLAUSIBLE_AFTER_S or self._frozen_s > FROZEN_AFTER_S:
             self.sensor_fault = True
-        if self.sensor_fault:
+        if self.sensor_fault or self._tare_outlier:
             flags |= ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
         return flags

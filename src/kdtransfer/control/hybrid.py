@@ -89,7 +89,6 @@ REGULARISATION = 1e-8  # ε on the whole decision vector
 # happen to be allocated, so two controllers can differ by ~1e-17 N·m on the same QP; rounding
 # makes closed-loop runs bit-reproducible across instances and processes.
 _STATE_AT = TICK_OUTPUT.index(STATE[0])  # where the laws' next state starts in the output
-_HOLD_FLAGS = ControlFlag.APPROACH_TIMEOUT | ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
 _IXY = slice(STATE.index("ix"), STATE.index("iy") + 1)  # the in-plane integral in the state
 _INTEGRAL = STATE.index("integral")  # the force PI's integral in the state
 CLOSED_FORM = "closed form"  # info["qp_status"] of a tick solved by the kernel's closed form
@@ -494,7 +493,7 @@ class HybridForcePositionController:
         )
         if relaxed and self._soft.slack_active:
             flags |= ControlFlag.JOINT_LIMIT_SOFT
-        if flags & _HOLD_FLAGS:
+        if flags & ControlFlag.APPROACH_TIMEOUT or mon.sensor_fault:
             why = "approach timeout" if flags & ControlFlag.APPROACH_TIMEOUT else "force sensor"
             return self._hold(ControllerStatus.SAFE_HOLD, q, v, why, flags)
         t_end = time.perf_counter()
