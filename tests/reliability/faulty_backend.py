@@ -25,11 +25,17 @@ class FaultyBackend(ProxSuiteBackend):
 
 class FailAfterDraw:
     """Wraps a controller built on a :class:`FaultyBackend`: the backend fails for ``ticks``
-    controller ticks starting ``after`` ticks into the DRAW phase (for ``kd.sim.simulate``)."""
+    controller ticks starting ``after`` ticks into the DRAW phase (for ``kd.sim.simulate``).
+    With ``relaxed_fails`` (default) the controller's relaxed soft-limit solve fails too, so
+    the QP failure path (last torque, then the safe hold) is what runs."""
 
-    def __init__(self, ctrl, backend: FaultyBackend, after: int, ticks: int) -> None:
+    def __init__(
+        self, ctrl, backend: FaultyBackend, after: int, ticks: int, relaxed_fails: bool = True
+    ) -> None:
         self.ctrl, self.backend, self.after, self.ticks = ctrl, backend, after, ticks
         self.dt = ctrl.dt
+        if relaxed_fails:
+            fail_relaxed_with(ctrl, backend)
         self.reset()
 
     @property
@@ -49,3 +55,16 @@ class FailAfterDraw:
         self.backend.mode = "fail" if failing else None
         self.k += 1
         return self.ctrl.step(state, setpoint)
+
+
+def fail_relaxed_with(ctrl, backend: FaultyBackend) -> None:
+    """Make ``ctrl``'s relaxed (soft joint-limit) solve fail whenever ``backend`` fails."""
+    soft_solve = ctrl._soft.solve
+
+    def solve(*args):
+        sol = soft_solve(*args)
+        if backend.mode == "fail":
+            sol.success = False
+        return sol
+
+    ctrl._soft.solve = solve

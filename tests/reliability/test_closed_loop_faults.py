@@ -172,12 +172,17 @@ def test_force_sensor_dropout_nan_holds_then_recovers(reliability_numbers):
 
 
 def test_force_sensor_frozen_for_200_ms_keeps_drawing():
-    """A frozen reading looks valid to the controller. Measured: force within 0.05 N."""
+    """A frozen reading keeps the stroke going; after FROZEN_AFTER_S of identical readings
+    while drawing, the flag FORCE_SENSOR_IMPLAUSIBLE says so. Measured: force within 0.05 N."""
     res, _ = outcome("sensor dropout 200 ms (frozen)")
     te = t_fault(res)
     w = window(res, te, te + 0.5)
     assert np.abs(res.contact_force[w] - FORCE).max() <= 0.1 * FORCE
     assert res.metrics["contact_losses"] == 0
+    if getattr(res, "flags", None) is not None:  # per-tick flags recorded by the runner
+        flagged = (res.flags & int(kd.control.ControlFlag.FORCE_SENSOR_IMPLAUSIBLE)) != 0
+        assert flagged[window(res, te + 0.12, te + 0.19)].all()
+        assert not flagged[window(res, te + 0.25, te + 0.5)].any()
 
 
 def test_stale_references_hold_then_latch_until_reset():

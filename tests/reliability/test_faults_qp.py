@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from faulty_backend import FaultyBackend
+from faulty_backend import FaultyBackend, fail_relaxed_with
 from rigid_contact import RigidContactSim
 
 import kdtransfer as kd
@@ -32,6 +32,7 @@ def run_with_faulty_backend(robot, mode: str, fault_ticks: int = 100, ticks: int
     ctrl = kd.control.HybridForcePositionController(
         robot, dt=DT, backend=backend, closed_form=False
     )
+    fail_relaxed_with(ctrl, backend)  # the whole QP path fails, not only the hard QP
     sim = RigidContactSim(robot, kd.control.start_posture(robot, xy=(-0.05, 0.0), height=0.003))
     k_fault = None
     log = {"status": [], "force": [], "tau": []}

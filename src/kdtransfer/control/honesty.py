@@ -18,9 +18,11 @@ above it) and the phase:
   :func:`contact_tolerance` below the believed surface while the force says there is no
   contact (f < ``NO_CONTACT_FORCE_N``); or, in DRAW with the reference moving faster than
   ``FROZEN_MIN_SPEED_M_S``, the reading repeating exactly for ``FROZEN_AFTER_S`` (a frozen
-  sensor: a sliding contact never gives the same reading twice in a row for that long). This latches (:attr:`TickMonitor.sensor_fault`) until
-  ``reset()``: the controller then holds. A free-space reading above the tare range raises the
-  flag for that tick only.
+  sensor: a sliding contact never gives the same reading twice in a row for that long).
+  The first two latch (:attr:`TickMonitor.sensor_fault`) until ``reset()``: the controller
+  then holds, since pressing on a reading of the wrong sign or none at all is unsafe. A frozen
+  reading and a free-space reading above the tare range raise the flag while they last, and
+  the stroke goes on (a frozen reading keeps the last force, which the cap still bounds).
 
 The tolerance below the believed plane covers an untold offset of ``SURFACE_OFFSET_TOL_M`` and an
 untold tilt of ``SURFACE_TILT_TOL_DEG`` about any in-plane axis through the surface origin:
@@ -161,8 +163,8 @@ class TickMonitor:
             self._implausible_s += dt
         else:
             self._implausible_s = 0.0
-        if self._implausible_s > IMPLAUSIBLE_AFTER_S or self._frozen_s > FROZEN_AFTER_S:
+        if self._implausible_s > IMPLAUSIBLE_AFTER_S:
             self.sensor_fault = True
-        if self.sensor_fault or self._tare_outlier:
+        if self.sensor_fault or self._tare_outlier or self._frozen_s > FROZEN_AFTER_S:
             flags |= ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
         return flags

@@ -116,7 +116,13 @@ INFO_KEYS = (
     "reason",
     "f_hold",
 )
-APPROACH_SPEED_M_S = 0.01  # downward speed in free space before contact
+APPROACH_SPEED_M_S = 0.01  # v_touch: downward speed near the surface before contact
+APPROACH_FAR_SPEED_M_S = 0.04  # v_far: downward speed far above the surface
+APPROACH_SLOW_HEIGHT_M = 0.02  # h_slow: at v_touch below this height (> the 1 cm untold offset)
+APPROACH_FAR_HEIGHT_M = 0.05  # h_far: at v_far above this height
+PRE_CONTACT_HEIGHT_M = 0.03  # h_pre: a misaligned pen rises to this height before descending
+READY_AXIS_ERROR = 0.035  # sin θ (2°): the pen counts as perpendicular
+READY_DISTANCE_M = 0.005  # the tip counts as above its reference
 APPROACH_PLANE_SPEED_M_S = 0.15  # in-plane speed towards a far target (below the 0.2 m/s cap)
 LIFT_SPEED_M_S = 0.02  # upward speed after the stroke or on contact loss
 FRICTION_SPEED_EPS_M_S = 2e-3  # smoothing of sign(v) in the Coulomb model
@@ -326,6 +332,12 @@ class HybridForcePositionController:
                 "friction_model": float(self.friction_compensation == "model"),
                 "friction_measured": float(self.friction_compensation == "measured"),
                 "speed_eps": FRICTION_SPEED_EPS_M_S,
+                "v_far": APPROACH_FAR_SPEED_M_S,
+                "h_slow": APPROACH_SLOW_HEIGHT_M,
+                "h_far": APPROACH_FAR_HEIGHT_M,
+                "h_pre": PRE_CONTACT_HEIGHT_M,
+                "ready_axis": READY_AXIS_ERROR,
+                "ready_dist": READY_DISTANCE_M,
             },
         }
 

@@ -175,10 +175,13 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     u, integral = force_pi_step(st["integral"], new["f_ref"], f_meas, contact, pi_s, dt)
     lift_height = ca.if_else(new["has_contact_height"] > 0.5, new["contact_height"], 0.0)
     lift_height = lift_height + ph_s["hover"]
-    free, z_ref, zdot_ref = height_target(
-        new["phase"], height, st["z_target"], st["free"], lift_height, mo, dt
-    )
     plane_p["integral"] = ca.vertcat(st["ix"], st["iy"])
+    axis_error = ca.norm_2(parts.axis.error_expression(s, group("axis")))  # type: ignore[attr-defined]
+    plane_error = ca.norm_2(parts.plane.error_expression(s, plane_p))  # type: ignore[attr-defined]
+    ready = ca.logic_and(axis_error <= mo["ready_axis"], plane_error <= mo["ready_dist"])
+    free, z_ref, zdot_ref = height_target(
+        new["phase"], height, st["z_target"], st["free"], lift_height, mo, dt, ready
+    )
     i_xy = parts.plane.integral_next(s, plane_p, dt)  # type: ignore[attr-defined]
     new.update(integral=integral, z_target=z_ref, free=free, ix=i_xy[0], iy=i_xy[1])
     state_next = ca.vertcat(*(new[k] for k in STATE))

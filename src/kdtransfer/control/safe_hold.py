@@ -29,7 +29,9 @@ q̈ = M⁻¹ (τ − h)), the hold brakes instead:
 
     τ_brake = M(q) q̈_b + h(q, v) − J_nᵀ f_hold,   q̈_b = clip(−v / T_b, q̈⁻, q̈⁺),   T_b = 2 dt
 
-with no fade. The controller's final clip to the torque and torque-rate box then makes this the
+with no fade, once the condition has held on ``BRAKE_AFTER_TICKS`` consecutive held ticks (a
+single absurd velocity sample does not command the full torque box). The controller's final
+clip to the torque and torque-rate box then makes this the
 fastest stop the boxes allow along −v: every joint's torque moves towards its braking value at
 the full rate ρ and saturates at ±τ̄. Worst-case stopping time from a joint speed v₀ (per joint,
 with a_min = (τ̄ − |h|) / M_ii the least braking acceleration the box leaves, Δτ₀ the torque
@@ -60,6 +62,7 @@ if TYPE_CHECKING:
 FloatArray = NDArray[np.float64]
 HOLD_FADE_S = 0.05  # s, bumpless transfer from the last torque to the hold law
 BRAKE_TICKS = 2.0  # T_b / dt of the braking law
+BRAKE_AFTER_TICKS = 2  # consecutive held ticks with the braking condition before it brakes
 _MIN_INV_MASS = 1e-9  # 1/kg: J_n M⁻¹ J_nᵀ below this, the tip cannot move along n̂
 
 
@@ -103,6 +106,7 @@ class SafeHold:
         self.joint_bounds = joint_bounds
         self.brake_time = BRAKE_TICKS * dt
         self.braking = False  # the last torque() call braked
+        self._over_ticks = 0  # consecutive held ticks with the braking condition
         self._sent: FloatArray | None = None  # the last torque this hold produced
         self._offset = np.zeros(robot.nv)
         self._k = 0  # held ticks since entry
@@ -143,7 +147,8 @@ class SafeHold:
             if not over:
                 qdd = pin.aba(model, data, q, v, tau_law)
                 over = bool(np.any(qdd < lo - 1e-9) or np.any(qdd > hi + 1e-9))
-        if not over:
+        self._over_ticks = self._over_ticks + 1 if over else 0
+        if self._over_ticks < BRAKE_AFTER_TICKS:
             return None
         qdd_b = -v / self.brake_time
         if lo is not None:
@@ -162,6 +167,8 @@ class SafeHold:
         """The hold's torque this tick: τ_brake when braking is needed, else τ_hold + β Δ
         (module docstring), N·m."""
         tau = self.law(q, v, f_hold)
+        if self._sent is None or tau_prev is None or not np.array_equal(tau_prev, self._sent):
+            self._over_ticks = 0  # a new hold entry
         braked = self.brake(q, v, tau, f_hold) if v is not None else None
         self.braking = braked is not None
         if braked is not None:

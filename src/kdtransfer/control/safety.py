@@ -42,6 +42,19 @@ def _vector(x: object, n: int) -> np.ndarray | None:
     return arr
 
 
+def describe(x: object) -> str:
+    """What a value is, for error messages: "array of shape (3,)", "float nan", "None", …"""
+    if x is None:
+        return "None"
+    if isinstance(x, np.ndarray):
+        return f"array of shape {x.shape} and dtype {x.dtype}"
+    if isinstance(x, (list, tuple)):
+        return f"{type(x).__name__} of length {len(x)}"
+    if isinstance(x, (int, float, np.floating, np.integer)):
+        return f"{type(x).__name__} {x!r}"
+    return type(x).__name__
+
+
 def _scalar(x: object) -> float | None:
     try:
         f = float(x)  # type: ignore[arg-type]
@@ -146,38 +159,71 @@ class InputChecker:
     def state(self, s: object) -> tuple[np.ndarray, np.ndarray, float, np.ndarray | None] | str:
         """(q, v, force, tangential) or the reason the state is invalid."""
         if not isinstance(s, RobotState):
-            return "state is not a RobotState"
-        q = _vector(s.q, self.nv)
-        v = _vector(s.v, self.nv)
-        if q is None or v is None:
-            return f"q and v must be finite with shape ({self.nv},)"
+            return f"state must be a kdtransfer RobotState, got {describe(s)}"
+        nv = self.nv
+        q = _vector(s.q, nv)
+        v = _vector(s.v, nv)
+        for name, arr, given in (("q", q, s.q), ("v", v, s.v)):
+            if arr is None or not _all_finite(arr.tolist()):
+                what = describe(given) if arr is None else "non-finite values"
+                return (
+                    f"RobotState.{name} must be a finite float array of shape ({nv},), got {what}"
+                )
         ql, vl = q.tolist(), v.tolist()
-        if not (_all_finite(ql) and _all_finite(vl)):
-            return f"q and v must be finite with shape ({self.nv},)"
         if not _in_box(ql, self.q_lo, self.q_hi):
             return _invalid("q is outside the joint limits", q, v)
         if not _in_box(vl, self.v_lo, self.v_hi):
             return _invalid("v exceeds 3x the joint speed limits", q, v)
-        f = _scalar(s.force)
         # q and v are valid from here on: a reason carries them (the safe hold uses them)
+        if np.ndim(s.force) != 0:
+            return _invalid(
+                "RobotState.force must be a scalar normal force in N, got "
+                f"{describe(s.force)} (a tip force/torque vector goes in RobotState.wrench)",
+                q,
+                v,
+            )
+        f = _scalar(s.force)
         if f is None or abs(f) > MAX_MEASURED_FORCE:
-            return _invalid("measured force is not finite or absurd", q, v)
+            return _invalid(
+                f"RobotState.force must be finite with |f| <= {MAX_MEASURED_FORCE:g} N, "
+                f"got {describe(s.force)}",
+                q,
+                v,
+            )
+        if s.wrench is not None:
+            w = _vector(s.wrench, 6)
+            if w is None or not _in_box(
+                w.tolist(), [-MAX_MEASURED_FORCE] * 6, [MAX_MEASURED_FORCE] * 6
+            ):
+                return _invalid(
+                    "RobotState.wrench must be None or a finite array of shape (6,) "
+                    f"(force N, torque N·m, world frame at the tip), got {describe(s.wrench)}",
+                    q,
+                    v,
+                )
         tan = None
         if s.tangential is not None:
             tan = _vector(s.tangential, 2)
             if tan is None or not _in_box(tan.tolist(), self._t_lo, self._t_hi):
                 return _invalid(
-                    "tangential force must be finite with shape (2,), |f| <= 1000 N", q, v
+                    "RobotState.tangential must be None or a finite array of shape (2,) with "
+                    f"|f| <= 1000 N, got {describe(s.tangential)}",
+                    q,
+                    v,
                 )
         return q, v, f, tan
 
     def setpoint(self, sp: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | str:
         """(p, v, a, force) or the reason the setpoint is invalid."""
         if not isinstance(sp, Setpoint):
-            return "setpoint is not a Setpoint"
+            return f"setpoint must be a kdtransfer Setpoint, got {describe(sp)}"
         p, v, a = _vector(sp.p, 2), _vector(sp.v, 2), _vector(sp.a, 2)
-        if p is None or v is None or a is None:
-            return "setpoint p, v, a must be finite with shape (2,)"
+        for name, arr, given in (("p", p, sp.p), ("v", v, sp.v), ("a", a, sp.a)):
+            if arr is None:
+                return (
+                    f"Setpoint.{name} must be a finite float array of shape (2,), "
+                    f"got {describe(given)}"
+                )
         # written as `not (x <= bound)` so that NaN (and inf) fail
         px, py = p.tolist()
         if not (px * px + py * py <= MAX_TARGET_DISTANCE**2):
@@ -190,5 +236,7 @@ class InputChecker:
             return "setpoint acceleration must be finite and at most 20 m/s²"
         f = _scalar(sp.force)
         if f is None or f < 0.0 or f > MAX_FORCE_REQUEST:
-            return "setpoint force must be finite and in [0, 1000] N"
+            return (
+                f"Setpoint.force must be a finite number in [0, 1000] N, got {describe(sp.force)}"
+            )
         return p, v, a, f

@@ -138,6 +138,7 @@ class TickKernel:
             and _plain(state.v, shape)
             and type(state.force) is float
             and (state.tangential is None or _plain(state.tangential, (2,)))
+            and state.wrench is None
         ):
             q, v, f, tan = state.q, state.v, state.force, state.tangential
         else:

@@ -6,9 +6,20 @@ Three small laws run every tick before the QP is built:
   (its Python implementation is the reference: ``tests/control/test_tick_logic.py`` checks
   that these expressions take the same decisions on random input sequences);
 * the leaky force PI of :class:`~kdtransfer.control.tasks.LeakyForcePI` (same check);
-* the free-space height target of the normal-motion task (approach down at
-  ``v_approach``, lift up at ``v_lift`` to the hover height; the target never leads the tip by
-  more than ``max_lead``; entering free space it starts from the tip's height).
+* the free-space height target of the normal-motion task (approach down, lift up at
+  ``v_lift`` to the hover height; the target never leads the tip by more than ``max_lead``;
+  entering free space it starts from the tip's height). The approach speed depends on the
+  height h above the believed surface (the *approach law*)::
+
+      v_app(h) = v_touch + (v_far − v_touch) · clip((h − h_slow) / (h_far − h_slow), 0, 1)
+
+  with v_touch = ``v_approach``: contact can only be made within ``h_slow`` of the believed
+  plane (which covers the untold offsets the controller tolerates), and there the tip moves at
+  v_touch, whose impact on a surface of stiffness k with the tip's effective mass m is about
+  v_touch √(m k) (a spring hit at speed). *Pre-contact pose*: while the tip is not ``ready``
+  (pen axis error above ``ready_axis`` or in-plane distance to the reference above
+  ``ready_dist``), the target does not descend: below ``h_pre`` it rises at ``v_lift`` to
+  ``h_pre``, above it holds, until the pen is perpendicular above its first setpoint.
 
 Their state lives in the kernel's parameter vector (group ``state``, :data:`STATE`); the
 kernel returns the next state and the controller stores it back only when the tick is valid
@@ -75,6 +86,12 @@ MOTION_SETTINGS = (
     "friction_model",  # 1: Coulomb model along the reference velocity
     "friction_measured",  # 1: measured tangential force as a disturbance
     "speed_eps",  # m/s, smoothing of sign(v)
+    "v_far",  # m/s, approach speed far above the believed surface
+    "h_slow",  # m, below this height the approach is at v_approach
+    "h_far",  # m, above this height the approach is at v_far
+    "h_pre",  # m, pre-contact height: a tip that is not ready rises to it
+    "ready_axis",  # sin θ, pen-axis error below which the pen counts as perpendicular
+    "ready_dist",  # m, in-plane distance below which the tip is above its reference
 )
 
 
@@ -181,17 +198,28 @@ def height_target(
     lift_height: ca.SX,
     m: Mapping[str, ca.SX],
     dt: ca.SX,
+    ready: ca.SX,
 ) -> tuple[ca.SX, ca.SX, ca.SX]:
     """(free, z_ref, ż_ref) of the normal-motion task: free = 1 in APPROACH and LIFT, where
-    the task tracks a height target moving at the approach or lift speed."""
+    the task tracks a height target moving at the approach or lift speed (module docstring:
+    the approach law and the pre-contact pose; ``ready`` is 1 when the pen is perpendicular
+    above its reference)."""
     ie = ca.if_else
     free = ca.logic_or(phase == APPROACH, phase == LIFT)
     z0 = ie(was_free > 0.5, z_target, height)  # entering free space: start at the tip
     lead = m["max_lead"]
-    z_app = ca.fmax(z0 - m["v_approach"] * dt, height - lead)
+    span = ca.fmax(m["h_far"] - m["h_slow"], 1e-9)
+    blend = ca.fmin(ca.fmax((height - m["h_slow"]) / span, 0.0), 1.0)
+    v_app = m["v_approach"] + (m["v_far"] - m["v_approach"]) * blend
+    z_down = ca.fmax(z0 - v_app * dt, height - lead)
+    z_up = ca.fmin(ca.fmin(z0 + m["v_lift"] * dt, m["h_pre"]), height + lead)
+    z_wait = ie(z0 < m["h_pre"], ca.fmax(z_up, z0), z0)
+    is_ready = ready > 0.5
+    z_app = ie(is_ready, z_down, z_wait)
+    v_app = ie(is_ready, v_app, ie(z0 < m["h_pre"], -m["v_lift"], 0.0))
     z_lift = ca.fmin(ca.fmin(z0 + m["v_lift"] * dt, lift_height), height + lead)
     z_lift = ca.fmax(z_lift, ca.fmin(z0, lift_height))
     approaching = phase == APPROACH
     z_ref = ie(approaching, z_app, z_lift)
-    zdot_ref = ie(approaching, -m["v_approach"], ie(z_lift < lift_height, m["v_lift"], 0.0))
+    zdot_ref = ie(approaching, -v_app, ie(z_lift < lift_height, m["v_lift"], 0.0))
     return free, ie(free, z_ref, z_target), zdot_ref

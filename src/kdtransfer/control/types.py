@@ -74,6 +74,10 @@ class RobotState:
         force: measured normal contact force at the pen tip, N (>= 0 when pressing).
         tangential: measured tangential force at the tip in surface x, y, N (optional).
         t: time stamp of the measurement, s.
+        wrench: measured contact wrench on the pen tip (optional), shape (6,): the force
+            (N) then the torque about the tip (N·m) that the surface exerts on the pen, in the
+            world frame (a wrist F/T reading transported to the tip). For controllers and
+            estimators that use the force direction; ``force`` stays the scalar normal force.
     """
 
     q: FloatArray
@@ -81,6 +85,7 @@ class RobotState:
     force: float = 0.0
     tangential: FloatArray | None = None
     t: float = 0.0
+    wrench: FloatArray | None = None
 
 
 @dataclass(slots=True)
