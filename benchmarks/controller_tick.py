@@ -90,7 +90,8 @@ NO_ITERATIONS = {"ours + qpsolvers proxqp"}  # QpSolversBackend does not report 
 
 # the controller's constants, from its module (not re-typed here)
 _H = hybrid
-REG, UNBOUNDED = _H.REGULARISATION, _H.UNBOUNDED
+REG = _H.REGULARISATION
+UNBOUNDED = 1e5  # rad/s², the naive baseline relaxes by dropping the joint bounds
 APPROACH, LIFT = _H.APPROACH_SPEED_M_S, _H.LIFT_SPEED_M_S
 FRICTION_EPS = _H.FRICTION_SPEED_EPS_M_S
 HEIGHT_LEAD, EXCESS_TO_ACCEL = _H.MAX_HEIGHT_LEAD_M, _H.EXCESS_FORCE_TO_ACCEL

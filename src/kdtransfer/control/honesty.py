@@ -59,6 +59,24 @@ SINK_TOL_M = 0.005
 TARE_HEIGHT_M = 0.03
 TARE_TIME_S = 0.05
 MAX_TARE_N = 1.5
+_APPROACH, _DRAW = ContactPhase.APPROACH, ContactPhase.DRAW
+# the flags as plain ints: IntFlag arithmetic costs µs per operation in the tick
+_CAPPED = int(ControlFlag.FORCE_CAPPED)
+_INFEASIBLE = int(ControlFlag.REFERENCE_INFEASIBLE)
+_DEGRADED = int(ControlFlag.TRACKING_DEGRADED)
+_TIMEOUT = int(ControlFlag.APPROACH_TIMEOUT)
+_SENSOR = int(ControlFlag.FORCE_SENSOR_IMPLAUSIBLE)
+_FLAG_OF: dict[int, ControlFlag] = {0: ControlFlag.NONE}
+
+
+def as_flag(bits: int) -> ControlFlag:
+    """The :class:`ControlFlag` of an int bit set (cached: building one costs µs)."""
+    flag = _FLAG_OF.get(bits)
+    if flag is None:
+        flag = _FLAG_OF[bits] = ControlFlag(bits)
+    return flag
+
+
 _TAN_TILT = math.tan(math.radians(SURFACE_TILT_TOL_DEG))
 
 
@@ -91,13 +109,13 @@ class TickMonitor:
         self._degraded_s = 0.0
         self._frozen_s = 0.0
         self._implausible_s = 0.0
-        self._tare_outlier = False
+        self.tare_outlier = False
         self._last_f = math.nan
         self.sensor_fault = False  # latched: the force reading cannot be trusted
 
     def tare(self, f_raw: float, phase: ContactPhase, height: float) -> float:
         """Update the bias in free space (module docstring); returns the tared reading, N."""
-        self._tare_outlier = False
+        self.tare_outlier = False
         if phase is ContactPhase.APPROACH and height > TARE_HEIGHT_M:
             if abs(f_raw - self.bias) <= MAX_TARE_N:
                 self._tare_ticks += 1
@@ -105,7 +123,7 @@ class TickMonitor:
                 bias = self.bias + gain * (f_raw - self.bias)
                 self.bias = min(MAX_TARE_N, max(-MAX_TARE_N, bias))
             else:
-                self._tare_outlier = True
+                self.tare_outlier = True
         return f_raw - self.bias
 
     def flags(
@@ -114,57 +132,63 @@ class TickMonitor:
         f_request: float,
         f_meas: float,
         f_ref: float,
-        p_ref: tuple[float, float],
-        v_ref: tuple[float, float],
-        a_ref: tuple[float, float],
-        tip: tuple[float, float, float],
+        distance: float,
+        speed: float,
+        accel: float,
+        x: float,
+        y: float,
+        z: float,
         limit_active: bool,
-    ) -> ControlFlag:
+    ) -> int:
         """This tick's flags. Arguments: the phase after this tick, the requested force and
-        the tared measured force (N), the rate-limited force reference (N), the setpoint's
-        p (m), v (m/s), a (m/s²) in the plane, the tip (x, y, z) in the believed surface
-        frame (m), and whether a joint or torque bound is active at the solution."""
-        flags = ControlFlag.NONE
+        the tared measured force (N), the rate-limited force reference (N), the in-plane
+        distance from the tip to the reference (m), the reference's speed (m/s) and
+        acceleration (m/s²) as given, the tip (x, y, z) in the believed surface frame (m),
+        and whether a joint or torque bound is active at the solution. Returns the flags as
+        an int bit set (:func:`as_flag` makes the :class:`ControlFlag`)."""
+        flags = 0
         dt = self.dt
         if f_request > self.force_cap:
-            flags |= ControlFlag.FORCE_CAPPED
-        ex, ey = p_ref[0] - tip[0], p_ref[1] - tip[1]
-        dist = math.hypot(ex, ey)
+            flags |= _CAPPED
         if (
-            math.hypot(v_ref[0], v_ref[1]) > CARTESIAN_SPEED_LIMIT_M_S
-            or math.hypot(a_ref[0], a_ref[1]) > CARTESIAN_ACCEL_LIMIT_M_S2
-            or dist > REFERENCE_DISTANCE_M
+            speed > CARTESIAN_SPEED_LIMIT_M_S
+            or accel > CARTESIAN_ACCEL_LIMIT_M_S2
+            or distance > REFERENCE_DISTANCE_M
         ):
-            flags |= ControlFlag.REFERENCE_INFEASIBLE
-        if phase is ContactPhase.APPROACH:
+            flags |= _INFEASIBLE
+        if phase is _APPROACH:
             self._approach_s += dt
             if self._approach_s > self.approach_timeout:
-                flags |= ControlFlag.APPROACH_TIMEOUT
+                flags |= _TIMEOUT
         else:
             self._approach_s = 0.0
-        if phase is ContactPhase.DRAW:
+        drawing = phase is _DRAW
+        if drawing:
             bad_force = abs(f_ref - f_meas) > max(FORCE_ERROR_N, FORCE_ERROR_REL * f_ref)
-            if bad_force or dist > PATH_ERROR_M or limit_active:
+            if bad_force or distance > PATH_ERROR_M or limit_active:
                 self._degraded_s += dt
+                if self._degraded_s > DEGRADED_AFTER_S:
+                    flags |= _DEGRADED
             else:
                 self._degraded_s = 0.0
-            if self._degraded_s > DEGRADED_AFTER_S:
-                flags |= ControlFlag.TRACKING_DEGRADED
+            if speed > FROZEN_MIN_SPEED_M_S and f_meas == self._last_f:
+                self._frozen_s += dt
+                if self._frozen_s > FROZEN_AFTER_S:
+                    flags |= _SENSOR
+            else:
+                self._frozen_s = 0.0
         else:
             self._degraded_s = 0.0
-        speed = math.hypot(v_ref[0], v_ref[1])
-        if phase is ContactPhase.DRAW and speed > FROZEN_MIN_SPEED_M_S and f_meas == self._last_f:
-            self._frozen_s += dt
-        else:
             self._frozen_s = 0.0
         self._last_f = f_meas
-        below = tip[2] < -contact_tolerance(tip[0], tip[1])
-        if f_meas < -NEGATIVE_FORCE_N or (below and f_meas < NO_CONTACT_FORCE_N):
+        if f_meas < -NEGATIVE_FORCE_N or (
+            f_meas < NO_CONTACT_FORCE_N and z < -contact_tolerance(x, y)
+        ):
             self._implausible_s += dt
+            if self._implausible_s > IMPLAUSIBLE_AFTER_S:
+                self.sensor_fault = True
         else:
             self._implausible_s = 0.0
-        if self._implausible_s > IMPLAUSIBLE_AFTER_S:
-            self.sensor_fault = True
-        if self.sensor_fault or self._tare_outlier or self._frozen_s > FROZEN_AFTER_S:
-            flags |= ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
+        if self.sensor_fault or self.tare_outlier:
+            flags |= _SENSOR
         return flags

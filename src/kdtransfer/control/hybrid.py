@@ -53,7 +53,9 @@ from kdtransfer.control.gains import HybridGains
 from kdtransfer.control.honesty import (
     CARTESIAN_ACCEL_LIMIT_M_S2,
     CARTESIAN_SPEED_LIMIT_M_S,
+    TARE_HEIGHT_M,
     TickMonitor,
+    as_flag,
 )
 from kdtransfer.control.kernel import ACTIVE_LIMITS, TICK_OUTPUT, TORQUE_DECIMALS, KernelParts
 from kdtransfer.control.limits import ForceLimit, JointLimit, TorqueLimit
@@ -89,6 +91,8 @@ REGULARISATION = 1e-8  # ε on the whole decision vector
 # happen to be allocated, so two controllers can differ by ~1e-17 N·m on the same QP; rounding
 # makes closed-loop runs bit-reproducible across instances and processes.
 _STATE_AT = TICK_OUTPUT.index(STATE[0])  # where the laws' next state starts in the output
+_SOFT, _TIMEOUT = int(ControlFlag.JOINT_LIMIT_SOFT), int(ControlFlag.APPROACH_TIMEOUT)
+_NO_FLAGS = ControlFlag.NONE
 _IXY = slice(STATE.index("ix"), STATE.index("iy") + 1)  # the in-plane integral in the state
 _INTEGRAL = STATE.index("integral")  # the force PI's integral in the state
 CLOSED_FORM = "closed form"  # info["qp_status"] of a tick solved by the kernel's closed form
@@ -312,7 +316,6 @@ class HybridForcePositionController:
         self._closed = QPSolution(self._x, True, 0, 0.0, CLOSED_FORM)
         self._eval_tick, self._eval_output = k.eval_tick, k.eval_output
         self._i_force = k._i_force
-        self._p_ref, self._v_ref, self._a_ref = k._p_in, k._pv_in, k._pa_in
 
     def _law_settings(self) -> dict[str, dict[str, float]]:
         """The settings of the per-tick laws (contact phases, force PI, motion, friction)."""
@@ -398,7 +401,10 @@ class HybridForcePositionController:
         q, v, f_raw, f_des, sp_error = loaded
         mon = self.monitor
         f_meas = f_raw
-        if math.isfinite(f_raw):  # tare in free space (:mod:`.honesty`); NaN: rejected below
+        # tare in free space (:mod:`.honesty`); a NaN reading is rejected below
+        if (mon.bias != 0.0 or mon.tare_outlier or self._tip_z > TARE_HEIGHT_M) and math.isfinite(
+            f_raw
+        ):
             f_meas = mon.tare(f_raw, self.machine.phase, self._tip_z)
             if f_meas != f_raw:
                 self.params[self._i_force] = f_meas
@@ -450,7 +456,8 @@ class HybridForcePositionController:
 
         # a valid tick: the laws advance (their next state becomes the current one)
         self._state[:] = self._tick_out[_STATE_AT:]
-        _, _, closed, x_s, y_s, z_s, u, code, f_ref, c_h, has_c_h, lost = vals[:12]
+        _, _, closed, x_s, y_s, z_s, u, ref_dist, ref_speed, ref_accel = vals[:_STATE_AT]
+        code, f_ref, c_h, has_c_h, lost = vals[_STATE_AT : _STATE_AT + 5]
         self._tip_z = z_s
         phase = PHASES[int(code)]
         in_contact = 1.0 <= code <= 3.0
@@ -497,17 +504,19 @@ class HybridForcePositionController:
             f_des,
             f_meas,
             f_ref,
-            self._p_ref.tolist(),
-            self._v_ref.tolist(),
-            self._a_ref.tolist(),
-            (x_s, y_s, z_s),
+            ref_dist,
+            ref_speed,
+            ref_accel,
+            x_s,
+            y_s,
+            z_s,
             active[0] > 0.0 or active[1] > 0.0,
         )
         if relaxed and self._soft.slack_active:
-            flags |= ControlFlag.JOINT_LIMIT_SOFT
-        if flags & ControlFlag.APPROACH_TIMEOUT or mon.sensor_fault:
-            why = "approach timeout" if flags & ControlFlag.APPROACH_TIMEOUT else "force sensor"
-            return self._hold(ControllerStatus.SAFE_HOLD, q, v, why, flags)
+            flags |= _SOFT
+        if flags & _TIMEOUT or mon.sensor_fault:
+            why = "approach timeout" if flags & _TIMEOUT else "force sensor"
+            return self._hold(ControllerStatus.SAFE_HOLD, q, v, why, as_flag(flags))
         t_end = time.perf_counter()
         info = {
             "phase": phase,
@@ -531,7 +540,7 @@ class HybridForcePositionController:
             "reason": "",
             "f_hold": NAN,
         }
-        return ControlOutput(out, status, info, None, flags)
+        return ControlOutput(out, status, info, None, as_flag(flags) if flags else _NO_FLAGS)
 
     # ------------------------------------------------------------------ outputs
     def _remember(self, tau: np.ndarray) -> np.ndarray:

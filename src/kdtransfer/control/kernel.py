@@ -8,7 +8,8 @@ every bound — is one CasADi graph, written by the tasks and limits themselves 
 the controller calls, through CasADi's zero-copy ``Function.buffer`` interface:
 
 1. ``tick(P, *pin) → tick, H, g, Aᵀ, b, lb, ub, x``: ``tick`` = [state_ok, setpoint_ok,
-   closed_form, p_s (3), u, next state of the laws (:data:`~.tick_logic.STATE`)]
+   closed_form, p_s (3), u, the reference's distance, speed and acceleration, next state of
+   the laws (:data:`~.tick_logic.STATE`)]
    (:data:`TICK_OUTPUT`); the QP data are written straight into the QP buffers; ``x`` is the
    QP's solution in closed form (:mod:`.closed_form`), valid where ``closed_form`` is 1 (no
    joint-acceleration or torque bound active), else ProxSuite solves the QP;
@@ -74,7 +75,19 @@ QP_PARAMETERS: dict[str, int | Shape] = {
 TORQUE_DECIMALS = 9  # τ is rounded to 1e-9 N·m before the clip (bit-reproducible runs)
 ACTIVE_TOL = 1e-7  # a bound is active when the solution is this close to it (rad/s², N·m, N)
 ACTIVE_LIMITS = ("joint", "torque", "torque_rate", "force_cap")  # the output's ``active``
-TICK_OUTPUT = ("state_ok", "setpoint_ok", "closed_form", "x_s", "y_s", "z_s", "u", *STATE)
+TICK_OUTPUT = (
+    "state_ok",
+    "setpoint_ok",
+    "closed_form",
+    "x_s",
+    "y_s",
+    "z_s",
+    "u",
+    "ref_distance",  # m, in-plane distance from the tip to the reference
+    "ref_speed",  # m/s, |v_ref| as given
+    "ref_accel",  # m/s², |a_ref| as given
+    *STATE,
+)
 
 
 @dataclass(frozen=True)
@@ -240,7 +253,10 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     x_closed, closed_ok = closed_form_solution(
         H_qq, g_q, w_f + eps, -w_f * force["f_target"], s.M, j_c, b, eps, lb, ub
     )
-    tick_out = ca.vertcat(state_ok, setpoint_ok, closed_ok, s.p_s, u, state_next)
+    ref_speed, ref_accel = ca.norm_2(plane_p["v_ref"]), ca.norm_2(plane_p["a_ref"])
+    tick_out = ca.vertcat(
+        state_ok, setpoint_ok, closed_ok, s.p_s, u, plane_error, ref_speed, ref_accel, state_next
+    )
 
     # outputs are written into dense NumPy buffers: no structural zeros may be left out
     H, g, A, b, lb, ub, tick_out, x_closed = (
