@@ -49,6 +49,12 @@ def robots_dir() -> Path:
     )
 
 
+def robots_share_dir() -> Path:
+    """The ``share`` folder that example-robot-data's ``package://example-robot-data/...`` mesh
+    paths are relative to."""
+    return robots_dir().parents[1]
+
+
 def robot_file(description: str, relative: str) -> Path:
     """Path of ``relative`` inside ``<description>`` of example-robot-data, checked to exist."""
     path = robots_dir() / description / relative

@@ -18,14 +18,16 @@ Franka Panda and the 6-DoF UR5, used by the scaling benchmark (tick time against
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from kdtransfer.exceptions import ParameterError, UnknownNameError
-from kdtransfer.robot.description import robot_file
+from kdtransfer.robot.description import robot_file, robots_share_dir
 from kdtransfer.robot.limits import JointLimits, LimitEntry
 from kdtransfer.robot.model import RobotModel
+from kdtransfer.robot.tool import ToolBody
 
 TOOL_TIP_FRAME = "tool_tip"
 TORQUE_RISE_TIME_S = 0.1  # s: torque-rate limit ρ = URDF effort / this
@@ -52,10 +54,15 @@ class ArmSpec:
     tool_length: float
     locked_joints: tuple[str, ...] = ()
     locked_positions: tuple[float, ...] = ()
+    surface_origin: tuple[float, float, float] | None = None
+    ik_seed: tuple[float, ...] | None = None
 
 
 #: The arms the scaling benchmark uses. Panda: the pen tip 7 cm beyond the hand's TCP (the
 #: point between the fingertips), fingers locked closed; UR5: a 15 cm pen holder on ``tool0``.
+#: Default drawing surfaces (horizontal, at base height): Panda 45 cm ahead, UR5 45 cm ahead and
+#: 15 cm to the side; IK seeds: the Panda SRDF's "default" posture, the UR5 elbow up with the
+#: wrist pointing down (shoulder_lift −π/2, elbow π/2, wrists −π/2).
 ARMS: dict[str, ArmSpec] = {
     "panda": ArmSpec(
         "panda_description",
@@ -64,8 +71,17 @@ ARMS: dict[str, ArmSpec] = {
         0.07,
         ("panda_finger_joint1", "panda_finger_joint2"),
         (0.0, 0.0),
+        surface_origin=(0.45, 0.0, 0.0),
+        ik_seed=(0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785),
     ),
-    "ur5": ArmSpec("ur_description", "urdf/ur5_robot.urdf", "tool0", 0.15),
+    "ur5": ArmSpec(
+        "ur_description",
+        "urdf/ur5_robot.urdf",
+        "tool0",
+        0.15,
+        surface_origin=(0.45, 0.15, 0.0),
+        ik_seed=(0.0, -1.57, 1.57, -1.57, -1.57, 0.0),
+    ),
 }
 
 
@@ -131,6 +147,9 @@ def arm_from_urdf(
     tool_mass: float = DEFAULT_TOOL_MASS_KG,
     torque_margin: float = 1.0,
     name: str = "arm",
+    surface_origin: tuple[float, float, float] | None = None,
+    ik_seed: tuple[float, ...] | None = None,
+    package_dirs: tuple[str, ...] = (),
 ) -> RobotModel:
     """A fixed-base URDF arm with a cylindrical tool and a ``tool_tip`` frame.
 
@@ -142,6 +161,12 @@ def arm_from_urdf(
         tool_mass: kg, in [0, 2] (0: a massless tip frame only).
         torque_margin: torque limit as a fraction of the URDF effort, in (0, 1].
         name: the model's name.
+        surface_origin: m, world: centre of :meth:`RobotModel.default_surface` (horizontal);
+            None: the estimate of :meth:`RobotModel.default_surface`.
+        ik_seed: rad: a posture near the drawing posture, the start-posture IK's first seed.
+        package_dirs: folders that ``package://`` mesh paths of the URDF are relative to (the
+            MuJoCo model uses the URDF's collision meshes; example-robot-data's are found
+            without it).
     """
     if not (0.0 < tool_length <= 0.5):
         raise ParameterError(f"tool_length must be in (0, 0.5] m, got {tool_length}")
@@ -176,16 +201,17 @@ def arm_from_urdf(
     parent_id = model.getFrameId(tool_parent)
     parent = model.frames[parent_id]
     joint = parent.parentJoint
-    mount = parent.placement  # tool parent frame in its joint's frame
+    mount = pin.SE3(parent.placement)  # tool parent frame in its joint's frame (a copy)
+    arm_inertias = [pin.Inertia(model.inertias[i]) for i in range(1, model.njoints)]
+    cyl = pin.Inertia.FromCylinder(tool_mass, DEFAULT_TOOL_RADIUS_M, tool_length)
+    half = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.5 * tool_length]))
     if tool_mass > 0.0:
-        cyl = pin.Inertia.FromCylinder(tool_mass, DEFAULT_TOOL_RADIUS_M, tool_length)
-        centre = mount * pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.5 * tool_length]))
-        model.appendBodyToJoint(joint, cyl, centre)
+        model.appendBodyToJoint(joint, cyl, mount * half)
     tip = pin.SE3(np.eye(3), np.array([0.0, 0.0, tool_length]))
     model.addFrame(pin.Frame(TOOL_TIP_FRAME, joint, parent_id, mount * tip, pin.FrameType.OP_FRAME))
     limits = urdf_limits(model, torque_margin)
     model.effortLimit = limits.torque.copy()
-    return RobotModel(
+    robot = RobotModel(
         model,
         TOOL_TIP_FRAME,
         limits,
@@ -194,6 +220,24 @@ def arm_from_urdf(
         pen=None,
         name=name,
     )
+    robot.arm_inertias = arm_inertias
+    robot.tool = ToolBody(
+        joint=int(joint),
+        mount=pin.SE3(mount),
+        inertia=half.act(cyl),
+        length=float(tool_length),
+        radius=DEFAULT_TOOL_RADIUS_M,
+    )
+    robot.urdf_path = Path(urdf_path)
+    robot.package_dirs = tuple(str(p) for p in package_dirs)
+    if surface_origin is not None:
+        robot.surface_origin = tuple(float(x) for x in surface_origin)
+    if ik_seed is not None:
+        seed = np.asarray(ik_seed, dtype=float)
+        if seed.shape != (model.nv,):
+            raise ParameterError(f"ik_seed must have {model.nv} angles, got shape {seed.shape}")
+        robot.ik_seed = seed
+    return robot
 
 
 def example_arm(name: str, tool_mass: float = DEFAULT_TOOL_MASS_KG) -> RobotModel:
@@ -209,6 +253,9 @@ def example_arm(name: str, tool_mass: float = DEFAULT_TOOL_MASS_KG) -> RobotMode
         spec.locked_positions,
         tool_mass=tool_mass,
         name=name,
+        surface_origin=spec.surface_origin,
+        ik_seed=spec.ik_seed,
+        package_dirs=(str(robots_share_dir()),),
     )
 
 

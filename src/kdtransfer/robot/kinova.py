@@ -33,6 +33,11 @@ LINK6_JOINT = "j2s6s200_joint_6"
 # A posture with the pen vertical above the drawing surface is found by IK (kdtransfer.control
 # start posture); this one is a safe, within-limits, non-singular "arm folded up" posture.
 HOME_Q = np.array([0.0, np.pi, np.pi, 0.0, np.pi, 0.0])
+# Elbow up, wrist bent so the pen points down: the start-posture IK's seed and posture reference
+# (found once with IK for the default surface; any seed in this basin converges).
+DRAWING_Q = np.array([1.549, 2.47, 4.935, 0.0, 2.465, -0.022])
+# Centre of the default drawing surface (the MS9717 mat's top face), world frame, m.
+SURFACE_ORIGIN = (0.45, 0.0, 0.0)
 
 
 def gen2_urdf_text() -> str:
@@ -42,6 +47,8 @@ def gen2_urdf_text() -> str:
 
 class KinovaGen2(RobotModel):
     """RobotModel of the j2s6s200 with a pen; keeps link 6's inertia without the tool for MJCF."""
+
+    arm_inertias: list[pin.Inertia]
 
     def __init__(self, pen: PenTool) -> None:
         model = pin.buildModelFromXML(gen2_urdf_text())
@@ -63,6 +70,8 @@ class KinovaGen2(RobotModel):
         model.velocityLimit = limits.velocity.copy()
         super().__init__(model, TIP_FRAME, limits, DAMPING, FRICTION, pen=pen, name="kinova_gen2")
         self.home_q = HOME_Q.copy()
+        self.ik_seed = DRAWING_Q.copy()
+        self.surface_origin = SURFACE_ORIGIN
 
 
 def kinova_gen2(pen: PenTool | None = None) -> KinovaGen2:

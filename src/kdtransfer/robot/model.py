@@ -14,6 +14,8 @@ acceleration of the tip when q̈ = 0, in the same frame.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -22,9 +24,16 @@ from numpy.typing import NDArray
 from kdtransfer.exceptions import NonFiniteError, ShapeError, UnknownNameError
 from kdtransfer.robot.limits import JointLimits
 from kdtransfer.robot.pen import PenTool
+from kdtransfer.robot.tool import ToolBody
+
+if TYPE_CHECKING:
+    from kdtransfer.control.surface import SurfaceFrame
 
 FloatArray = NDArray[np.float64]
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+# default_surface() without a given origin: this fraction of the summed joint-to-joint and
+# last-joint-to-tip distances ahead of the base (0.34 puts the Gen2's at its 0.45 m).
+SURFACE_REACH_FRACTION = 0.34
 
 
 @dataclass
@@ -49,7 +58,21 @@ class DynamicsTerms:
 
 
 class RobotModel:
-    """A fixed-base arm with a tool-tip frame, limits and the per-tick dynamics accessors."""
+    """A fixed-base arm with a tool-tip frame, limits and the per-tick dynamics accessors.
+
+    Optional attributes, set by the constructors that know them (``kinova_gen2``,
+    ``arm_from_urdf``) and read by the MuJoCo model generator and the start-posture IK:
+    ``arm_inertias`` (link inertias without the tool, joint frames), ``tool``
+    (:class:`ToolBody`), ``urdf_path`` and ``package_dirs`` (collision meshes),
+    ``surface_origin`` (centre of :meth:`default_surface`, m) and ``ik_seed`` (rad).
+    """
+
+    arm_inertias: list[pin.Inertia] | None = None
+    tool: ToolBody | None = None
+    urdf_path: Path | None = None
+    package_dirs: tuple[str, ...] = ()
+    surface_origin: tuple[float, ...] | None = None
+    ik_seed: FloatArray | None = None
 
     def __init__(
         self,
@@ -179,6 +202,25 @@ class RobotModel:
         t.p[:] = pose.translation
         t.R[:] = pose.rotation
         return t
+
+    def default_surface(self) -> SurfaceFrame:
+        """A horizontal drawing surface inside this arm's reachable workspace.
+
+        Centred on :attr:`surface_origin` when the constructor gave one; else at base height,
+        ``SURFACE_REACH_FRACTION`` × (Σ of the joint-to-joint distances + last joint to tip)
+        ahead of the base along world x (an estimate; check it with ``start_posture``).
+        """
+        from kdtransfer.control.surface import SurfaceFrame
+
+        if self.surface_origin is not None:
+            return SurfaceFrame(origin=np.array(self.surface_origin, dtype=float))
+        model = self.model
+        chain = sum(
+            float(np.linalg.norm(model.jointPlacements[j].translation))
+            for j in range(1, model.njoints)
+        )
+        chain += float(np.linalg.norm(model.frames[self.tip_frame_id].placement.translation))
+        return SurfaceFrame(origin=np.array([SURFACE_REACH_FRACTION * chain, 0.0, 0.0]))
 
     # ----------------------------------------------------------------- configurations
     def random_configuration(self, rng: np.random.Generator, margin: float = 0.05) -> FloatArray:
