@@ -209,21 +209,29 @@ def scene_xml(
     surface_centre: tuple[float, float, float] = SURFACE_CENTRE,
     friction: float = PEN_FRICTION,
     tilt_deg: float = 0.0,
+    surface_quat: tuple[float, float, float, float] | None = None,
+    table_top: float | None = None,
+    contact_slots: int = SURFACE_CONTACT_SLOTS,
+    name: str = "kinova_gen2_drawing",
 ) -> str:
     """The drawing scene: table, the drawing surface (mat) and the arm on the table.
 
     ``surface_centre`` is the centre of the surface's top face; the surface is tilted by
-    ``tilt_deg`` about the world y axis (through that centre). Pen-on-paper friction 0.3 by
-    default (paper on plastic, dry marker tip: 0.2-0.4).
+    ``tilt_deg`` about the world y axis (through that centre), or oriented by ``surface_quat``
+    (w, x, y, z: the surface frame in the world) when given. The table top lies at
+    ``table_top`` m (default: ``SURFACE_THICKNESS`` under the surface centre). Pen-on-paper
+    friction 0.3 by default (paper on plastic, dry marker tip: 0.2-0.4). ``contact_slots``:
+    slots of the ``surface_contacts`` sensor (the most contacts the surface can have at once).
     """
     cx, cy, cz = surface_centre
     hx, hy = SURFACE_HALF_SIZE
     half_t = SURFACE_BOX_DEPTH / 2
     a = np.deg2rad(tilt_deg) / 2
-    quat = _vec([np.cos(a), 0.0, np.sin(a), 0.0])
+    quat = _vec([np.cos(a), 0.0, np.sin(a), 0.0] if surface_quat is None else surface_quat)
+    table_z = cz - SURFACE_THICKNESS - 0.02 if table_top is None else table_top - 0.02
     return "\n".join(
         [
-            '<mujoco model="kinova_gen2_drawing">',
+            f'<mujoco model="{name}">',
             f'  <include file="{robot_file}"/>',
             '  <visual><headlight diffuse="0.6 0.6 0.6"/><global offwidth="1280" '
             'offheight="960"/></visual>',
@@ -234,7 +242,7 @@ def scene_xml(
             'rgba="0.5 0.5 0.55 1" contype="0" conaffinity="0"/>',
             # the table top lies under the mat (the mat sits on it, it is not sunk into it)
             f'    <geom name="table" type="box" size="0.6 0.45 0.02" '
-            f'pos="0.3 0 {_f(cz - SURFACE_THICKNESS - 0.02)}" '
+            f'pos="0.3 0 {_f(table_z)}" '
             'rgba="0.55 0.4 0.3 1" contype="1" conaffinity="2"/>',
             f'    <body name="drawing_surface" pos="{_f(cx)} {_f(cy)} {_f(cz)}" quat="{quat}">',
             f'      <geom name="surface" type="box" size="{_f(hx)} {_f(hy)} {_f(half_t)}" '
@@ -249,7 +257,7 @@ def scene_xml(
             f'    <contact name="{PEN_CONTACT_SENSOR}" geom1="surface" geom2="pen_tip" '
             'data="force" reduce="netforce"/>',
             f'    <contact name="{SURFACE_CONTACT_SENSOR}" geom1="surface" data="found force pos" '
-            f'num="{SURFACE_CONTACT_SLOTS}"/>',
+            f'num="{contact_slots}"/>',
             "  </sensor>",
             "</mujoco>",
         ]

@@ -301,6 +301,14 @@ def colliding_geoms(robot: RobotModel) -> int:
     return int(text[text.index(marker) + len(marker) :].split(" ", 1)[0])
 
 
+def surface_contact_slots(robot: RobotModel) -> int:
+    """Slots of the scene's ``surface_contacts`` sensor: the pen tip's one contact and
+    ``CONTACTS_PER_GEOM`` for each colliding geom of the arm (the Gen2: ``mjcf``'s own count)."""
+    if isinstance(robot, KinovaGen2):
+        return mjcf.SURFACE_CONTACT_SLOTS
+    return 1 + CONTACTS_PER_GEOM * colliding_geoms(robot)
+
+
 def robot_file(robot: RobotModel) -> Path:
     """The cached MJCF file of ``robot`` (written on first use; see the module docstring)."""
     text = robot_xml_of(robot)

@@ -88,7 +88,9 @@ def simulate(
         progress: show a tqdm progress bar.
         raise_on_warning: raise :class:`SimulationError` at the first MuJoCo warning (else
             record it in ``result.warnings`` and carry on).
-        robot: the controller's robot model (default ``kinova_gen2()``).
+        robot: the arm, simulated and given to the default controller (default: the
+            scenario's ``robot``, else the controller's ``robot`` attribute, else
+            ``kinova_gen2()``; see :func:`resolve_robot` for what must agree).
         command: how the output reaches the motors (see :mod:`kdtransfer.sim.command`). A
             controller with the attribute ``command = "velocity"`` (``AdmittanceController``)
             is always run through the 1 kHz joint-velocity servo of
@@ -101,8 +103,8 @@ def simulate(
         raise ParameterError(f"simulate needs a Scenario, got {type(scenario).__name__}")
     if not (isinstance(seed, (int, np.integer)) and seed >= 0):
         raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
-    robot = default_robot() if robot is None else robot
-    nominal = SurfaceFrame()
+    robot = resolve_robot(scenario, controller, robot)
+    nominal = robot.default_surface() if scenario.surface is None else scenario.surface
     scene = build_scene(
         scenario.surface_offset,
         scenario.surface_tilt_deg,
@@ -111,6 +113,8 @@ def simulate(
         scenario.surface_stiffness,
         scenario.arm_mass_scale,
         scenario.surface_solimp,
+        robot=robot,
+        surface=nominal,
     )
     m = scene.model
     dt = float(m.opt.timestep)
@@ -180,6 +184,41 @@ def simulate(
             bar.close()
     loop_time = time.perf_counter() - start
     return _result(scenario, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time)
+
+
+def _describe(robot: RobotModel) -> str:
+    return f"{robot.name!r} ({robot.nv} joints)"
+
+
+def resolve_robot(scenario: Scenario, controller: Any, robot: RobotModel | None) -> RobotModel:
+    """The arm to simulate: ``robot``, else ``scenario.robot``, else the controller's
+    ``robot`` attribute, else the default Gen2.
+
+    Raises ParameterError when they disagree: ``robot`` and ``scenario.robot`` with other names
+    or joint counts, or a controller whose ``robot`` has another joint count or other joint
+    names than the simulated arm (its torques would not fit the scene's motors).
+    """
+    if robot is not None and not isinstance(robot, RobotModel):
+        raise ParameterError(f"robot must be a kdtransfer RobotModel, got {type(robot).__name__}")
+    scn_robot = scenario.robot
+    ctrl_robot = getattr(controller, "robot", None)
+    if not isinstance(ctrl_robot, RobotModel):
+        ctrl_robot = None
+    if robot is not None and scn_robot is not None and robot is not scn_robot:
+        if robot.name != scn_robot.name or robot.joint_names != scn_robot.joint_names:
+            raise ParameterError(
+                f"simulate(robot=...) is {_describe(robot)} but the scenario {scenario.name!r} "
+                f"was made for {_describe(scn_robot)}"
+            )
+    chosen = robot or scn_robot or ctrl_robot or default_robot()
+    if ctrl_robot is not None and ctrl_robot is not chosen:
+        if ctrl_robot.nv != chosen.nv or ctrl_robot.joint_names != chosen.joint_names:
+            raise ParameterError(
+                f"the controller was built for {_describe(ctrl_robot)} but the scene simulates "
+                f"{_describe(chosen)}: build the controller with the simulated robot or pass "
+                "robot= / Scenario(robot=...) to match it"
+            )
+    return chosen
 
 
 def reference_grid(

@@ -34,8 +34,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.robot.mjcf import PEN_FRICTION
+from kdtransfer.robot.model import RobotModel
 from kdtransfer.sim.mat import MatSpec
 from kdtransfer.sim.sensors import FORCE_SOURCES, SensorSpec
 from kdtransfer.tracking.reference import Reference
@@ -116,8 +118,14 @@ class Scenario:
     Attributes:
         reference: the stroke (surface frame); None = ``line_reference()`` (12 cm, 8 N, 3 s).
         name: label used in reports.
+        robot: the arm to simulate (None: the one given to ``simulate``, else the controller's
+            ``robot``, else the Gen2).
+        surface: the drawing surface as the controller is told about it, world frame (None:
+            the robot's ``default_surface()``); the scene places the surface and the mat there,
+            and the start posture, the force feedback and the metrics use its frame.
         surface_offset: m along the normal, + = towards the pen (surface higher than believed).
-        surface_tilt_deg: tilt of the surface about the world y axis, degrees.
+        surface_tilt_deg: tilt of the surface about its own y axis (the default surface's: the
+            world y axis), degrees, not told to the controller.
         friction: pen-on-surface sliding friction coefficient.
         tool_mass: simulated pen mass, kg (None = the model's 0.05 kg).
         surface_stiffness: MuJoCo solref (time constant s, damping ratio) of the contact
@@ -138,6 +146,8 @@ class Scenario:
 
     reference: Reference | None = None
     name: str = "scenario"
+    robot: RobotModel | None = None
+    surface: SurfaceFrame | None = None
     surface_offset: float = 0.0
     surface_tilt_deg: float = 0.0
     friction: float = PEN_FRICTION
@@ -164,6 +174,16 @@ class Scenario:
     def __post_init__(self) -> None:
         if self.reference is not None and not isinstance(self.reference, Reference):
             raise ParameterError("Scenario.reference must be a kdtransfer Reference or None")
+        if self.robot is not None and not isinstance(self.robot, RobotModel):
+            raise ParameterError(
+                f"Scenario.robot must be a kdtransfer RobotModel or None, got "
+                f"{type(self.robot).__name__}"
+            )
+        if self.surface is not None and not isinstance(self.surface, SurfaceFrame):
+            raise ParameterError(
+                f"Scenario.surface must be a SurfaceFrame or None, got "
+                f"{type(self.surface).__name__}"
+            )
         _range("surface_offset", self.surface_offset, -0.05, 0.05)
         _range("surface_tilt_deg", self.surface_tilt_deg, -30.0, 30.0)
         _range("friction", self.friction, 0.0, 2.0)
@@ -228,19 +248,22 @@ class Scenario:
         length: float = 0.12,
         duration: float = 3.0,
         centre: tuple[float, float] = (0.0, 0.0),
+        robot: RobotModel | None = None,
+        surface: SurfaceFrame | None = None,
         **fields: Any,
     ) -> Scenario:
         """A line along surface x centred on the mat (see :func:`line_reference`).
 
-        ``force`` is a constant (N) or a profile ``f(t)`` of the stroke time; ``fields`` are any
-        other Scenario fields (perturbations, faults, rate, force source ...).
+        ``force`` is a constant (N) or a profile ``f(t)`` of the stroke time; ``robot`` and
+        ``surface`` choose the arm and where the surface is (see the attributes); ``fields``
+        are any other Scenario fields (perturbations, faults, rate, force source ...).
         """
         ref = line_reference(force, length, duration, centre)
         fields.setdefault(
             "name",
             f"line {length * 100:g} cm" + (f" at {force:g} N" if not callable(force) else ""),
         )
-        return cls(reference=ref, **fields)
+        return cls(reference=ref, robot=robot, surface=surface, **fields)
 
     @classmethod
     def ramp_force(
@@ -275,9 +298,16 @@ class Scenario:
         )
 
     @classmethod
-    def from_reference(cls, reference: Reference, **fields: Any) -> Scenario:
-        """A scenario drawing a given :class:`Reference` (e.g. from the pipeline)."""
-        return cls(reference=reference, **fields)
+    def from_reference(
+        cls,
+        reference: Reference,
+        robot: RobotModel | None = None,
+        surface: SurfaceFrame | None = None,
+        **fields: Any,
+    ) -> Scenario:
+        """A scenario drawing a given :class:`Reference` (e.g. from the pipeline) with
+        ``robot`` on ``surface`` (see the attributes)."""
+        return cls(reference=reference, robot=robot, surface=surface, **fields)
 
     # ------------------------------------------------------------------ helpers
     def replace(self, **changes: Any) -> Scenario:

@@ -1,11 +1,19 @@
 """The MuJoCo model of one scenario: the drawing scene with the perturbations applied.
 
 The scene is ``robot/mjcf.py``'s ``scene_xml`` (arm, pen, table, drawing surface) compiled through
-:class:`mujoco.MjSpec`, then edited on the compiled model:
+:class:`mujoco.MjSpec`, with the arm of the given :class:`RobotModel` (its MJCF from
+:func:`kdtransfer.robot.mujoco_model.robot_xml_of`; the Gen2 by default), then edited on the
+compiled model:
 
-* **surface pose** — the surface is tilted by ``tilt_deg`` about the world y axis through its
-  centre and moved by ``surface_offset`` along its own normal (+ = towards the pen, i.e. higher
-  than the controller believes);
+* **surface pose** — the drawing surface (and the mat on it) is placed by a
+  :class:`SurfaceFrame`, the *nominal* surface the controller is told about (default: the
+  robot's ``default_surface()``): centred on its origin, its box's top face in its x-y plane,
+  tilted about any axis or vertical (a whiteboard). A surface facing down (n̂·z_world < 0) is
+  refused. The perturbations the controller is not told about then tilt it by ``tilt_deg``
+  about the nominal surface's own y axis through its centre (for the default frame: the world
+  y axis) and move it by ``surface_offset`` along its normal (+ = towards the pen, i.e. higher
+  than the controller believes). The table top lies ``SURFACE_THICKNESS`` under the lower of
+  the surface centre and the robot base (its mounting plane, z = 0);
 * **friction** — sliding coefficient μ on both the pen tip and the surface geoms. The surface
   has the higher ``priority`` in the MJCF, so MuJoCo uses *its* friction, solref and solimp for
   the contact; setting both keeps the value whichever geom wins;
@@ -42,9 +50,13 @@ from kdtransfer.robot.mjcf import (
     PEN_FRICTION,
     ROBOT_FILE,
     SURFACE_CENTRE,
+    SURFACE_CONTACT_SLOTS,
+    SURFACE_THICKNESS,
     robot_xml,
     scene_xml,
 )
+from kdtransfer.robot.model import RobotModel
+from kdtransfer.robot.mujoco_model import robot_xml_of, surface_contact_slots
 
 FloatArray = NDArray[np.float64]
 
@@ -56,7 +68,6 @@ SURFACE_BODY = "drawing_surface"
 SURFACE_GEOM = "surface"
 WRIST_FORCE_SENSOR = "wrist_force"
 WRIST_TORQUE_SENSOR = "wrist_torque"
-LINK_BODIES = tuple(f"j2s6s200_link_{i}" for i in range(1, 7))
 MIN_TIMECONST_STEPS = 2.0  # MuJoCo needs solref time constant >= 2 timesteps to stay stable
 
 
@@ -67,11 +78,38 @@ def tilt_rotation(tilt_deg: float) -> FloatArray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def true_surface(surface_offset: float = 0.0, surface_tilt_deg: float = 0.0) -> SurfaceFrame:
-    """Where the simulated surface really is: nominal centre moved along its tilted normal."""
-    rot = tilt_rotation(surface_tilt_deg)
-    origin = np.asarray(SURFACE_CENTRE, dtype=float) + surface_offset * rot[:, 2]
+def check_facing_up(surface: SurfaceFrame, what: str = "surface") -> None:
+    """ParameterError unless ``surface``'s normal has n̂·z_world >= 0 (up or sideways)."""
+    n = surface.normal
+    if n[2] < 0.0:
+        raise ParameterError(
+            f"{what} normal {np.round(n, 4).tolist()} faces down (n·z_world = {n[2]:.4f} < 0); "
+            "the simulated drawing surface must face up or sideways (n·z_world >= 0)"
+        )
+
+
+def true_surface(
+    surface_offset: float = 0.0,
+    surface_tilt_deg: float = 0.0,
+    nominal: SurfaceFrame | None = None,
+) -> SurfaceFrame:
+    """Where the simulated surface really is: the nominal surface (default: the Gen2's mat)
+    tilted by ``surface_tilt_deg`` about its own y axis, its centre moved along the tilted
+    normal by ``surface_offset`` m."""
+    tilt = tilt_rotation(surface_tilt_deg)
+    if nominal is None:
+        rot, centre = tilt, np.asarray(SURFACE_CENTRE, dtype=float)
+    else:
+        rot, centre = nominal.rotation @ tilt, nominal.origin
+    origin = centre + surface_offset * rot[:, 2]
     return SurfaceFrame(origin=origin, rotation=rot)
+
+
+def _quat_wxyz(rot: FloatArray) -> tuple[float, float, float, float]:
+    """Unit quaternion (w, x, y, z) of a rotation matrix (MuJoCo's conversion)."""
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(rot, dtype=float).ravel())
+    return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
 
 
 @dataclass
@@ -123,6 +161,8 @@ def build_scene(
     surface_stiffness: tuple[float, float] | None = None,
     arm_mass_scale: float = 1.0,
     surface_solimp: tuple[float, ...] | None = None,
+    robot: RobotModel | None = None,
+    surface: SurfaceFrame | None = None,
 ) -> Scene:
     """Compile the drawing scene with the given perturbations (see the module docstring).
 
@@ -135,15 +175,35 @@ def build_scene(
             (None: MuJoCo's default (0.02, 1)).
         arm_mass_scale: factor on every link's mass and inertia (the pen excluded).
         surface_solimp: MuJoCo solimp of the pen contact, 3 or 5 numbers (None: the MJCF's).
+        robot: the arm (None: the Gen2 of ``models/kinova_gen2``).
+        surface: the nominal surface (None: ``robot.default_surface()``, the Gen2's mat).
     """
-    surf = true_surface(surface_offset, surface_tilt_deg)
+    if robot is not None and not isinstance(robot, RobotModel):
+        raise ParameterError(f"robot must be a kdtransfer RobotModel, got {type(robot).__name__}")
+    if surface is not None and not isinstance(surface, SurfaceFrame):
+        raise ParameterError(f"surface must be a SurfaceFrame, got {type(surface).__name__}")
+    if surface is None and robot is not None:
+        surface = robot.default_surface()
+    if surface is not None:
+        check_facing_up(surface, "nominal surface")
+    surf = true_surface(surface_offset, surface_tilt_deg, surface)
+    check_facing_up(surf, "tilted surface")
     o = surf.origin
+    if robot is None:
+        arm_xml, slots = robot_xml(), SURFACE_CONTACT_SLOTS
+    else:
+        arm_xml, slots = robot_xml_of(robot), surface_contact_slots(robot)
+    custom = surface is not None and not np.array_equal(surface.rotation, np.eye(3))
     xml = scene_xml(
         surface_centre=(float(o[0]), float(o[1]), float(o[2])),
         friction=PEN_FRICTION if friction is None else float(friction),
         tilt_deg=float(surface_tilt_deg),
+        surface_quat=_quat_wxyz(surf.rotation) if custom else None,
+        table_top=None if surface is None else min(float(o[2]), 0.0) - SURFACE_THICKNESS,
+        contact_slots=slots,
+        name="kinova_gen2_drawing" if robot is None else f"{robot.name}_drawing",
     )
-    spec = mujoco.MjSpec.from_string(xml, include={ROBOT_FILE: robot_xml().encode()})
+    spec = mujoco.MjSpec.from_string(xml, include={ROBOT_FILE: arm_xml.encode()})
     spec.add_exclude(bodyname1=PEN_BODY, bodyname2="world")
     m = spec.compile()
 
@@ -177,8 +237,9 @@ def build_scene(
         m.body_inertia[pen_body] *= scale
         changed_mass = True
     if arm_mass_scale != 1.0:
-        for name in LINK_BODIES:
-            b = gid(mujoco.mjtObj.mjOBJ_BODY, name)
+        for b in range(m.nbody):  # every link: the bodies with a joint
+            if m.body_jntnum[b] == 0:
+                continue
             m.body_mass[b] *= arm_mass_scale
             m.body_inertia[b] *= arm_mass_scale
         changed_mass = True
