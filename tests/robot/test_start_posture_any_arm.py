@@ -58,8 +58,12 @@ def test_default_surface_is_used_when_none_is_given():
 def test_unreachable_surface_raises_a_workspace_error():
     robot = kd.robot.panda()
     far = SurfaceFrame(origin=np.array([1.6, 0.0, 0.0]))
-    with pytest.raises(WorkspaceError, match=r"panda: no start posture .* reachable workspace"):
-        start_posture(robot, far, max_iter=100)
+    with pytest.raises(WorkspaceError, match=r"panda: .* beyond the arm's reach"):
+        start_posture(robot, far)
+    # within reach, but the pen cannot stand on the table under the base: every seed fails
+    under = SurfaceFrame(origin=np.array([0.0, 0.0, 0.0]))
+    with pytest.raises(WorkspaceError, match=r"panda: no start posture .* Tried 8 seeds: tip"):
+        start_posture(robot, under, max_iter=100)
 
 
 def test_bad_arguments():

@@ -10,6 +10,7 @@ Pinocchio model, so the IK's tip is the controller's tip). The target is the tip
 ``mink.ConfigurationLimit``; a posture task towards the seed keeps the solution in the seed's
 basin, away from the wrist and elbow singularities, until the tip is within 1 mm.
 
+A target farther from the first joint than the summed link lengths is refused at once.
 Seeds, tried in order until one gives a valid posture: ``seed_q`` if given, else the robot's
 ``ik_seed`` (its drawing posture, when its constructor knows one), then the middle of the joint
 ranges, then ``RANDOM_SEEDS`` uniform random postures inside the limits (fixed generator seed,
@@ -55,6 +56,16 @@ def _seeds(robot: RobotModel, seed_q: FloatArray | None) -> list[FloatArray]:
     rng = np.random.default_rng(SEED_RNG)
     seeds += [rng.uniform(lo + margin, hi - margin) for _ in range(RANDOM_SEEDS)]
     return seeds
+
+
+def _chain_length(robot: RobotModel) -> float:
+    """Upper bound of the tip's distance from the first joint: Σ of the joint-to-joint
+    distances after it plus the last joint to the tip, m."""
+    model = robot.model
+    total = sum(
+        float(np.linalg.norm(model.jointPlacements[j].translation)) for j in range(2, model.njoints)
+    )
+    return total + float(np.linalg.norm(model.frames[robot.tip_frame_id].placement.translation))
 
 
 def _solve(model, seed, target, tol, max_iter) -> tuple[FloatArray, float]:
@@ -106,6 +117,16 @@ def start_posture(
         mink.SO3.from_matrix(surface.tool_rotation(yaw)),
         surface.to_world(np.array([xy[0], xy[1], height])),
     )
+    point = surface.to_world(np.array([xy[0], xy[1], height]))
+    reach = _chain_length(robot)
+    shoulder = robot.model.jointPlacements[1].translation
+    if float(np.linalg.norm(point - shoulder)) > reach:
+        raise WorkspaceError(
+            f"{robot.name}: surface point {tuple(xy)} at height {height} m (world "
+            f"{np.round(point, 4).tolist()}) is {np.linalg.norm(point - shoulder):.3f} m from the "
+            f"first joint, beyond the arm's reach ({reach:.3f} m, the summed link lengths): "
+            "outside the reachable workspace"
+        )
     failures = []
     for seed in _seeds(robot, seed_q):
         q, err = _solve(model, seed, target, tol, max_iter)
@@ -120,10 +141,9 @@ def start_posture(
             failures.append(f"σ_min(J) = {sigma:.3f} < {MIN_SINGULAR_VALUE} (near a singularity)")
             continue
         return q
-    point = np.round(surface.to_world(np.array([xy[0], xy[1], height])), 4).tolist()
     raise WorkspaceError(
         f"{robot.name}: no start posture with the pen perpendicular to the surface (normal "
         f"{np.round(surface.normal, 3).tolist()}) at surface point {tuple(xy)}, height {height} m "
-        f"(world {point}): is it inside the arm's reachable workspace? Tried "
+        f"(world {np.round(point, 4).tolist()}): is it inside the arm's reachable workspace? Tried "
         f"{len(failures)} seeds: " + "; ".join(failures)
     )
