@@ -98,9 +98,9 @@ def test_wrong_robot_and_scenario_combinations_are_kdtransfer_errors():
     with pytest.raises(ParameterError, match=r"controller was built for 'kinova_gen2'.*'panda'"):
         simulate(Scenario.line_drawing(force=5.0, robot=panda), controller=ctrl)
     far = SurfaceFrame(origin=np.array([1.5, 0.0, 0.0]))
-    with pytest.raises(WorkspaceError, match="ur5: .*reachable workspace"):
+    with pytest.raises(WorkspaceError, match=r"ur5: .*reachable workspace"):
         simulate(Scenario.line_drawing(force=5.0, robot=ur5, surface=far))
-    with pytest.raises(KdTransferError, match="Scenario.robot must be a kdtransfer RobotModel"):
+    with pytest.raises(KdTransferError, match=r"Scenario\.robot must be a kdtransfer RobotModel"):
         Scenario.line_drawing(robot="ur5")  # type: ignore[arg-type]
-    with pytest.raises(KdTransferError, match="Scenario.surface must be a SurfaceFrame"):
+    with pytest.raises(KdTransferError, match=r"Scenario\.surface must be a SurfaceFrame"):
         Scenario.from_reference(kd.sim.line_reference(), surface=(0.4, 0, 0))  # type: ignore[arg-type]
