@@ -311,7 +311,15 @@ class HybridForcePositionController:
 
     # ------------------------------------------------------------------ the tick
     def step(self, state: Any, setpoint: Any) -> ControlOutput:
-        """One control tick. Never raises; see the module docstring for the fallbacks."""
+        """One control tick. Never raises; see the module docstring for the fallbacks.
+
+        Driving it from a loop of your own (``examples/own_loop.py``): start with the pen
+        perpendicular to the surface (``start_posture``); hold the reference at its first
+        contact sample until ``phase`` is DRAW, stamping each setpoint with the current time;
+        give ``state.force`` as the surface's normal force on the pen (≥ 0) in this
+        controller's surface frame; and compute your plant's dynamics on a ``pin.Data`` of its
+        own: this method calls ``pin.computeAllTerms`` on ``robot.data``.
+        """
         try:
             return self._step(state, setpoint)
         except Exception as exc:  # last line of defence: a bug must not reach the robot
