@@ -118,11 +118,12 @@ def start_posture(
         surface.to_world(np.array([xy[0], xy[1], height])),
     )
     point = surface.to_world(np.array([xy[0], xy[1], height]))
+    where = tuple(float(c) for c in xy)
     reach = _chain_length(robot)
     shoulder = robot.model.jointPlacements[1].translation
     if float(np.linalg.norm(point - shoulder)) > reach:
         raise WorkspaceError(
-            f"{robot.name}: surface point {tuple(float(c) for c in xy)} at height {height} m (world "
+            f"{robot.name}: surface point {where} at height {height} m (world "
             f"{np.round(point, 4).tolist()}) is {np.linalg.norm(point - shoulder):.3f} m from the "
             f"first joint, beyond the arm's reach ({reach:.3f} m, the summed link lengths): "
             "outside the reachable workspace"
@@ -143,7 +144,7 @@ def start_posture(
         return q
     raise WorkspaceError(
         f"{robot.name}: no start posture with the pen perpendicular to the surface (normal "
-        f"{np.round(surface.normal, 3).tolist()}) at surface point {tuple(float(c) for c in xy)}, height {height} m "
+        f"{np.round(surface.normal, 3).tolist()}) at surface point {where}, height {height} m "
         f"(world {np.round(point, 4).tolist()}): is it inside the arm's reachable workspace? Tried "
         f"{len(failures)} seeds: " + "; ".join(failures)
     )
