@@ -162,7 +162,8 @@ def main(argv: Sequence[str] | None = None) -> dict[str, float]:
     res = run(robot, surface, force=args.force, length=args.length, duration=args.duration)
     print(
         f"{robot.name}: {res['draw_ticks']:.0f} ticks drawing, "
-        f"force RMSE {res['force_rmse']:.3f} N ({100 * res['force_rel_rmse']:.1f} %), path RMSE {1e3 * res['path_rmse']:.3f} mm, "
+        f"force RMSE {res['force_rmse']:.3f} N ({100 * res['force_rel_rmse']:.1f} %), "
+        f"path RMSE {1e3 * res['path_rmse']:.3f} mm, "
         f"all ticks OK: {bool(res['all_ok'])}, lifted: {bool(res['lifted'])}"
     )
     return res
