@@ -12,6 +12,11 @@ rigid-contact plant of ``tests/control/rigid_contact.py``, from a start posture 
 kinematics (mink for the Gen2, whose MJCF exists; a damped-least-squares IK on the Pinocchio
 model for the others). The recorded ticks are then replayed, interleaved over arms and
 repetitions, through the shipped controller and the naive baseline of ``controller_tick.py``.
+
+Last, each arm draws in MuJoCo (``kd.sim.simulate`` with ``Scenario.line_drawing(robot=...,
+surface=...)``: the arm's own generated MJCF, the hybrid controller at 1 kHz, wrist sensor) and
+the closed-loop real-time factor (simulated s / wall s of the loop) is reported per arm, best of
+the repetitions, against the Gen2's in the same process.
 """
 
 from __future__ import annotations
@@ -179,6 +184,32 @@ def kernel_times(arm: Arm, run: DrawingRun, n: int = 500) -> float:
     return float(np.median(ts)) * 1e6
 
 
+RTF_FORCE_N = 5.0  # N, the closed-loop MuJoCo runs: a 12 cm line at 5 N in 3 s (quick: 1 s)
+
+
+def closed_loop_rtf(arm: Arm, duration: float, reps: int) -> dict[str, float]:
+    """Best-of-``reps`` real-time factor of ``kd.sim.simulate`` on ``arm``, and its metrics.
+
+    The line is 12 cm long in 3 s (shorter strokes: 4 cm per second of stroke); the arm starts
+    5 mm above the surface.
+    """
+    scn = kd.sim.Scenario.line_drawing(
+        force=RTF_FORCE_N,
+        length=min(0.12, 0.04 * duration),
+        duration=duration,
+        robot=arm.robot,
+        surface=arm.surface,
+        start_height=0.005,
+        settle_time=0.2,
+    )
+    best: dict[str, float] = {}
+    for _ in range(reps):
+        m = kd.sim.simulate(scn, seed=0).metrics
+        if not best or m["rtf"] > best["rtf"]:
+            best = dict(m)
+    return best
+
+
 def parse(argv: Sequence[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--quick", action="store_true", help="shorter runs, fewer repetitions")
@@ -278,6 +309,41 @@ def main(argv: Sequence[str] | None = None) -> int:
             "naive / ours",
         ],
         rows,
+    )
+    if args.ticks:
+        rtf_duration = max(0.2, min(3.0, args.ticks / 1000.0))
+    else:
+        rtf_duration = 1.0 if args.quick else 3.0
+    rtf = {a.name: closed_loop_rtf(a, rtf_duration, reps) for a in arm_list}
+    base = rtf[arm_list[0].name]["rtf"]
+    report.table(
+        f"Closed-loop MuJoCo real-time factor per arm (kd.sim.simulate, 1 kHz, {RTF_FORCE_N:g} N "
+        f"line in {rtf_duration:g} s, best of {reps})",
+        [
+            "arm",
+            "nv",
+            "simulated s",
+            "RTF",
+            "µs per 1 ms tick",
+            f"RTF / {arm_list[0].name}",
+            "force rel RMSE %",
+            "path RMSE mm",
+            "MuJoCo warnings",
+        ],
+        [
+            [
+                a.name,
+                a.robot.nv,
+                fmt(rtf[a.name]["sim_time"], 2),
+                fmt(rtf[a.name]["rtf"], 1),
+                fmt(1e3 / rtf[a.name]["rtf"], 1),
+                fmt(rtf[a.name]["rtf"] / base, 2),
+                fmt(100 * rtf[a.name]["force_rel_rmse"], 2),
+                fmt(1e3 * rtf[a.name]["path_rmse"], 3),
+                int(rtf[a.name]["mujoco_warnings"]),
+            ]
+            for a in arm_list
+        ],
     )
     report.write(args.out)
     return 0

@@ -170,6 +170,7 @@ def test_scaling_and_run_all_scripts(tmp_path):
     text = (tmp_path / "scaling-quick.md").read_text()
     for arm in ("Kinova Gen2", "UR5", "Franka Panda"):
         assert arm in text
+    assert "Closed-loop MuJoCo real-time factor per arm" in text
     summary = (tmp_path / "run_all.md").read_text()
     assert (
         "| scaling | --quick --reps 1 --ticks 150" in summary and "Tick time against DoF" in summary
