@@ -1,7 +1,9 @@
 """Closed-loop drawing metrics of the hybrid controller over the standard MuJoCo scenarios.
 
 Prints the Markdown table that README's "The simulation" section shows: for each scenario,
-``kd.sim.simulate(kd.sim.Scenario.line_drawing(**kwargs), seed=0)`` and its metrics. The
+``kd.sim.simulate(kd.sim.Scenario.line_drawing(**kwargs), seed=0)`` and its metrics (the last
+rows on other arms, ``robot=kd.robot.ur5()`` / ``panda()``, and other surfaces the controller is
+told about, ``surface=`` a whiteboard or a plane tilted 20° about world y). The
 metrics are deterministic for a seed (no wall-clock quantity in the table).
 
     python benchmarks/scenario_table.py            # every row
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 from collections.abc import Iterator
 from typing import Any
 
@@ -37,7 +40,19 @@ SCENARIOS: list[tuple[str, dict[str, Any]]] = [
     ("friction 0.6", {"force": 8.0, "friction": 0.6}),
     ("surface tilt 5°", {"force": 8.0, "surface_tilt_deg": 5.0}),
     ("arm 20 % heavier than the model", {"force": 8.0, "arm_mass_scale": 1.2}),
+    ("nominal 5 N", {"force": 5.0}),
+    ("UR5, 5 N (its default surface)", {"force": 5.0, "robot": "ur5"}),
+    ("Franka Panda, 5 N (its default surface)", {"force": 5.0, "robot": "panda"}),
+    ("whiteboard (vertical, told), 5 N", {"force": 5.0, "surface": "whiteboard"}),
+    ("plane tilted 20° (told), 5 N", {"force": 5.0, "surface": "tilt_20"}),
 ]
+#: Surfaces the controller is told about, by name (``"surface"`` in a row's kwargs).
+SURFACES = {
+    "whiteboard": lambda: kd.control.SurfaceFrame.from_normal((0.5, 0.0, 0.3), (-1.0, 0.0, 0.0)),
+    "tilt_20": lambda: kd.control.SurfaceFrame.from_normal(
+        (0.45, 0.0, 0.0), (math.sin(math.radians(20.0)), 0.0, math.cos(math.radians(20.0)))
+    ),
+}
 HEADER = (
     "| scenario | force RMSE (N) | rel. | onset overshoot | path RMSE / max (mm) "
     "| contact losses | peak (N) | τ violations | MuJoCo warnings |\n"
@@ -48,6 +63,11 @@ SOLVERS = {"Newton": mujoco.mjtSolver.mjSOL_NEWTON, "PGS": mujoco.mjtSolver.mjSO
 
 
 def simulate(kwargs: dict[str, Any], seed: int = 0) -> kd.sim.TrialResult:
+    kwargs = dict(kwargs)
+    if "robot" in kwargs:  # a kd.robot constructor's name
+        kwargs["robot"] = getattr(kd.robot, kwargs["robot"])()
+    if "surface" in kwargs:  # a name of SURFACES
+        kwargs["surface"] = SURFACES[kwargs["surface"]]()
     scn = kd.sim.Scenario.line_drawing(**kwargs)
     return kd.sim.simulate(scn, seed=seed, raise_on_warning=False)
 
