@@ -74,3 +74,21 @@ def test_bad_arguments():
         start_posture("ur5")  # type: ignore[arg-type]
     with pytest.raises(ParameterError, match="surface must be a SurfaceFrame"):
         start_posture(robot, surface=(0.4, 0.0, 0.0))  # type: ignore[arg-type]
+
+
+def test_an_arm_from_urdf_draws_on_its_estimated_default_surface():
+    """No surface_origin given: default_surface() estimates one within reach."""
+    from kdtransfer.robot.description import robot_file, robots_share_dir
+
+    arm = kd.robot.arm_from_urdf(
+        str(robot_file("xarm_description", "urdf/xarm7.urdf")),
+        "link_eef",
+        0.12,
+        name="xarm7",
+        package_dirs=(str(robots_share_dir()),),
+    )
+    assert arm.surface_origin is None and arm.ik_seed is None
+    surface = arm.default_surface()
+    assert 0.3 < surface.origin[0] < 0.7
+    q = start_posture(arm, surface, xy=(-0.06, 0.0), height=0.015)
+    _check(arm, surface, q)

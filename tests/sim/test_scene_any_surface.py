@@ -104,3 +104,12 @@ def test_wrong_robot_and_scenario_combinations_are_kdtransfer_errors():
         Scenario.line_drawing(robot="ur5")  # type: ignore[arg-type]
     with pytest.raises(KdTransferError, match=r"Scenario\.surface must be a SurfaceFrame"):
         Scenario.from_reference(kd.sim.line_reference(), surface=(0.4, 0, 0))  # type: ignore[arg-type]
+
+
+def test_tool_mass_needs_a_tool_with_mass():
+    ur5 = kd.robot.ur5()
+    scene = build_scene(robot=ur5, tool_mass=0.2)
+    assert scene.model.body_mass[scene.pen_body] == pytest.approx(0.2)
+    bare = kd.robot.RobotModel(ur5.model, ur5.tip_frame, ur5.limits, ur5.damping, ur5.friction)
+    with pytest.raises(ParameterError, match="tool_mass needs a tool with a mass"):
+        build_scene(robot=bare, tool_mass=0.2)

@@ -232,6 +232,11 @@ def build_scene(
         m.geom_solimp[surface_geom] = imp
     changed_mass = False
     if tool_mass is not None:
+        if not float(m.body_mass[pen_body]) > 0.0:
+            raise ParameterError(
+                "tool_mass needs a tool with a mass in the model (RobotModel.tool or the Gen2's "
+                f"pen); this arm's pen body has mass {float(m.body_mass[pen_body])} kg"
+            )
         scale = tool_mass / float(m.body_mass[pen_body])
         m.body_mass[pen_body] *= scale
         m.body_inertia[pen_body] *= scale
