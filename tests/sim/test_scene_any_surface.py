@@ -97,6 +97,9 @@ def test_wrong_robot_and_scenario_combinations_are_kdtransfer_errors():
     ctrl = kd.control.HybridForcePositionController(kd.robot.kinova_gen2())
     with pytest.raises(ParameterError, match=r"controller was built for 'kinova_gen2'.*'panda'"):
         simulate(Scenario.line_drawing(force=5.0, robot=panda), controller=ctrl)
+    ur5_ctrl = kd.control.HybridForcePositionController(ur5)
+    with pytest.raises(ParameterError, match=r"built for 'ur5'.*'kinova_gen2'.*pass robot="):
+        simulate(Scenario.line_drawing(force=5.0), controller=ur5_ctrl)
     far = SurfaceFrame(origin=np.array([1.5, 0.0, 0.0]))
     with pytest.raises(WorkspaceError, match=r"ur5: .*reachable workspace"):
         simulate(Scenario.line_drawing(force=5.0, robot=ur5, surface=far))

@@ -89,8 +89,8 @@ def simulate(
         raise_on_warning: raise :class:`SimulationError` at the first MuJoCo warning (else
             record it in ``result.warnings`` and carry on).
         robot: the arm, simulated and given to the default controller (default: the
-            scenario's ``robot``, else the controller's ``robot`` attribute, else
-            ``kinova_gen2()``; see :func:`resolve_robot` for what must agree).
+            scenario's ``robot``, else ``kinova_gen2()``; see :func:`resolve_robot` for what
+            must agree with a given controller).
         command: how the output reaches the motors (see :mod:`kdtransfer.sim.command`). A
             controller with the attribute ``command = "velocity"`` (``AdmittanceController``)
             is always run through the 1 kHz joint-velocity servo of
@@ -191,8 +191,9 @@ def _describe(robot: RobotModel) -> str:
 
 
 def resolve_robot(scenario: Scenario, controller: Any, robot: RobotModel | None) -> RobotModel:
-    """The arm to simulate: ``robot``, else ``scenario.robot``, else the controller's
-    ``robot`` attribute, else the default Gen2.
+    """The arm to simulate: ``robot``, else ``scenario.robot``, else the default Gen2 (a
+    controller's own ``robot`` is only checked against it, so a controller built on a modified
+    model of the same arm still runs in the nominal scene).
 
     Raises ParameterError when they disagree: ``robot`` and ``scenario.robot`` with other names
     or joint counts, or a controller whose ``robot`` has another joint count or other joint
@@ -210,7 +211,7 @@ def resolve_robot(scenario: Scenario, controller: Any, robot: RobotModel | None)
                 f"simulate(robot=...) is {_describe(robot)} but the scenario {scenario.name!r} "
                 f"was made for {_describe(scn_robot)}"
             )
-    chosen = robot or scn_robot or ctrl_robot or default_robot()
+    chosen = robot or scn_robot or default_robot()
     if ctrl_robot is not None and ctrl_robot is not chosen:
         if ctrl_robot.nv != chosen.nv or ctrl_robot.joint_names != chosen.joint_names:
             raise ParameterError(
