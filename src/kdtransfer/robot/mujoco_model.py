@@ -59,7 +59,8 @@ FIRST_COLLIDING_DEPTH = 2  # links this many joints from the base or more collid
 CONTACTS_PER_GEOM = 8
 _AXES = {"X": "1 0 0", "Y": "0 1 0", "Z": "0 0 1"}
 
-_text_cache: weakref.WeakKeyDictionary[RobotModel, str] = weakref.WeakKeyDictionary()
+# per RobotModel object: (MJCF text, number of the arm's colliding geoms)
+_text_cache: weakref.WeakKeyDictionary[RobotModel, tuple[str, int]] = weakref.WeakKeyDictionary()
 _model_cache: weakref.WeakKeyDictionary[RobotModel, mujoco.MjModel] = weakref.WeakKeyDictionary()
 
 
@@ -182,6 +183,11 @@ def _pen_xml(robot: RobotModel, ind: str) -> tuple[pin.SE3, list[str]]:
 
 def generic_robot_xml(robot: RobotModel) -> str:
     """MJCF of a fixed-base arm from its Pinocchio model (see the module docstring)."""
+    return _generic(robot)[0]
+
+
+def _generic(robot: RobotModel) -> tuple[str, int]:
+    """(MJCF text, number of colliding geoms of the arm) of :func:`generic_robot_xml`."""
     model = robot.model
     if model.nq != model.nv:
         raise ParameterError(f"{robot.name}: the MuJoCo model needs nq == nv, got {model.nq}")
@@ -274,10 +280,9 @@ def generic_robot_xml(robot: RobotModel) -> str:
         '    <force name="wrist_force" site="pen_mount"/>',
         '    <torque name="wrist_torque" site="pen_mount"/>',
         "  </sensor>",
-        f"  <!-- colliding geoms: {colliding[0]} -->",
         "</mujoco>",
     ]
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n", colliding[0]
 
 
 def robot_xml_of(robot: RobotModel) -> str:
@@ -285,20 +290,25 @@ def robot_xml_of(robot: RobotModel) -> str:
     :func:`generic_robot_xml` (kept per RobotModel object)."""
     if not isinstance(robot, RobotModel):
         raise ParameterError(f"robot must be a kdtransfer RobotModel, got {type(robot).__name__}")
-    text = _text_cache.get(robot)
-    if text is None:
-        text = mjcf.robot_xml(robot) if isinstance(robot, KinovaGen2) else generic_robot_xml(robot)
-        _text_cache[robot] = text
-    return text
+    return _entry(robot)[0]
+
+
+def _entry(robot: RobotModel) -> tuple[str, int]:
+    entry = _text_cache.get(robot)
+    if entry is None:
+        if isinstance(robot, KinovaGen2):
+            entry = (mjcf.robot_xml(robot), len(mjcf.LINK_RADII) - 1)
+        else:
+            entry = _generic(robot)
+        _text_cache[robot] = entry
+    return entry
 
 
 def colliding_geoms(robot: RobotModel) -> int:
     """Number of the arm's geoms that can touch the table or the drawing surface."""
-    if isinstance(robot, KinovaGen2):
-        return len(mjcf.LINK_RADII) - 1
-    text = robot_xml_of(robot)
-    marker = "<!-- colliding geoms: "
-    return int(text[text.index(marker) + len(marker) :].split(" ", 1)[0])
+    if not isinstance(robot, RobotModel):
+        raise ParameterError(f"robot must be a kdtransfer RobotModel, got {type(robot).__name__}")
+    return _entry(robot)[1]
 
 
 def surface_contact_slots(robot: RobotModel) -> int:
