@@ -141,6 +141,15 @@ def test_models_are_cached_outside_the_package(tmp_path, monkeypatch):
     assert mm.robot_file(kd.robot.panda(tool_mass=0.2)) != path
 
 
+def test_an_unwritable_cache_compiles_from_memory(tmp_path, monkeypatch, caplog):
+    blocker = tmp_path / "not_a_folder"
+    blocker.write_text("")
+    monkeypatch.setenv("KDTRANSFER_CACHE_DIR", str(blocker))
+    robot = kd.robot.ur5()
+    m = mm.mujoco_model(robot)
+    assert m.nv == 6 and "cannot write the MJCF cache" in caplog.text
+
+
 def test_gen2_keeps_its_committed_generator():
     gen2 = kd.robot.kinova_gen2()
     assert mm.robot_xml_of(gen2) == kd.robot.mjcf.robot_xml(gen2)

@@ -31,12 +31,14 @@ model the controller uses, so that both simulate the same rigid-body system:
 Simulation options are the Gen2's (``robot/mjcf.py``: 1 ms, implicitfast, elliptic cones, CG).
 Models are written once per content (SHA-256 of the text) to the cache folder
 ``$KDTRANSFER_CACHE_DIR/mjcf`` (else ``$XDG_CACHE_HOME/kdtransfer/mjcf``, else
-``~/.cache/kdtransfer/mjcf``), never into the package.
+``~/.cache/kdtransfer/mjcf``), never into the package; when that folder cannot be written, the
+model is compiled from memory with a logged warning.
 """
 
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import weakref
 from pathlib import Path
@@ -51,6 +53,7 @@ from kdtransfer.robot import mjcf
 from kdtransfer.robot.kinova import KinovaGen2
 from kdtransfer.robot.model import RobotModel
 
+log = logging.getLogger(__name__)
 MESH_FORMATS = (".stl", ".obj", ".msh")  # mesh files MuJoCo reads
 DEFAULT_PEN_LENGTH = 0.1  # m, drawn pen of a RobotModel without a ToolBody
 FALLBACK_RADIUS = 0.035  # m, capsule radius of a link without usable collision geometry
@@ -335,6 +338,10 @@ def mujoco_model(robot: RobotModel) -> mujoco.MjModel:
     """The compiled MuJoCo model of the arm alone (kept per RobotModel object)."""
     m = _model_cache.get(robot)
     if m is None:
-        m = mujoco.MjModel.from_xml_path(str(robot_file(robot)))
+        try:
+            m = mujoco.MjModel.from_xml_path(str(robot_file(robot)))
+        except OSError as exc:  # cache folder not writable: compile from the text
+            log.warning("cannot write the MJCF cache (%s); compiling from memory", exc)
+            m = mujoco.MjModel.from_xml_string(robot_xml_of(robot))
         _model_cache[robot] = m
     return m
