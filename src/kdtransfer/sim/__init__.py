@@ -2,7 +2,9 @@
 
 ``simulate(Scenario.line_drawing(force=8.0))`` runs the hybrid controller on the simulated Gen2
 pressing a pen on a 16 × 10-cell pressure mat and returns a :class:`TrialResult` with per-tick
-logs and the metrics of DESIGN.md §4.
+logs and the metrics of DESIGN.md §4. ``Scenario.line_drawing(robot=..., surface=...)`` runs
+another :class:`~kdtransfer.robot.RobotModel` (its generated MuJoCo model) on a surface placed
+by a :class:`~kdtransfer.control.SurfaceFrame`.
 """
 
 from kdtransfer.sim.command import COMMAND_MODES, TorqueCommand
