@@ -166,6 +166,7 @@ class ClosedLoop:
         lq, lv, ltau = _flat(log.q), _flat(log.v), _flat(log.tau)
         ltip, lrot = _flat(log.tip_pos), _flat(log.tip_rot)
         lstatus, lphase = _flat(log.status), _flat(log.phase)
+        lflags = _flat(log.flags)
         lmf, lmt = _flat(log.measured_force), _flat(log.measured_tangential)
         lcw = _flat(log.contact_world)
         lspf, lspt = _flat(log.setpoint_force), _flat(log.setpoint_t)
@@ -292,6 +293,7 @@ class ClosedLoop:
                 if st is not last_status:
                     last_status, status_c = st, status_code[st]
                 lstatus[i] = status_c
+                lflags[i] = getattr(out, "flags", 0)
                 ph = ctrl.phase if has_phase else None
                 if ph is not last_ph:
                     last_ph, phase_c = ph, (NO_PHASE if ph is None else phase_code[ph])

@@ -35,6 +35,7 @@ LOG_FIELDS: tuple[tuple[str, tuple[int | str, ...], Any], ...] = (
     ("tau", ("nv",), float),  # N·m, the controller's own output
     ("ctrl_tick", (), bool),
     ("status", (), np.int8),
+    ("flags", (), np.int32),  # int(ControlOutput.flags), a ControlFlag bit set (0: none)
     ("phase", (), np.int8),
     ("tip_pos", (3,), float),  # m, world
     ("tip_rot", (3, 3), float),  # world from tip
@@ -51,6 +52,7 @@ LOG_FIELDS: tuple[tuple[str, tuple[int | str, ...], Any], ...] = (
 HELD_FIELDS = (
     "tau",
     "status",
+    "flags",
     "phase",
     "measured_force",
     "measured_tangential",
@@ -97,7 +99,7 @@ class TrialResult:
         dt, controller_dt: physics step and control period, s.
         surface: the surface frame the controller was given (nominal).
         true_surface: where the surface really was at the start.
-        t, q, v, tau, ctrl_tick, status, phase, tip_pos, tip_rot, contact_world,
+        t, q, v, tau, ctrl_tick, status, flags, phase, tip_pos, tip_rot, contact_world,
         measured_force, measured_tangential, mat_force, ref_clock, setpoint_p, setpoint_v,
         setpoint_force, setpoint_t: per-tick logs (see :data:`LOG_FIELDS`).
         height: (ticks,) m, pen tip above the real surface plane (negative: below it).
@@ -121,6 +123,7 @@ class TrialResult:
     tau: FloatArray
     ctrl_tick: NDArray[np.bool_]
     status: NDArray[np.int8]
+    flags: NDArray[np.int32]
     phase: NDArray[np.int8]
     tip_pos: FloatArray
     tip_rot: FloatArray

@@ -131,7 +131,12 @@ def simulate(
     positive = np.flatnonzero(ref.force > 0.0)
     k0 = int(positive[0]) if positive.size else 0
     t_hold = float(ref.t[k0])
-    q0 = start_posture(robot, nominal, xy=ref.p[k0], height=scenario.start_height)
+    if scenario.start_q is None:
+        q0 = start_posture(robot, nominal, xy=ref.p[k0], height=scenario.start_height)
+    elif len(scenario.start_q) != m.nq:
+        raise ParameterError(f"Scenario.start_q needs {m.nq} angles, got {len(scenario.start_q)}")
+    else:
+        q0 = np.array(scenario.start_q)
     d = mujoco.MjData(m)
     d.qpos[:] = q0
     mujoco.mj_forward(m, d)

@@ -131,6 +131,8 @@ class Scenario:
         sensor: noise/delay of the force source (None = its defaults).
         mat: the simulated mat.
         start_height: m above the nominal surface where the arm starts, at rest.
+        start_q: joint angles (rad) the arm starts from, at rest, instead of the pen-vertical
+            posture ``start_height`` above the first contact sample (None: that posture).
         approach_timeout: s the runner waits for the stroke to start before giving up.
         settle_time: s after the reference ends before the run stops at the latest.
         lift_clearance: m above the real surface at which a lifting pen ends the run.
@@ -157,6 +159,7 @@ class Scenario:
     nan_reference: tuple[float, float] | None = None
     force_step: tuple[float, float] | None = None
     start_height: float = 0.015
+    start_q: tuple[float, ...] | None = None
     approach_timeout: float = 3.0
     settle_time: float = 1.0
     lift_clearance: float = 0.005
@@ -216,6 +219,11 @@ class Scenario:
                 f"{self.sensor_dropout_mode!r}"
             )
         _range("start_height", self.start_height, 0.002, 0.1)
+        if self.start_q is not None:
+            q = tuple(float(x) for x in self.start_q)
+            if not (q and all(math.isfinite(x) for x in q)):
+                raise ParameterError(f"start_q must be None or finite joint angles, got {q}")
+            object.__setattr__(self, "start_q", q)
         _range("approach_timeout", self.approach_timeout, 0.01, 60.0)
         _range("settle_time", self.settle_time, 0.0, 60.0)
         _range("lift_clearance", self.lift_clearance, 0.0, 0.1)

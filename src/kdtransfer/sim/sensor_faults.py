@@ -1,0 +1,80 @@
+"""Force-sensor faults injected between the plant and a controller.
+
+:class:`FaultySensor` wraps any controller (``step(RobotState, Setpoint)``) and corrupts the
+measured force before the controller sees it; everything else passes through unchanged.
+
+* ``"sign_flip"`` — the reading's sign is wrong: ``force → −force``, ``tangential →
+  −tangential`` (a sensor mounted or calibrated the wrong way round), from the first tick.
+* ``"frozen"`` — the reading stops changing: from ``start`` s after the controller first
+  reports DRAW (``start=None``: from the first tick) the force and tangential force stay at the
+  last value read before that.
+
+The wrapper keeps its own :class:`RobotState` (the caller's is not modified) and forwards
+``phase``, ``dt``, ``reset()`` and every other attribute to the wrapped controller, so
+:func:`kdtransfer.sim.simulate` runs it like the controller itself.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from kdtransfer.control.types import ContactPhase, ControlOutput, RobotState, Setpoint
+from kdtransfer.exceptions import ParameterError
+
+SENSOR_FAULTS = ("sign_flip", "frozen")
+
+
+class FaultySensor:
+    """A controller whose force feedback passes through a faulty sensor (module docstring)."""
+
+    def __init__(self, controller: Any, mode: str, start: float | None = None) -> None:
+        if mode not in SENSOR_FAULTS:
+            raise ParameterError(f"sensor fault mode must be one of {SENSOR_FAULTS}, got {mode!r}")
+        if start is not None and not (math.isfinite(start) and start >= 0.0):
+            raise ParameterError(f"sensor fault start must be None or a time >= 0 s, got {start}")
+        self.controller = controller
+        self.mode = mode
+        self.start = start
+        self._state = RobotState(q=np.zeros(0), v=np.zeros(0))
+        self._tan = np.zeros(2)
+        self.reset_fault()
+
+    def reset_fault(self) -> None:
+        """Forget the frozen value and the stroke start."""
+        self._frozen: tuple[float, np.ndarray | None] | None = None
+        self._t_draw = math.inf if self.start is not None else -math.inf
+
+    def reset(self) -> None:
+        self.reset_fault()
+        if hasattr(self.controller, "reset"):
+            self.controller.reset()
+
+    @property
+    def phase(self) -> Any:
+        return getattr(self.controller, "phase", None)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.__dict__["controller"], name)
+
+    def _corrupt(self, state: RobotState) -> tuple[float, np.ndarray | None]:
+        f, tan = state.force, state.tangential
+        if self.mode == "sign_flip":
+            if tan is not None:
+                np.negative(tan, out=self._tan)
+                tan = self._tan
+            return -f, tan
+        if self._t_draw == math.inf and self.phase is ContactPhase.DRAW:
+            self._t_draw = state.t
+        if self._frozen is None and state.t >= self._t_draw + (self.start or 0.0):
+            self._frozen = (f, None if tan is None else np.array(tan, dtype=float))
+        return (f, tan) if self._frozen is None else self._frozen
+
+    def step(self, state: RobotState, setpoint: Setpoint) -> ControlOutput:
+        """The wrapped controller's step on the state with the corrupted force reading."""
+        s = self._state
+        s.q, s.v, s.t = state.q, state.v, state.t
+        s.force, s.tangential = self._corrupt(state)
+        return self.controller.step(s, setpoint)
