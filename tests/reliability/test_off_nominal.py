@@ -39,7 +39,7 @@ def _run_and_check(family: str, seed: int, numbers: dict, key: str) -> None:
     tally = numbers.setdefault(f"{key} {family}", {"episodes": 0, "failed": 0, "by": Counter()})
     tally["episodes"] += 1
     tally["failed"] += not report.ok
-    tally["by"].update(report.violations)
+    tally["by"].update(report.violations.keys())
     assert report.ok, f"{ep.describe()}\n{report.summary()}"
 
 
