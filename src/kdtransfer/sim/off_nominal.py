@@ -43,8 +43,10 @@ stays the MJCF's 0.02 s, ζ = 1): the sink at 6 N is interpolated in :data:`MJ_S
 over the point ``start_xy`` of the controller's frame, with the pen axis tilted
 ``pen_tilt_deg`` from the controller's normal about the in-plane axis at
 ``pen_tilt_azimuth_deg``; the joint angles come from the mink IK of
-:func:`kdtransfer.control.start_posture`. If that IK fails the azimuth is turned by 90° (up to
-four times), then the tilt is halved.
+:func:`kdtransfer.control.start_posture`. If that IK fails (no convergence, or a start closer
+to a singularity than it accepts) the azimuth is turned by 90° (up to four times), then the
+tilt is halved, then 5°, 10° and 15° are tried (a pen perpendicular to some told tilts puts the
+Gen2's wrist near a singularity).
 """
 
 from __future__ import annotations
@@ -96,6 +98,7 @@ DEFAULT_CAP_N = 15.0
 MJ_SINK_TABLE = ((0.197e-3, 0.3e-3), (1.128e-3, 2.0e-3), (2.083e-3, 4.0e-3))
 DEFAULT_SINK_M = 1.2e-3  # rigid plant: 5 kN/m at 6 N
 SETTLE_S = 0.2
+FALLBACK_TILTS_DEG = (5.0, 10.0, 15.0)  # pen tilts tried when the episode's has no IK solution
 APPROACH_MARGIN_S = 0.5  # the run lasts this long past the approach timeout without a stroke
 
 
@@ -281,16 +284,16 @@ def start_configuration(ep: OffNominalEpisode, robot: RobotModel) -> FloatArray:
     frame, real = ep.controller_surface, ep.true_surface
     above = frame.to_world(np.array(ep.start_xy))
     tip = above + real.normal * (ep.start_height - float((above - real.origin) @ real.normal))
-    tilt, az = ep.pen_tilt_deg, ep.pen_tilt_azimuth_deg
-    for attempt in range(12):
-        a = math.radians(az + 90.0 * (attempt % 4))
-        axis = frame.rotation @ np.array([math.cos(a), math.sin(a), 0.0])
-        rot = _axis_angle(axis, math.radians(tilt)) @ frame.rotation
-        try:
-            return start_posture(robot, SurfaceFrame(origin=tip, rotation=rot), height=0.0)
-        except KdTransferError:
-            if attempt % 4 == 3:
-                tilt *= 0.5
+    az = ep.pen_tilt_azimuth_deg
+    for tilt in (ep.pen_tilt_deg, 0.5 * ep.pen_tilt_deg, *FALLBACK_TILTS_DEG):
+        for k in range(4):
+            a = math.radians(az + 90.0 * k)
+            axis = frame.rotation @ np.array([math.cos(a), math.sin(a), 0.0])
+            rot = _axis_angle(axis, math.radians(tilt)) @ frame.rotation
+            try:
+                return start_posture(robot, SurfaceFrame(origin=tip, rotation=rot), height=0.0)
+            except KdTransferError:
+                continue
     raise KdTransferError(f"episode {ep.label}: no start posture found for {ep.describe()}")
 
 
