@@ -60,7 +60,8 @@ def test_repro_pen_off_the_normal_at_the_start(tilt_deg):
 
 def test_repro_start_5_cm_off_the_first_setpoint_in_the_plane():
     ref = line_reference(5.0, 0.04, 0.8)
-    _rigid(reference=ref, start_xy=(float(ref.p[0, 0]), 0.05), start_height=0.01)
+    # 5 cm along +x (beyond the stroke's end): today 1.73 × the joint-speed limit
+    _rigid(reference=ref, start_xy=(float(ref.p[0, 0]) + 0.05, 0.0), start_height=0.002)
 
 
 def test_repro_setpoint_given_in_world_coordinates():
