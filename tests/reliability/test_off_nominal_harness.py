@@ -382,3 +382,16 @@ def test_simulate_logs_flags_and_starts_from_start_q():
     assert np.all(res.flags == want) and np.array_equal(res.q[0], q0)
     with pytest.raises(kd.KdTransferError, match="start_q needs 6 angles"):
         kd.sim.simulate(scn.replace(start_q=(0.0, 1.0)))
+
+
+def test_the_approach_timeout_is_the_controllers_own_when_it_has_one():
+    from types import SimpleNamespace
+
+    from kdtransfer.sim.off_nominal import approach_timeout_of
+
+    th = HonestyThresholds(approach_timeout=4.0)
+    assert approach_timeout_of(Recorder(), th) == 4.0
+    inner = SimpleNamespace(machine=SimpleNamespace(s=SimpleNamespace(approach_timeout=2.5)))
+    assert approach_timeout_of(FaultySensor(inner, "frozen"), th) == 2.5
+    inner.approach_timeout = 1.5
+    assert approach_timeout_of(inner, th) == 1.5

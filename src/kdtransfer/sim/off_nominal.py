@@ -326,10 +326,15 @@ def mujoco_solimp(sink: float) -> tuple[float, float, float]:
 
 
 def approach_timeout_of(ctrl: Any, thresholds: HonestyThresholds) -> float:
-    """The controller's ``approach_timeout`` (s) if it has one, else the thresholds' value."""
+    """The controller's approach timeout, s: an ``approach_timeout`` attribute of the controller
+    or of its phase settings (``machine.s``), else the thresholds' value."""
     inner = getattr(ctrl, "controller", ctrl)
-    value = getattr(inner, "approach_timeout", None)
-    return float(value) if isinstance(value, int | float) else thresholds.approach_timeout
+    settings = getattr(getattr(inner, "machine", None), "s", None)
+    for owner in (inner, settings):
+        value = getattr(owner, "approach_timeout", None)
+        if isinstance(value, int | float) and math.isfinite(value) and value > 0.0:
+            return float(value)
+    return thresholds.approach_timeout
 
 
 def run_episode(

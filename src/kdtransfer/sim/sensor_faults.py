@@ -57,7 +57,11 @@ class FaultySensor:
         return getattr(self.controller, "phase", None)
 
     def __getattr__(self, name: str) -> Any:
-        return getattr(self.__dict__["controller"], name)
+        try:
+            inner = self.__dict__["controller"]
+        except KeyError:
+            raise AttributeError(name) from None
+        return getattr(inner, name)
 
     def _corrupt(self, state: RobotState) -> tuple[float, np.ndarray | None]:
         f, tan = state.force, state.tangential
