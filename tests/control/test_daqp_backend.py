@@ -52,7 +52,7 @@ class StatusLog(DaqpBackend):
         return sol
 
 
-@pytest.mark.parametrize("joint, room, speed", [(1, 0.05, 1.5), (2, 0.03, 1.8)])
+@pytest.mark.parametrize("joint, room, speed", [(1, 0.02, 0.628), (2, 0.03, 0.628)])
 def test_infeasible_qp_is_reported_and_the_relaxed_solve_takes_over(
     robot, q_draw, joint, room, speed
 ):

@@ -12,6 +12,10 @@ above it) and the phase:
 * ``TRACKING_DEGRADED``: in DRAW, |f_ref − f| > max(``FORCE_ERROR_N``, ``FORCE_ERROR_REL`` f_ref)
   or the in-plane error > ``PATH_ERROR_M``, or a joint or torque bound active, for longer than
   ``DEGRADED_AFTER_S`` without a break.
+* ``CONTACT_CHATTER``: in RAMP_UP or DRAW, ``CHATTER_GAPS`` separate gaps (the force falling
+  below max(``NO_CONTACT_FORCE_N``, ``CHATTER_FRACTION`` f_ref)) start within
+  ``CHATTER_WINDOW_S``; raised for ``CHATTER_HOLD_S`` after the last such gap. Gaps shorter than
+  the phase machine's loss time are not contact losses, but their repetition is chatter.
 * ``APPROACH_TIMEOUT``: longer than the controller's ``approach_timeout`` in APPROACH.
 * ``FORCE_SENSOR_IMPLAUSIBLE``: for longer than ``IMPLAUSIBLE_AFTER_S`` without a break, the
   (tared) force < −``NEGATIVE_FORCE_N`` (wrong sign), or the tip more than
@@ -37,6 +41,7 @@ limited to ±``MAX_TARE_N``, is subtracted from every later reading until ``rese
 from __future__ import annotations
 
 import math
+from collections import deque
 
 from kdtransfer.control.types import ContactPhase, ControlFlag
 from kdtransfer.tracking.limits import GEN2_MAX_LINEAR_SPEED
@@ -53,19 +58,24 @@ NO_CONTACT_FORCE_N = 0.2
 FROZEN_AFTER_S = 0.1
 FROZEN_MIN_SPEED_M_S = 0.005
 IMPLAUSIBLE_AFTER_S = 0.02
+CHATTER_FRACTION = 0.1
+CHATTER_GAPS = 3
+CHATTER_WINDOW_S = 0.5
+CHATTER_HOLD_S = 0.5
 SURFACE_OFFSET_TOL_M = 0.01
 SURFACE_TILT_TOL_DEG = 15.0
 SINK_TOL_M = 0.005
 TARE_HEIGHT_M = 0.03
 TARE_TIME_S = 0.05
 MAX_TARE_N = 1.5
-_APPROACH, _DRAW = ContactPhase.APPROACH, ContactPhase.DRAW
+_APPROACH, _RAMP_UP, _DRAW = ContactPhase.APPROACH, ContactPhase.RAMP_UP, ContactPhase.DRAW
 # the flags as plain ints: IntFlag arithmetic costs µs per operation in the tick
 _CAPPED = int(ControlFlag.FORCE_CAPPED)
 _INFEASIBLE = int(ControlFlag.REFERENCE_INFEASIBLE)
 _DEGRADED = int(ControlFlag.TRACKING_DEGRADED)
 _TIMEOUT = int(ControlFlag.APPROACH_TIMEOUT)
 _SENSOR = int(ControlFlag.FORCE_SENSOR_IMPLAUSIBLE)
+_CHATTER = int(ControlFlag.CONTACT_CHATTER)
 _FLAG_OF: dict[int, ControlFlag] = {0: ControlFlag.NONE}
 
 
@@ -112,6 +122,10 @@ class TickMonitor:
         self.tare_outlier = False
         self._last_f = math.nan
         self.sensor_fault = False  # latched: the force reading cannot be trusted
+        self._t = 0.0  # s since reset, advanced by flags()
+        self._in_gap = False
+        self._gap_starts: deque[float] = deque(maxlen=CHATTER_GAPS)
+        self._chatter_until = -math.inf
 
     def tare(self, f_raw: float, phase: ContactPhase, height: float) -> float:
         """Update the bias in free space (module docstring); returns the tared reading, N."""
@@ -148,6 +162,7 @@ class TickMonitor:
         an int bit set (:func:`as_flag` makes the :class:`ControlFlag`)."""
         flags = 0
         dt = self.dt
+        self._t = t = self._t + dt
         if f_request > self.force_cap:
             flags |= _CAPPED
         if (
@@ -180,6 +195,18 @@ class TickMonitor:
         else:
             self._degraded_s = 0.0
             self._frozen_s = 0.0
+        if drawing or phase is _RAMP_UP:
+            gap = f_meas < max(NO_CONTACT_FORCE_N, CHATTER_FRACTION * f_ref)
+            if gap and not self._in_gap:
+                starts = self._gap_starts
+                starts.append(t)
+                if len(starts) == CHATTER_GAPS and t - starts[0] <= CHATTER_WINDOW_S:
+                    self._chatter_until = t + CHATTER_HOLD_S
+            self._in_gap = gap
+        else:
+            self._in_gap = False
+        if t <= self._chatter_until:
+            flags |= _CHATTER
         self._last_f = f_meas
         if f_meas < -NEGATIVE_FORCE_N or (
             f_meas < NO_CONTACT_FORCE_N and z < -contact_tolerance(x, y)

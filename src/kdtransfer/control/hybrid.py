@@ -91,6 +91,7 @@ REGULARISATION = 1e-8  # ε on the whole decision vector
 # happen to be allocated, so two controllers can differ by ~1e-17 N·m on the same QP; rounding
 # makes closed-loop runs bit-reproducible across instances and processes.
 _STATE_AT = TICK_OUTPUT.index(STATE[0])  # where the laws' next state starts in the output
+_OVERSPEED = TICK_OUTPUT.index("overspeed")
 _SOFT, _TIMEOUT = int(ControlFlag.JOINT_LIMIT_SOFT), int(ControlFlag.APPROACH_TIMEOUT)
 _NO_FLAGS = ControlFlag.NONE
 _IXY = slice(STATE.index("ix"), STATE.index("iy") + 1)  # the in-plane integral in the state
@@ -273,6 +274,7 @@ class HybridForcePositionController:
             self.dt,
             speed_limit=robot.limits.velocity,
             joint_bounds=self.joint_limit.bounds,
+            torque_box=self.torque_limit.box,
         )
         self._bind_kernel()
         self.reset()
@@ -461,10 +463,12 @@ class HybridForcePositionController:
             return self._hold(stale[0], q, v, stale[1])
         if mon.sensor_fault:
             return self._hold(ControllerStatus.SAFE_HOLD, q, v, "force sensor implausible")
+        if vals[_OVERSPEED] == 1.0:  # a joint above 1.05 × its speed limit: brake first
+            return self._hold(ControllerStatus.SAFE_HOLD, q, v, "joint speed above its limit")
 
         # a valid tick: the laws advance (their next state becomes the current one)
         self._state[:] = self._tick_out[_STATE_AT:]
-        _, _, closed, x_s, y_s, z_s, u, ref_dist, ref_speed, ref_accel = vals[:_STATE_AT]
+        _, _, closed, x_s, y_s, z_s, u, ref_dist, ref_speed, ref_accel, _ = vals[:_STATE_AT]
         code, f_ref, c_h, has_c_h, lost = vals[_STATE_AT : _STATE_AT + 5]
         self._tip_z = z_s
         phase = PHASES[int(code)]
@@ -498,14 +502,6 @@ class HybridForcePositionController:
             self._qp_failures += 1
             if self._qp_failures > self.max_qp_failures or self.tau_prev is None:
                 return self._hold(ControllerStatus.SAFE_HOLD, q, v, "QP failed repeatedly")
-            out = self._emit(self.tau_prev, self._lb_tau, self._ub_tau)
-            status = ControllerStatus.QP_RELAXED
-        else:
-            self._qp_failures = 0
-            out = self._remember(self._tau_out)
-            if relaxed:
-                status = ControllerStatus.QP_RELAXED
-        self._f_hold = f_cmd if in_contact else 0.0
         active = self._active.tolist() if solved else [NAN] * len(ACTIVE_LIMITS)
         flags = mon.flags(
             phase,
@@ -522,9 +518,18 @@ class HybridForcePositionController:
         )
         if relaxed and self._soft.slack_active:
             flags |= _SOFT
-        if flags & _TIMEOUT or mon.sensor_fault:
+        if flags & _TIMEOUT or mon.sensor_fault:  # decided before this tick's torque is kept
             why = "approach timeout" if flags & _TIMEOUT else "force sensor"
             return self._hold(ControllerStatus.SAFE_HOLD, q, v, why, as_flag(flags))
+        if not solved:
+            out = self._emit(self.tau_prev, self._lb_tau, self._ub_tau)
+            status = ControllerStatus.QP_RELAXED
+        else:
+            self._qp_failures = 0
+            out = self._remember(self._tau_out)
+            if relaxed:
+                status = ControllerStatus.QP_RELAXED
+        self._f_hold = f_cmd if in_contact else 0.0
         t_end = time.perf_counter()
         info = {
             "phase": phase,

@@ -8,8 +8,8 @@ every bound — is one CasADi graph, written by the tasks and limits themselves 
 the controller calls, through CasADi's zero-copy ``Function.buffer`` interface:
 
 1. ``tick(P, *pin) → tick, H, g, Aᵀ, b, lb, ub, x``: ``tick`` = [state_ok, setpoint_ok,
-   closed_form, p_s (3), u, the reference's distance, speed and acceleration, next state of
-   the laws (:data:`~.tick_logic.STATE`)]
+   closed_form, p_s (3), u, the reference's distance, speed and acceleration, the overspeed
+   flag, next state of the laws (:data:`~.tick_logic.STATE`)]
    (:data:`TICK_OUTPUT`); the QP data are written straight into the QP buffers; ``x`` is the
    QP's solution in closed form (:mod:`.closed_form`), valid where ``closed_form`` is 1 (no
    joint-acceleration or torque bound active), else ProxSuite solves the QP;
@@ -74,6 +74,7 @@ QP_PARAMETERS: dict[str, int | Shape] = {
 }
 TORQUE_DECIMALS = 9  # τ is rounded to 1e-9 N·m before the clip (bit-reproducible runs)
 ACTIVE_TOL = 1e-7  # a bound is active when the solution is this close to it (rad/s², N·m, N)
+OVERSPEED_FACTOR = 1.05  # joint speed / limit above which the tick goes to the braking hold
 ACTIVE_LIMITS = ("joint", "torque", "torque_rate", "force_cap")  # the output's ``active``
 TICK_OUTPUT = (
     "state_ok",
@@ -86,6 +87,7 @@ TICK_OUTPUT = (
     "ref_distance",  # m, in-plane distance from the tip to the reference
     "ref_speed",  # m/s, |v_ref| as given
     "ref_accel",  # m/s², |a_ref| as given
+    "overspeed",  # 1: some |v_i| > OVERSPEED_FACTOR × its speed limit (the safe hold brakes)
     *STATE,
 )
 
@@ -254,8 +256,19 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
         H_qq, g_q, w_f + eps, -w_f * force["f_target"], s.M, j_c, b, eps, lb, ub
     )
     ref_speed, ref_accel = ca.norm_2(plane_p["v_ref"]), ca.norm_2(plane_p["a_ref"])
+    v_max = group("joint_limit")["v_max"]
+    overspeed = ca.mmax(ca.fabs(s.v) - OVERSPEED_FACTOR * v_max) > 0.0
     tick_out = ca.vertcat(
-        state_ok, setpoint_ok, closed_ok, s.p_s, u, plane_error, ref_speed, ref_accel, state_next
+        state_ok,
+        setpoint_ok,
+        closed_ok,
+        s.p_s,
+        u,
+        plane_error,
+        ref_speed,
+        ref_accel,
+        overspeed,
+        state_next,
     )
 
     # outputs are written into dense NumPy buffers: no structural zeros may be left out

@@ -25,17 +25,20 @@ on, fading, for ``fade`` seconds (the arm brakes a little later).
 Braking with authority: when a joint is faster than its speed limit v̄, or when the law above
 would accelerate a joint past its discrete-time joint-limit bounds q̈⁻(q, v) ≤ q̈ ≤ q̈⁺(q, v)
 (:mod:`~kdtransfer.control.limits.joint_limits`, evaluated with the free-space model
-q̈ = M⁻¹ (τ − h)), the hold brakes instead:
+q̈ = M⁻¹ (τ − h)), the hold brakes instead, along −v:
 
-    τ_brake = M(q) q̈_b + h(q, v) − J_nᵀ f_hold,   q̈_b = clip(−v / T_b, q̈⁻, q̈⁺),   T_b = 2 dt
+    τ_brake(α) = h(q, v) − J_nᵀ f_hold − α M(q) v,   α* = the largest α ≤ 1/T_b, T_b = 2 dt,
+                 with τ⁻ ≤ τ_brake(α) ≤ τ⁺ (the torque and torque-rate box of this tick)
 
-with no fade, once the condition has held on ``BRAKE_AFTER_TICKS`` consecutive held ticks (a
-single absurd velocity sample does not command the full torque box). The controller's final
-clip to the torque and torque-rate box then makes this the
-fastest stop the boxes allow along −v: every joint's torque moves towards its braking value at
-the full rate ρ and saturates at ±τ̄. Worst-case stopping time from a joint speed v₀ (per joint,
-with a_min = (τ̄ − |h|) / M_ii the least braking acceleration the box leaves, Δτ₀ the torque
-swing from the last command to the braking torque):
+i.e. q̈ = −α v in free space: every joint decelerates in proportion, so braking one joint never
+speeds up another through the inertia coupling (clipping the torque of a one-tick stop per joint
+would), and α* is the fastest proportional stop the boxes allow. The box is linear in α per
+joint, so α* is the minimum over joints of their upper ends (an interval intersection; if the
+boxes exclude every α ≥ 0, α* = 0 and the controller's final clip takes the nearest torque).
+No fade. It brakes once the condition has held on ``BRAKE_AFTER_TICKS`` consecutive held ticks
+(a single absurd velocity sample does not command the full torque box). Worst-case stopping
+time from a joint speed v₀ (per joint, with a_min = (τ̄ − |h|) / M_ii the least braking
+acceleration the box leaves, Δτ₀ the torque swing from the last command to the braking torque):
 
     t_stop ≤ Δτ₀ / ρ + |v₀| / a_min          (s; Δτ₀ ≤ 2 τ̄)
 
@@ -80,6 +83,8 @@ class SafeHold:
         speed_limit: v̄, per-joint speed limit, rad/s (default: ``v_max``).
         joint_bounds: (q, v) → (q̈⁻, q̈⁺), the joint-limit acceleration bounds (rad/s²);
             None: only the speed limit triggers braking.
+        torque_box: τ_prev → (τ⁻, τ⁺), this tick's torque and torque-rate box (N·m);
+            None: unbounded (the caller clips).
     """
 
     def __init__(
@@ -94,6 +99,7 @@ class SafeHold:
         speed_limit: FloatArray | None = None,
         joint_bounds: Callable[[FloatArray, FloatArray], tuple[FloatArray, FloatArray]]
         | None = None,
+        torque_box: Callable[[FloatArray | None], tuple[FloatArray, FloatArray]] | None = None,
     ) -> None:
         self.robot = robot
         self.normal = np.asarray(normal, dtype=float)
@@ -104,6 +110,7 @@ class SafeHold:
         self.fade_ticks = max(fade / dt, 1.0)
         self.speed_limit = self.v_max if speed_limit is None else np.asarray(speed_limit, float)
         self.joint_bounds = joint_bounds
+        self.torque_box = torque_box
         self.brake_time = BRAKE_TICKS * dt
         self.braking = False  # the last torque() call braked
         self._over_ticks = 0  # consecutive held ticks with the braking condition
@@ -137,29 +144,38 @@ class SafeHold:
         tau -= j_n * f_n
         return tau
 
-    def brake(self, q: FloatArray, v: FloatArray, tau_law: FloatArray, f_hold: float):
+    def brake(
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        tau_law: FloatArray,
+        f_hold: float,
+        tau_prev: FloatArray | None = None,
+    ) -> FloatArray | None:
         """τ_brake (module docstring) if braking is needed for ``tau_law``, else None."""
         model, data = self.robot.model, self.robot.data
         over = bool(np.any(np.abs(v) > self.speed_limit))
-        lo = hi = None
-        if self.joint_bounds is not None:
+        if self.joint_bounds is not None and not over:
             lo, hi = self.joint_bounds(q, v)
-            if not over:
-                qdd = pin.aba(model, data, q, v, tau_law)
-                over = bool(np.any(qdd < lo - 1e-9) or np.any(qdd > hi + 1e-9))
+            qdd = pin.aba(model, data, q, v, tau_law)
+            over = bool(np.any(qdd < lo - 1e-9) or np.any(qdd > hi + 1e-9))
         self._over_ticks = self._over_ticks + 1 if over else 0
         if self._over_ticks < BRAKE_AFTER_TICKS:
             return None
-        qdd_b = -v / self.brake_time
-        if lo is not None:
-            qdd_b = np.minimum(np.maximum(qdd_b, lo), hi)
-        tau = np.array(pin.rnea(model, data, q, v, qdd_b))
+        base = np.array(pin.rnea(model, data, q, v, np.zeros_like(v)))  # h(q, v)
         if f_hold > 0.0:
             jac = pin.computeFrameJacobian(
                 model, data, q, self.robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
             )
-            tau -= (self.normal @ jac[:3]) * f_hold
-        return tau
+            base -= (self.normal @ jac[:3]) * f_hold
+        m = pin.crba(model, data, q)
+        m = np.triu(m) + np.triu(m, 1).T
+        c = m @ v  # τ_brake(α) = base − α c
+        alpha = 1.0 / self.brake_time
+        if self.torque_box is not None:
+            lo_t, hi_t = self.torque_box(tau_prev)
+            alpha = proportional_brake(base, c, lo_t, hi_t, alpha)
+        return base - alpha * c
 
     def torque(
         self, q: FloatArray, v: FloatArray | None, f_hold: float, tau_prev: FloatArray | None
@@ -169,7 +185,7 @@ class SafeHold:
         tau = self.law(q, v, f_hold)
         if self._sent is None or tau_prev is None or not np.array_equal(tau_prev, self._sent):
             self._over_ticks = 0  # a new hold entry
-        braked = self.brake(q, v, tau, f_hold) if v is not None else None
+        braked = self.brake(q, v, tau, f_hold, tau_prev) if v is not None else None
         self.braking = braked is not None
         if braked is not None:
             self._k = int(self.fade_ticks)  # a brake ends any fade
@@ -193,3 +209,22 @@ class SafeHold:
         """Remember the torque actually output (after the clip), or None when the output was
         not this hold's (the next hold tick then starts a new fade)."""
         self._sent = None if tau is None else tau.copy()
+
+
+def proportional_brake(
+    base: FloatArray, c: FloatArray, lo: FloatArray, hi: FloatArray, alpha_max: float
+) -> float:
+    """The largest α in [0, alpha_max] with lo ≤ base − α c ≤ hi (per component); 0 when no
+    α ≥ 0 fits (the module docstring's α*)."""
+    upper = alpha_max
+    lower = 0.0
+    for b_i, c_i, l_i, h_i in zip(base.tolist(), c.tolist(), lo.tolist(), hi.tolist(), strict=True):
+        if c_i > 1e-12:
+            upper = min(upper, (b_i - l_i) / c_i)
+            lower = max(lower, (b_i - h_i) / c_i)
+        elif c_i < -1e-12:
+            upper = min(upper, (b_i - h_i) / c_i)
+            lower = max(lower, (b_i - l_i) / c_i)
+    if upper < lower:  # no α satisfies every joint's box: the least distorted stop is α = 0
+        return max(0.0, min(upper, alpha_max)) if upper >= 0.0 else 0.0
+    return max(upper, 0.0)

@@ -35,7 +35,7 @@ import numpy as np
 from kdtransfer.control.solvers.base import FloatArray, QPSolution
 from kdtransfer.control.solvers.daqp_backend import DaqpBackend
 
-VIOLATION_WEIGHT = 1e6  # w, relative to the task costs (rad/s²)⁻²
+VIOLATION_WEIGHT = 1e4  # w, (rad/s²)⁻²: 4 orders above the tip tasks (w J² ≈ 0.3)
 SLACK_ACTIVE_TOL = 1e-4  # rad/s²: a violation above this means a joint bound was not met
 FREE = 1e9  # stands for an infinite bound on the violation (rad/s²)
 
