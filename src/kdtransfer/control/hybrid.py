@@ -463,7 +463,10 @@ class HybridForcePositionController:
             return self._hold(stale[0], q, v, stale[1])
         if mon.sensor_fault:
             return self._hold(ControllerStatus.SAFE_HOLD, q, v, "force sensor implausible")
-        if vals[_OVERSPEED] == 1.0:  # a joint above 1.05 × its speed limit: brake first
+        if vals[_OVERSPEED] == 1.0 and f_meas < self.machine.s.contact_threshold:
+            # a joint above 1.05 × its speed limit in free space: brake first. In contact the
+            # motion may be the surface's push (a step of the table), which braking would
+            # fight with the whole torque box: there the QP's soft joint limits act instead.
             return self._hold(ControllerStatus.SAFE_HOLD, q, v, "joint speed above its limit")
 
         # a valid tick: the laws advance (their next state becomes the current one)

@@ -8,8 +8,11 @@
   clip(``contact_fraction`` × f_des, ``contact_floor``, ``contact_threshold``) (N) for
   ``debounce`` consecutive ticks — so sub-newton commands (the paper's α = 20 gives F̂ of
   0.1-1.5 N) are detected as well as 8 N ones.
-* While in contact (RAMP_UP, DRAW) the force reference moves towards the desired force at
-  ``force_rate`` (N/s); RAMP_DOWN brings it to zero at the same rate.
+* While in contact the force reference moves towards the desired force at ``force_rate``
+  (N/s) in RAMP_UP — the onset — and at ``draw_force_rate`` (N/s) in DRAW, a pre-filter
+  fast enough for the loop's own bandwidth (a 6 ± 2 N sine at 5 Hz changes at ≤ 63 N/s) that
+  still turns a jump of the request into a ramp; RAMP_DOWN brings it to zero at
+  ``force_rate``.
 * Contact is *lost* when, in RAMP_UP or DRAW, the measured force stays below
   max(``loss_floor``, ``loss_fraction`` × f_ref) for ``loss_time`` s (only while f_ref is above
   2 × ``loss_floor``: a smaller reference cannot be told from no contact), or the tip sinks more
@@ -35,7 +38,8 @@ class PhaseSettings:
     contact_floor: float = 0.1  # N: ≈ 3σ of the wrist sensor noise (0.03 N), so noise and pen
     # inertia seen by the sensor during the approach are not taken for contact
     debounce: int = 5  # ticks
-    force_rate: float = 20.0  # N/s
+    force_rate: float = 20.0  # N/s, onset (RAMP_UP) and release (RAMP_DOWN)
+    draw_force_rate: float = 100.0  # N/s, while drawing
     loss_threshold: float = 0.15  # N, a pen pressing harder than this counts as still pressed
     loss_fraction: float = 0.2  # of the force reference
     loss_floor: float = 0.02  # N
@@ -50,6 +54,7 @@ class PhaseSettings:
             "contact_fraction": (0.0, 1.0),
             "contact_floor": (1e-4, 100.0),
             "force_rate": (1e-3, 1e4),
+            "draw_force_rate": (1e-3, 1e5),
             "loss_threshold": (0.0, 100.0),
             "loss_fraction": (0.0, 1.0),
             "loss_floor": (0.0, 100.0),
@@ -92,7 +97,8 @@ class ContactPhaseMachine:
         return base + self.s.hover
 
     def _ramp(self, target: float) -> None:
-        step = self.s.force_rate * self.dt
+        rate = self.s.draw_force_rate if self.phase is ContactPhase.DRAW else self.s.force_rate
+        step = rate * self.dt
         if self.f_ref < target:
             self.f_ref = min(target, self.f_ref + step)
         else:

@@ -68,6 +68,7 @@ PHASE_SETTINGS = (
     "contact_floor",
     "debounce",
     "force_rate",
+    "draw_force_rate",
     "loss_fraction",
     "loss_floor",
     "loss_time",
@@ -148,7 +149,7 @@ def phase_step(
     # in contact: ramp the reference, detect the end of the ramps and contact loss
     ph1 = ie(f_des <= 0.0, RAMP_DOWN, ie(ph == RAMP_DOWN, RAMP_UP, ph))
     target = ie(ph1 == RAMP_DOWN, 0.0, f_des)
-    step = s["force_rate"] * dt
+    step = ie(ph1 == DRAW, s["draw_force_rate"], s["force_rate"]) * dt
     f1 = ie(f_ref < target, ca.fmin(target, f_ref + step), ca.fmax(target, f_ref - step))
     ph2 = ie(ca.logic_and(ph1 == RAMP_UP, f1 >= f_des), DRAW, ph1)
     ramping_down = ph2 == RAMP_DOWN
