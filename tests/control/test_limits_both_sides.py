@@ -209,25 +209,28 @@ def test_closed_loop_within_compiled_bounds_never_crosses_a_limit(
 def test_controller_step_writes_the_joint_bounds_near_each_limit(
     robot, controllers, q_draw, dt, side
 ):
-    """After ``step`` from a state near one side's limits, heading there, the QP's q̈ box
-    is the documented one (ticks whose QP kept its bounds)."""
+    """After ``step`` from a state near one side's limits, heading there at 0.3 v̄ (two ticks
+    from a reset: without and with the torque-rate box), the QP's q̈ box is the documented
+    one on the ticks whose QP kept its bounds — all of them today."""
     ctrl, nv, lim = controllers[dt], robot.nv, robot.limits
-    ctrl.reset()
     edge = limit_side(lim, side)
+    gaps = (0.2, 0.1, 0.05, 0.02, 0.01, 5e-3)
     checked = 0
-    for k, gap in enumerate((0.2, 0.05, 0.02, 0.01, 5e-3)):
+    for gap in gaps:
+        ctrl.reset()
         q = q_draw.copy()
         q[[1, 2, 4]] = edge[[1, 2, 4]] - side * gap  # the joints with finite travel
         v = side * 0.3 * lim.velocity
-        t = k * dt
-        out = ctrl.step(RobotState(q, v, 0.0, None, t), Setpoint(p=np.zeros(2), t=t))
-        if out.status is not ControllerStatus.OK or out.info.get("relaxed"):
-            continue
-        ref_lo, ref_hi = expected_joint_bounds(lim, dt, q, v)
-        np.testing.assert_allclose(ctrl.lb[:nv], ref_lo, rtol=1e-12, atol=1e-9)
-        np.testing.assert_allclose(ctrl.ub[:nv], ref_hi, rtol=1e-12, atol=1e-9)
-        checked += 1
-    assert checked >= 3
+        for k in range(2):
+            t = k * dt
+            out = ctrl.step(RobotState(q, v, 0.0, None, t), Setpoint(p=np.zeros(2), t=t))
+            if out.status is not ControllerStatus.OK or out.info.get("relaxed"):
+                continue
+            ref_lo, ref_hi = expected_joint_bounds(lim, dt, q, v)
+            np.testing.assert_allclose(ctrl.lb[:nv], ref_lo, rtol=1e-12, atol=1e-9)
+            np.testing.assert_allclose(ctrl.ub[:nv], ref_hi, rtol=1e-12, atol=1e-9)
+            checked += 1
+    assert checked >= 2 * len(gaps) - 2, checked
 
 
 # ---------------------------------------------------------------------------- force box
