@@ -43,6 +43,7 @@ import numpy as np
 
 from kdtransfer.control.closed_form import closed_form_solution
 from kdtransfer.control.codegen import compile_functions
+from kdtransfer.control.limits.joint_limits import SPEED_MARGIN
 from kdtransfer.control.parameters import ParameterLayout, Shape
 from kdtransfer.control.symbols import (
     TickSymbols,
@@ -74,7 +75,7 @@ QP_PARAMETERS: dict[str, int | Shape] = {
 }
 TORQUE_DECIMALS = 9  # τ is rounded to 1e-9 N·m before the clip (bit-reproducible runs)
 ACTIVE_TOL = 1e-7  # a bound is active when the solution is this close to it (rad/s², N·m, N)
-OVERSPEED_FACTOR = 1.05  # joint speed / limit above which the tick goes to the braking hold
+OVERSPEED_FACTOR = 1.05  # joint speed / its limit above which the tick goes to the braking hold
 ACTIVE_LIMITS = ("joint", "torque", "torque_rate", "force_cap")  # the output's ``active``
 TICK_OUTPUT = (
     "state_ok",
@@ -257,7 +258,7 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     )
     ref_speed, ref_accel = ca.norm_2(plane_p["v_ref"]), ca.norm_2(plane_p["a_ref"])
     v_max = group("joint_limit")["v_max"]
-    overspeed = ca.mmax(ca.fabs(s.v) - OVERSPEED_FACTOR * v_max) > 0.0
+    overspeed = ca.mmax(ca.fabs(s.v) - (OVERSPEED_FACTOR / SPEED_MARGIN) * v_max) > 0.0
     tick_out = ca.vertcat(
         state_ok,
         setpoint_ok,

@@ -5,7 +5,9 @@ caller; n̂ the surface's outward normal)
 
     τ_hold = g(q) − D v_s − J_nᵀ (f_hold + Λ_n (k_n J_n v_s − J_n M⁻¹ D v_s))
 
-with v_s = clip(v, ±v_max) (an absurd reading cannot command much torque), J_n = n̂ᵀ J_lin the
+with v_s = clip(v, ±v_max) (an absurd reading cannot command much torque), D per joint at most
+``DAMPING_STEP_MAX`` M_ii / dt (a damping whose step D dt / M_ii nears 2 makes a zero-order-hold
+loop oscillate: at 100 Hz the wrist joints' inertia is that small), J_n = n̂ᵀ J_lin the
 normal row of the tip Jacobian, Λ_n = (J_n M⁻¹ J_nᵀ)⁻¹ the tip's effective mass along n̂ (kg)
 and k_n the normal damping rate (1/s). It is joint damping D v_s with its normal part
 J_nᵀ Λ_n J_n M⁻¹ D v_s — the force the damping of a sliding arm puts on the surface — replaced by
@@ -65,6 +67,7 @@ if TYPE_CHECKING:
 FloatArray = NDArray[np.float64]
 HOLD_FADE_S = 0.05  # s, bumpless transfer from the last torque to the hold law
 BRAKE_TICKS = 2.0  # T_b / dt of the braking law
+DAMPING_STEP_MAX = 0.5  # D dt / M_ii: joint damping that a zero-order hold keeps stable
 BRAKE_AFTER_TICKS = 2  # consecutive held ticks with the braking condition before it brakes
 _MIN_INV_MASS = 1e-9  # 1/kg: J_n M⁻¹ J_nᵀ below this, the tip cannot move along n̂
 
@@ -107,6 +110,7 @@ class SafeHold:
         self.normal_rate = float(normal_rate)
         self.v_max = np.asarray(v_max, dtype=float)
         self.tau_damp_max = self.damping * self.v_max
+        self.dt = float(dt)
         self.fade_ticks = max(fade / dt, 1.0)
         self.speed_limit = self.v_max if speed_limit is None else np.asarray(speed_limit, float)
         self.joint_bounds = joint_bounds
@@ -129,9 +133,11 @@ class SafeHold:
         f_n = f_hold
         if v is not None:
             v_s = np.clip(v, -self.v_max, self.v_max)
-            tau_damp = -self.damping * v_s
             m = pin.crba(model, data, q)
             m = np.triu(m) + np.triu(m, 1).T
+            # sampled-data stability: damping D_i dt / M_ii ≤ DAMPING_STEP_MAX per joint
+            damping = np.minimum(self.damping, DAMPING_STEP_MAX * np.diag(m) / self.dt)
+            tau_damp = -damping * v_s
             minv_jn = np.linalg.solve(m, j_n)  # M⁻¹ J_nᵀ
             inv_mass = float(j_n @ minv_jn)
             if inv_mass > _MIN_INV_MASS:

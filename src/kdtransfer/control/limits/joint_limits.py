@@ -2,8 +2,10 @@
 discrete time (after del Prete, "Joint position and velocity bounds in discrete-time
 acceleration/torque control of robot manipulators", RA-L 2018; our own formulation).
 
-With step dt, position limits [q⁻, q⁺] shrunk by ``margin``, speed limit v̄ and a braking
-acceleration ā (rad/s²) the bounds on q̈ are the intersection of
+With step dt, position limits [q⁻, q⁺] shrunk by ``margin``, speed limit v̄ (the arm's limit
+times ``SPEED_MARGIN``: headroom for what the model does not know — contact forces, actuator
+dynamics — so the measured speed stays within the true limit) and a braking acceleration ā
+(rad/s²) the bounds on q̈ are the intersection of
 
 * velocity:   (−v̄ − v)/dt ≤ q̈ ≤ (v̄ − v)/dt
 * position:   2 (q⁻ − q − v dt)/dt² ≤ q̈ ≤ 2 (q⁺ − q − v dt)/dt²
@@ -28,6 +30,7 @@ from kdtransfer.robot.limits import JointLimits
 
 BRAKING_ACCELERATION_RAD_S2 = 8.0  # ā: our choice, well inside what the Gen2's torques give
 POSITION_MARGIN_RAD = 0.02
+SPEED_MARGIN = 0.97  # v̄ = SPEED_MARGIN × the joint speed limit
 
 
 class JointLimit(Parametrised):
@@ -45,7 +48,7 @@ class JointLimit(Parametrised):
         self.nv = nv
         self.set("q_lo", limits.position_lower + margin)
         self.set("q_hi", limits.position_upper - margin)
-        self.set("v_max", limits.velocity)
+        self.set("v_max", limits.velocity * SPEED_MARGIN)
         self.set("braking", braking)
         self.set("dt", dt)
         self._numeric: ca.Function | None = None
