@@ -38,7 +38,9 @@ def test_synergies_and_force_synergy(fitted, session) -> None:
     assert int(np.argmax(cos[:, session.force_synergy])) == fitted.force_synergy_
     assert cos[fitted.force_synergy_, session.force_synergy] > 0.95
     np.testing.assert_allclose(np.linalg.norm(fitted.components_, axis=0), 1.0)
-    np.testing.assert_allclose(np.linalg.norm(fitted.activations_, axis=1), 1.0)  # unit_norm
+    # the paper law: ĉ has rms 1/√939, i.e. unit norm referred to the paper's 939 samples
+    k = fitted.aligned_.n_samples
+    np.testing.assert_allclose(np.linalg.norm(fitted.activations_, axis=1), np.sqrt(k / 939))
     # rescaling keeps the factorisation: W diag(s) Ĉ = W C of the extractor
     ext = fitted.extractor_
     np.testing.assert_allclose(
@@ -159,6 +161,9 @@ def test_bad_model_files_give_clear_errors(model_file, tmp_path) -> None:
     bad = tmp_path / "bad.npz"
     _rewrite(model_file, bad, header_change={"version": FORMAT_VERSION + 1})
     with pytest.raises(ModelFormatError, match=f"version {FORMAT_VERSION + 1} is not supported"):
+        KinodynamicTransfer.load(bad)
+    _rewrite(model_file, bad, header_change={"version": 1})
+    with pytest.raises(ModelFormatError, match=r"version 1 is no longer read.*re-fit"):
         KinodynamicTransfer.load(bad)
     _rewrite(model_file, bad, header_change={"format": "something.else"})
     with pytest.raises(ModelFormatError, match=r"not a kdtransfer\.transfer file"):

@@ -3,7 +3,8 @@
 One pass per seed: pilot → align (30 Hz) → SynergyExtractor (VAF rule, n = 1..4, 2 replicates
 and tol 1e-3 to keep the suite fast — the VAF curve agrees with the default settings to 1e-4;
 the benchmark runs the full 10 replicates) → match to the truth → select the force
-synergy → F̂ = 20 c_F. The individual tests read the collected numbers.
+synergy → F̂ = 20 ĉ_F (ĉ on the paper's scale, ``kd.synergy.activation_scale``). The
+individual tests read the collected numbers.
 """
 
 from __future__ import annotations
@@ -29,7 +30,8 @@ def one_seed(seed: int) -> dict:
     to_truth = dict(zip(rows.tolist(), cols.tolist(), strict=True))
     i_dot = kd.synergy.select_force_synergy(c, a.force, method="dot")
     i_pearson = kd.synergy.select_force_synergy(c, a.force, method="pearson")
-    f_hat = kd.synergy.ForceCommand(alpha=20.0)(c[i_dot])
+    c_hat = c[i_dot] / kd.synergy.activation_scale(c[i_dot : i_dot + 1])[0]  # the paper's scale
+    f_hat = kd.synergy.ForceCommand(alpha=20.0)(c_hat)
     per_trial = [f_hat[a.trial_slice(j)].mean() for j in range(a.n_trials)]
     return {
         "n": ext.n_synergies_,
@@ -92,5 +94,5 @@ def test_transform_on_held_out_trials_keeps_the_force_correlation(seed) -> None:
     assert r_fit >= 0.9 and r_new >= 0.9
     assert abs(r_new - r_fit) < 0.05
     # the strong held-out trial gets the larger command
-    f_hat = kd.synergy.ForceCommand()(c_new)
+    f_hat = kd.synergy.ForceCommand()(c_new / kd.synergy.activation_scale(ext.activations_)[i])
     assert f_hat[test.trial_slice(1)].mean() > 1.8 * f_hat[test.trial_slice(0)].mean()

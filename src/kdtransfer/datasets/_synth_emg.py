@@ -7,9 +7,9 @@ Model (per channel i, EMG sample time t):
     x_i(t) = g_i a_i(t) n_i(t) + b_i e_i(t) + d_i + h_i sin(2π f_mains t + φ_i)
     raw_i  = clip(round(x_i), -128, 127)      Myo int8 counts
 
-with n_i a unit-variance 20-90 Hz band-limited Gaussian noise (the motor-unit interference
-pattern), g_i the electrode gain (counts per unit activity; loud and quiet channels), b_i the
-baseline noise (1-2 counts), d_i a small DC offset and h_i a weak mains pickup.
+with n_i a unit-variance band-limited Gaussian noise (the motor-unit interference pattern;
+20-90 Hz at the Myo's 200 Hz, 20 Hz to min(450 Hz, 0.45 fs) at other rates ``fs``), g_i the
+electrode gain (counts per unit activity; loud and quiet channels), b_i the baseline noise (1-2 counts), d_i a small DC offset and h_i a weak mains pickup.
 
 The three synergies (columns of W_m) follow the paper's placement, ch 1-8 upper arm and ch 9-16
 forearm: index 0 presses the pen (finger/wrist flexors, ch 9-13, with some upper-arm support),
@@ -30,7 +30,12 @@ FORCE_SYNERGY = 0
 FORCE_REF = 8.0  # N, pressing force at which the force synergy's activation is 1
 EMG_RATE = 200.0  # Hz, Myo armband
 MAINS_HZ = 50.0
-_BAND_SOS = butter(4, (20.0, 90.0), btype="bandpass", fs=EMG_RATE, output="sos")
+
+
+def interference_band(fs: float) -> tuple[float, float]:
+    """Band of the synthetic interference pattern at ``fs`` Hz: 20 Hz to min(450, 0.45 fs) Hz."""
+    return 20.0, min(450.0, 0.45 * fs)
+
 
 # Templates (rows: channel 1..16, columns: synergy 0..2) before the per-seed perturbation.
 _TEMPLATES = np.array(
@@ -130,11 +135,16 @@ def synthesise_raw(
     dc_offset: FloatArray,
     mains_amplitude: FloatArray,
     mains_phase: FloatArray,
+    fs: float = EMG_RATE,
 ) -> FloatArray:
-    """Raw int8-valued EMG (16 × len(emg_t), float) from muscle activity at the EMG times."""
+    """Raw int8-valued EMG (16 × len(emg_t), float) from muscle activity at the EMG times.
+
+    ``fs`` is the EMG rate (Hz) of ``emg_t``; it sets the band of the interference pattern.
+    """
     k = emg_t.size
     pad = 200  # samples discarded while the band-pass filter settles
-    interference = sosfilt(_BAND_SOS, rng.standard_normal((N_EMG_CHANNELS, k + pad)), axis=1)
+    sos = butter(4, interference_band(fs), btype="bandpass", fs=fs, output="sos")
+    interference = sosfilt(sos, rng.standard_normal((N_EMG_CHANNELS, k + pad)), axis=1)
     interference = interference[:, pad:]
     interference /= interference.std(axis=1, keepdims=True)
     x = gain[:, None] * activity * interference

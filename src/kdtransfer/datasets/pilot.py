@@ -126,13 +126,25 @@ class PilotConfig:
 
 
 def pilot_session(
-    seed: int = 0, config: PilotConfig | None = None, **overrides: Any
+    seed: int = 0,
+    config: PilotConfig | None = None,
+    *,
+    extra_seed: int | None = None,
+    extra_forces: str = "fresh",
+    **overrides: Any,
 ) -> Demonstration:
     """Generate the pilot demonstration for ``seed`` (same seed → identical session).
 
     Args:
         seed: seed of the numpy Generator driving every random draw.
         config: generator parameters; ``PilotConfig()`` by default.
+        extra_seed: if given, ``n_weak`` weak and ``n_strong`` strong trials more are appended,
+            drawn from ``numpy.random.default_rng(extra_seed)`` with the same subject (synergies,
+            electrode gains, camera, line). The first trials are bit-identical to the session
+            without ``extra_seed``, so a fit on more trials can be compared trial by trial.
+        extra_forces: ``"fresh"`` (the extra trials draw their own press levels) or ``"same"``
+            (trial k of the extra block presses at the level of trial k; everything else,
+            duration, path, noise, is still drawn afresh).
         **overrides: field overrides of ``config``, e.g. ``mount_tilt_deg=0.0``.
 
     Returns:
@@ -143,6 +155,8 @@ def pilot_session(
     """
     cfg = replace(config or PilotConfig(), **overrides)
     cfg.validate()
+    if extra_forces not in ("fresh", "same"):
+        raise ParameterError(f"extra_forces must be 'fresh' or 'same', got {extra_forces!r}")
     rng = np.random.default_rng(seed)
     n_trials = cfg.n_weak + cfg.n_strong
 
@@ -153,23 +167,107 @@ def pilot_session(
 
     d = N_EMG_CHANNELS
     peak = rng.uniform(*cfg.peak_counts, d)
-    baseline = rng.uniform(*cfg.baseline_std_counts, d)
-    dc = rng.uniform(-cfg.dc_offset_counts, cfg.dc_offset_counts, d)
-    mains = rng.uniform(0.0, cfg.mains_counts, d)
-    mains_phase = rng.uniform(0.0, 2 * np.pi, d)
-    cell_gain = 1.0 + cfg.cell_gain_std * rng.standard_normal(MAT_SHAPE)
-    t_cs = cam.camera_to_surface(
-        rng, height=cfg.camera_height_m, tilt_deg=cfg.mount_tilt_deg, yaw_deg=cfg.camera_yaw_deg
+    subject = _Subject(
+        baseline=rng.uniform(*cfg.baseline_std_counts, d),
+        dc=rng.uniform(-cfg.dc_offset_counts, cfg.dc_offset_counts, d),
+        mains=rng.uniform(0.0, cfg.mains_counts, d),
+        mains_phase=rng.uniform(0.0, 2 * np.pi, d),
+        cell_gain=1.0 + cfg.cell_gain_std * rng.standard_normal(MAT_SHAPE),
+        t_cs=cam.camera_to_surface(
+            rng, height=cfg.camera_height_m, tilt_deg=cfg.mount_tilt_deg, yaw_deg=cfg.camera_yaw_deg
+        ),
+        perm=perm,
     )
     length = rng.uniform(*cfg.line_length_m)
     x_start = -length / 2 + rng.uniform(-0.01, 0.01)
     y_line = rng.uniform(-0.02, 0.02)
+    line = (x_start, y_line, length)
     long_gap = set(rng.choice(n_trials, size=min(cfg.long_dropout_trials, n_trials), replace=False))
+    drives, levels = _trial_drives(rng, cfg, line, subject)
 
-    motions, activations, privates = [], [], []
-    for k in range(n_trials):
+    # Electrode gain: the channel's peak envelope over the session reaches `peak` counts.
+    activities = [w_muscle @ c + p for _, c, p in drives]
+    max_activity = np.max([np.max(a, axis=1) for a in activities], axis=0)
+    subject.gain = peak / (max_activity * np.sqrt(2 / np.pi))  # E|N(0, σ²)| = σ √(2/π)
+    # Truth in the max-normalised envelope space: W_t C_t = diag(1/max a) W_m C.
+    w_scaled = w_muscle / max_activity[:, None]
+    act_scale = np.linalg.norm(w_scaled, axis=0)
+    w_truth = w_scaled / act_scale
+
+    trials = [
+        _record_trial(rng, cfg, subject, k, motion, c, a_fine, k in long_gap, act_scale)
+        for k, ((motion, c, _), a_fine) in enumerate(zip(drives, activities, strict=True))
+    ]
+    if extra_seed is not None:
+        rng2 = np.random.default_rng(extra_seed)
+        gaps2 = set(
+            rng2.choice(n_trials, size=min(cfg.long_dropout_trials, n_trials), replace=False)
+        )
+        same = levels if extra_forces == "same" else None
+        for k, (motion, c, p) in enumerate(_trial_drives(rng2, cfg, line, subject, same)[0]):
+            rec = _record_trial(
+                rng2, cfg, subject, k, motion, c, w_muscle @ c + p, k in gaps2, act_scale
+            )
+            trials.append(rec)
+
+    meta: dict[str, Any] = {
+        "source": "kdtransfer.datasets.pilot_session",
+        "seed": int(seed),
+        "extra_seed": None if extra_seed is None else int(extra_seed),
+        "config": {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(cfg).items()},
+        "camera_to_surface": subject.t_cs,
+        "synergies_muscle": w_muscle,
+        "activation_scale": act_scale,
+        "channel_gain": subject.gain,
+        "truth_rate": FINE_RATE,
+        "line": {"x_start": float(x_start), "length": float(length), "y": float(y_line)},
+        "mat_layout": "mat[k, i, j]: row i along surface x, column j along surface y; "
+        "cell centre x=(i-7.5)*pitch, y=(j-4.5)*pitch",
+    }
+    return Demonstration(
+        trials=trials,
+        emg_rate=cfg.emg_rate,
+        mat_rate=cfg.mat_rate,
+        camera_rate=cfg.camera_rate,
+        meta=meta,
+        synergies=w_truth,
+        force_synergy=force_index,
+        mat_cell_pitch=cfg.mat_pitch_m,
+    )
+
+
+@dataclass
+class _Subject:
+    """What stays the same across the trials of one subject and set-up."""
+
+    baseline: np.ndarray
+    dc: np.ndarray
+    mains: np.ndarray
+    mains_phase: np.ndarray
+    cell_gain: np.ndarray
+    t_cs: np.ndarray
+    perm: np.ndarray
+    gain: np.ndarray | None = None
+
+
+def _trial_drives(
+    rng: np.random.Generator,
+    cfg: PilotConfig,
+    line: tuple[float, float, float],
+    subject: _Subject,
+    levels: list[float] | None = None,
+) -> tuple[list[tuple[Any, np.ndarray, np.ndarray]], list[float]]:
+    """Motion, true activations and private drive of every trial (weak ones first), and the
+    press levels (N) drawn, or those given in ``levels``."""
+    x_start, y_line, length = line
+    out, used = [], []
+    for k in range(cfg.n_weak + cfg.n_strong):
         strong = k >= cfg.n_weak
-        level = rng.uniform(*(cfg.strong_force_n if strong else cfg.weak_force_n))
+        if levels is None:
+            level = rng.uniform(*(cfg.strong_force_n if strong else cfg.weak_force_n))
+        else:
+            level = levels[k]
+        used.append(float(level))
         duration = cfg.duration_s + rng.uniform(-cfg.duration_jitter_s, cfg.duration_jitter_s)
         motion = trial_motion(
             rng,
@@ -195,104 +293,82 @@ def pilot_session(
             posture_progress=cfg.posture_progress,
             posture_trial_spread=cfg.posture_trial_spread,
         )
-        motions.append(motion)
-        activations.append(c[perm])
-        privates.append(emg.private_activity(rng, motion.t.size, cfg.private_level))
+        private = emg.private_activity(rng, motion.t.size, cfg.private_level)
+        out.append((motion, c[subject.perm], private))
+    return out, used
 
-    # Electrode gain: the channel's peak envelope over the session reaches `peak` counts.
-    activities = [w_muscle @ c + p for c, p in zip(activations, privates, strict=True)]
-    max_activity = np.max([np.max(a, axis=1) for a in activities], axis=0)
-    gain = peak / (max_activity * np.sqrt(2 / np.pi))  # E|N(0, σ²)| = σ √(2/π)
-    # Truth in the max-normalised envelope space: W_t C_t = diag(1/max a) W_m C.
-    w_scaled = w_muscle / max_activity[:, None]
-    act_scale = np.linalg.norm(w_scaled, axis=0)
-    w_truth = w_scaled / act_scale
 
-    trials = []
-    for k, (motion, c, a_fine) in enumerate(zip(motions, activations, activities, strict=True)):
-        duration = float(motion.t[-1])
-        emg_t = rng.uniform(0.0, 0.005) + np.arange(0.0, duration, 1.0 / cfg.emg_rate)
-        emg_t = emg_t[emg_t <= duration]
-        activity = np.vstack([np.interp(emg_t, motion.t, a) for a in a_fine])
-        raw = emg.synthesise_raw(
-            rng,
-            emg_t,
-            activity,
-            gain=gain,
-            baseline_std=baseline,
-            dc_offset=dc,
-            mains_amplitude=mains,
-            mains_phase=mains_phase,
-        )
-        mat_t = _jittered_clock(rng, cfg.mat_rate, duration, 0.001)
-        pen_xy = np.vstack([np.interp(mat_t, motion.t, motion.pen[i]) for i in range(2)])
-        frames = mat.mat_frames(
-            rng,
-            np.interp(mat_t, motion.t, motion.force),
-            pen_xy,
-            pitch=cfg.mat_pitch_m,
-            footprint_std=cfg.footprint_std_m,
-            cell_gain=cell_gain,
-            noise_n=cfg.mat_noise_n,
-            deadband_n=cfg.mat_deadband_n,
-        )
-        cam_t = _jittered_clock(rng, cfg.camera_rate, duration, 0.0005)
-        truth_c = cam.surface_to_camera(motion.pen, t_cs)
-        at_frames = np.vstack([np.interp(cam_t, motion.t, p) for p in truth_c])
-        meas = cam.measure_fingertip(
-            rng,
-            at_frames,
-            jitter_m=cfg.jitter_m,
-            low_conf_rate=cfg.low_conf_rate,
-            dropout_rate=cfg.dropout_rate,
-            outlier_rate=cfg.outlier_rate,
-            long_dropout_frames=round(cfg.long_dropout_s * cfg.camera_rate) if k in long_gap else 0,
-        )
-        truth = TrialTruth(
-            t=motion.t,
-            activations=act_scale[:, None] * c,
-            force=motion.force,
-            fingertip=truth_c,
-            fingertip_outliers=meas.outliers,
-            fingertip_dropouts=meas.dropouts,
-            fingertip_surface=motion.pen,
-        )
-        trials.append(
-            Trial(
-                label="strong" if k >= cfg.n_weak else "weak",
-                emg_t=emg_t,
-                emg=raw,
-                mat_t=mat_t,
-                mat=frames,
-                fingertip_t=cam_t,
-                fingertip=meas.xyz,
-                fingertip_confidence=meas.confidence,
-                truth=truth,
-            )
-        )
-
-    meta: dict[str, Any] = {
-        "source": "kdtransfer.datasets.pilot_session",
-        "seed": int(seed),
-        "config": {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(cfg).items()},
-        "camera_to_surface": t_cs,
-        "synergies_muscle": w_muscle,
-        "activation_scale": act_scale,
-        "channel_gain": gain,
-        "truth_rate": FINE_RATE,
-        "line": {"x_start": float(x_start), "length": float(length), "y": float(y_line)},
-        "mat_layout": "mat[k, i, j]: row i along surface x, column j along surface y; "
-        "cell centre x=(i-7.5)*pitch, y=(j-4.5)*pitch",
-    }
-    return Demonstration(
-        trials=trials,
-        emg_rate=cfg.emg_rate,
-        mat_rate=cfg.mat_rate,
-        camera_rate=cfg.camera_rate,
-        meta=meta,
-        synergies=w_truth,
-        force_synergy=force_index,
-        mat_cell_pitch=cfg.mat_pitch_m,
+def _record_trial(
+    rng: np.random.Generator,
+    cfg: PilotConfig,
+    subject: _Subject,
+    k: int,
+    motion: Any,
+    c: np.ndarray,
+    a_fine: np.ndarray,
+    long_gap: bool,
+    act_scale: np.ndarray,
+) -> Trial:
+    """The instruments' recording of one trial (EMG, mat, camera) with its truth."""
+    assert subject.gain is not None
+    duration = float(motion.t[-1])
+    emg_t = rng.uniform(0.0, 0.005) + np.arange(0.0, duration, 1.0 / cfg.emg_rate)
+    emg_t = emg_t[emg_t <= duration]
+    activity = np.vstack([np.interp(emg_t, motion.t, a) for a in a_fine])
+    raw = emg.synthesise_raw(
+        rng,
+        emg_t,
+        activity,
+        gain=subject.gain,
+        baseline_std=subject.baseline,
+        dc_offset=subject.dc,
+        mains_amplitude=subject.mains,
+        mains_phase=subject.mains_phase,
+        fs=cfg.emg_rate,
+    )
+    mat_t = _jittered_clock(rng, cfg.mat_rate, duration, 0.001)
+    pen_xy = np.vstack([np.interp(mat_t, motion.t, motion.pen[i]) for i in range(2)])
+    frames = mat.mat_frames(
+        rng,
+        np.interp(mat_t, motion.t, motion.force),
+        pen_xy,
+        pitch=cfg.mat_pitch_m,
+        footprint_std=cfg.footprint_std_m,
+        cell_gain=subject.cell_gain,
+        noise_n=cfg.mat_noise_n,
+        deadband_n=cfg.mat_deadband_n,
+    )
+    cam_t = _jittered_clock(rng, cfg.camera_rate, duration, 0.0005)
+    truth_c = cam.surface_to_camera(motion.pen, subject.t_cs)
+    at_frames = np.vstack([np.interp(cam_t, motion.t, p) for p in truth_c])
+    meas = cam.measure_fingertip(
+        rng,
+        at_frames,
+        jitter_m=cfg.jitter_m,
+        low_conf_rate=cfg.low_conf_rate,
+        dropout_rate=cfg.dropout_rate,
+        outlier_rate=cfg.outlier_rate,
+        long_dropout_frames=round(cfg.long_dropout_s * cfg.camera_rate) if long_gap else 0,
+    )
+    truth = TrialTruth(
+        t=motion.t,
+        activations=act_scale[:, None] * c,
+        force=motion.force,
+        fingertip=truth_c,
+        fingertip_outliers=meas.outliers,
+        fingertip_dropouts=meas.dropouts,
+        fingertip_surface=motion.pen,
+    )
+    return Trial(
+        label="strong" if k >= cfg.n_weak else "weak",
+        emg_t=emg_t,
+        emg=raw,
+        mat_t=mat_t,
+        mat=frames,
+        fingertip_t=cam_t,
+        fingertip=meas.xyz,
+        fingertip_confidence=meas.confidence,
+        truth=truth,
     )
 
 

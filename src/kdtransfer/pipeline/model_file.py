@@ -3,13 +3,18 @@
 Entries (never unpickled, ``allow_pickle=False``):
 
 * ``header`` — UTF-8 JSON as a uint8 array: ``{"format": "kdtransfer.transfer",
-  "version": 1, "params": <KinodynamicTransfer.get_params()>, "fitted": {"n_synergies",
-  "force_synergy", "alpha", "emg_rate", "labels", "alpha_calibration"}}``;
-* ``components`` W (d, n) ≥ 0, ``synergy_scale`` (n,), ``emg_scale`` (d,) the envelope
-  reference of each channel, ``vaf_curve``, ``surface_transform`` (4 × 4, camera → surface).
+  "version": 2, "params": <KinodynamicTransfer.get_params()>, "fitted": {"n_synergies",
+  "force_synergy", "alpha", "emg_rate", "labels", "alpha_calibration", "n_fit_samples"}}``;
+* ``components`` W (d, n) ≥ 0, ``synergy_scale`` (n,) the activation divisors s_i of
+  ``params["activation_scaling"]`` (version 2: the law of :mod:`kdtransfer.synergy.scaling`,
+  s_i = rms(c_i)·√939 for ``"paper"``), ``emg_scale`` (d,) the envelope reference of each
+  channel, ``vaf_curve``, ``surface_transform`` (4 × 4, camera → surface).
 
-A reader refuses another ``format``, any ``version`` other than :data:`FORMAT_VERSION`, missing
-or non-finite entries and wrong shapes, with a :class:`ModelFormatError` naming the file.
+Versions: 1 stored s_i = ‖c_i‖₂ over the fitted session (``"unit_norm"``), which depends on
+its sample count; it cannot be converted (the count was not stored), so a version-1 file is
+refused with a message saying to re-fit. A reader refuses another ``format``, any other
+``version``, missing or non-finite entries and wrong shapes, with a :class:`ModelFormatError`
+naming the file.
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ from kdtransfer.synergy import ForceCalibration, ForceCommand
 from kdtransfer.tracking import SurfaceCalibration
 
 FORMAT_NAME = "kdtransfer.transfer"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 ARRAYS = ("components", "synergy_scale", "emg_scale", "vaf_curve", "surface_transform")
 _CALIBRATION_FIELDS = ("alpha", "offset", "r", "r2", "rmse", "previous_alpha")
 
@@ -45,6 +50,7 @@ def write_model(model: Any, path: Path, overwrite: bool = True) -> Path:
         "alpha": float(model.alpha_),
         "emg_rate": float(model.emg_rate_),
         "labels": list(getattr(model, "labels_", [])),
+        "n_fit_samples": int(getattr(model, "n_fit_samples_", 0)),
         "alpha_calibration": None
         if cal is None
         else {k: float(getattr(cal, k)) for k in _CALIBRATION_FIELDS}
@@ -112,6 +118,7 @@ def _restore(cls: Any, path: Path, header: dict[str, Any], entries: dict[str, np
     model.force_command_ = ForceCommand(model.alpha_, max_force=model.max_force)
     model.emg_rate_ = float(fitted["emg_rate"])
     model.labels_ = list(fitted.get("labels", []))
+    model.n_fit_samples_ = int(fitted.get("n_fit_samples", 0))
     cal = fitted.get("alpha_calibration")
     model.alpha_calibration_ = None if cal is None else ForceCalibration(**cal)
     transform = _shape(path, entries, "surface_transform", (4, 4))
@@ -130,6 +137,13 @@ def _read_header(path: Path, entries: dict[str, np.ndarray]) -> dict[str, Any]:
     if not isinstance(header, dict) or header.get("format") != FORMAT_NAME:
         raise ModelFormatError(f"{path}: not a {FORMAT_NAME} file")
     version = header.get("version")
+    if version == 1:
+        raise ModelFormatError(
+            f"{path}: model format version 1 is no longer read: it scaled the activations by "
+            "their Euclidean norm over the fitted session, so α depended on that session's "
+            f"sample count. Version {FORMAT_VERSION} refers them to the paper's 939 samples "
+            "(rms · √939); re-fit the model with `kdtransfer fit SESSION -o MODEL`"
+        )
     if version != FORMAT_VERSION:
         raise ModelFormatError(
             f"{path}: model format version {version!r} is not supported; this kdtransfer reads "

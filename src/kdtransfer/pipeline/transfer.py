@@ -13,13 +13,14 @@ The paper's procedure (Sec. II-III), built from the library's stages:
    session's known transform) → ``kd.tracking.retime`` (B-spline within the drawing limits,
    sampled at ``reference_rate``), which also carries F̂ through the same time warp.
 
-**Activation scale.** NMF fixes W C but not the split of scale between W and C. With
-``activation_scaling="unit_norm"`` (default) W keeps unit-norm columns and each activation
-curve is divided by its Euclidean norm over the concatenated session, ĉ_i = c_i / ‖c_i‖ (the
-paper's "inter-channel normalised" curves); then M ≈ W diag(s) Ĉ with s = ``synergy_scale_``.
-On the pilot session this puts α = 20 at F̂_strong ≈ [0, 1.4] N, the paper's [0, 1.5] range
-(``kdtransfer demo``). ``"max"`` divides by the session maximum instead, ``"none"`` keeps
-the envelope units of ``SynergyExtractor``.
+**Activation scale.** NMF fixes W C but not the split of scale between W and C. W keeps
+unit-norm columns and each activation curve is divided by a per-synergy scale s_i fixed at fit
+time, ĉ_i = c_i / s_i, so that M ≈ W diag(s) Ĉ with s = ``synergy_scale_``. The default law
+``activation_scaling="paper"`` is the paper's unit-norm activation referred to its 16 × 939
+matrix, s_i = rms(c_i) · √939 (:mod:`kdtransfer.synergy.scaling`): it does not depend on the
+clock rate or the number of trials, so α = 20 N keeps the paper's meaning on any recording.
+``"max"`` divides by the session maximum instead, ``"none"`` keeps the envelope units of
+``SynergyExtractor``. F̂ always saturates at ``max_force`` (default 10 N).
 
 The fitted model is saved as one versioned ``.npz`` (:mod:`kdtransfer.pipeline.model_file`).
 """
@@ -41,10 +42,13 @@ from kdtransfer.io import AlignedSession, align_session
 from kdtransfer.pipeline.model_file import read_model, write_model
 from kdtransfer.synergy import (
     DEFAULT_ALPHA,
+    DEFAULT_MAX_FORCE,
+    SCALING_LAWS,
     ForceCalibration,
     ForceCommand,
     OnlineActivation,
     SynergyExtractor,
+    activation_scale,
     select_force_synergy,
 )
 from kdtransfer.tracking import (
@@ -58,7 +62,7 @@ from kdtransfer.tracking import (
 )
 
 FloatArray = NDArray[np.float64]
-SCALINGS = ("unit_norm", "max", "none")
+SCALINGS = SCALING_LAWS
 CALIBRATIONS = ("fit", "session")
 SELECTIONS = ("dot", "pearson")
 POOR_FORCE_CORRELATION = 0.5  # Pearson r of ĉ_F with F_h below which fit warns
@@ -77,8 +81,8 @@ class KinodynamicTransfer:
         selection: force-synergy rule, ``"dot"`` (eq. (2)) or ``"pearson"``.
         alpha: gain α of eq. (3), N per unit (normalised) activation (paper: 20).
         calibrate_alpha: replace α by the least-squares fit of α ĉ_F to F_h.
-        activation_scaling: ``"unit_norm"``, ``"max"`` or ``"none"`` (module docstring).
-        max_force: saturation of F̂, N (None: none).
+        activation_scaling: ``"paper"``, ``"max"`` or ``"none"`` (module docstring).
+        max_force: saturation of F̂, N, finite (default 10 N).
         window_s: EMG moving-average window, s.
         rate: common clock of the aligned session, Hz (None: the camera rate).
         filter_params: keyword arguments of ``FingertipFilter`` (None: its defaults).
@@ -111,8 +115,8 @@ class KinodynamicTransfer:
         selection: str = "dot",
         alpha: float = DEFAULT_ALPHA,
         calibrate_alpha: bool = False,
-        activation_scaling: str = "unit_norm",
-        max_force: float | None = None,
+        activation_scaling: str = "paper",
+        max_force: float = DEFAULT_MAX_FORCE,
         window_s: float = 0.1,
         rate: float | None = None,
         filter_params: dict[str, Any] | None = None,
@@ -159,7 +163,7 @@ class KinodynamicTransfer:
             "alpha": float(self.alpha),
             "calibrate_alpha": bool(self.calibrate_alpha),
             "activation_scaling": self.activation_scaling,
-            "max_force": self.max_force,
+            "max_force": float(self.max_force),
             "window_s": float(self.window_s),
             "rate": self.rate,
             "filter_params": dict(self.filter_params or {}),
@@ -198,6 +202,11 @@ class KinodynamicTransfer:
             raise ParameterError(
                 f"calibration must be one of {CALIBRATIONS}, got {self.calibration!r}"
             )
+        if self.max_force is None or not (np.isfinite(self.max_force) and self.max_force > 0):
+            raise ParameterError(
+                f"max_force must be a finite force > 0 N (F̂ always saturates), got "
+                f"{self.max_force!r}"
+            )
         if not (np.isfinite(self.alpha) and self.alpha > 0):
             raise ParameterError(f"alpha must be finite and > 0 (N per unit), got {self.alpha}")
         if not (np.isfinite(self.reference_rate) and 10.0 <= self.reference_rate <= 10_000.0):
@@ -226,7 +235,7 @@ class KinodynamicTransfer:
         self.aligned_: AlignedSession = aligned
         self.extractor_ = ext
         self.components_ = np.asarray(ext.components_, dtype=float)
-        self.synergy_scale_ = _scales(ext.activations_, self.activation_scaling)
+        self.synergy_scale_ = activation_scale(ext.activations_, self.activation_scaling)
         self.activations_ = ext.activations_ / self.synergy_scale_[:, None]
         self.n_synergies_ = int(ext.n_synergies_)
         self.vaf_curve_ = np.asarray(ext.vaf_curve_, dtype=float)
@@ -254,6 +263,7 @@ class KinodynamicTransfer:
         self.emg_scale_ = np.asarray(aligned.emg_scale, dtype=float)
         self.emg_rate_ = float(session.emg_rate)
         self.labels_ = list(aligned.labels)
+        self.n_fit_samples_ = int(aligned.n_samples)
         flt = FingertipFilter(**(self.filter_params or {}))
         self.tracks_: list[FingertipTrack] = [flt.filter_trial(tr) for tr in session.trials]
         self.calibration_ = self._fit_calibration(session, self.tracks_)
@@ -414,17 +424,6 @@ class KinodynamicTransfer:
             f"KinodynamicTransfer(alpha={self.alpha}, calibrate_alpha={self.calibrate_alpha}"
             f"{fitted})"
         )
-
-
-def _scales(c: FloatArray, scaling: str) -> FloatArray:
-    """Per-synergy divisor of the activation curves (n,), > 0."""
-    if scaling == "unit_norm":
-        s = np.linalg.norm(c, axis=1)
-    elif scaling == "max":
-        s = np.max(c, axis=1)
-    else:
-        s = np.ones(c.shape[0])
-    return np.where(s > 0, s, 1.0).astype(float)
 
 
 def _check_channels(session: Demonstration, d: int, what: str) -> None:

@@ -2,7 +2,9 @@
 
     F̂(t) = clip(α c_F(t), min_force, max_force),  |dF̂/dt| ≤ max_rate
 
-α = 20 by default, the paper's value, which it calls over-suppressed (safe but too weak); its
+α = 20 N by default, the paper's value, which it calls over-suppressed (safe but too weak); it
+is N per unit of the activation scaled by :mod:`kdtransfer.synergy.scaling` (the paper's
+unit-norm activation referred to its 939 samples), so it means the same at any clock rate. Its
 stated future work is to calibrate α, which :meth:`ForceCommand.calibrate` does by least squares
 against the mat force F_h of the demonstration:
 
@@ -14,6 +16,11 @@ R², RMSE and the previous α are reported in a :class:`ForceCalibration`.
 The rate limit is causal: sample j may move from sample j−1 by at most ``max_rate · dt``, and
 the first sample starts from the limiter's state (0 N after construction or ``reset()``) so a
 command never jumps onto the robot.
+
+Saturation is always on: ``max_force`` defaults to :data:`DEFAULT_MAX_FORCE` = 10 N, above the
+strongest press of the paper's protocol (the pilot's strong trials press 5-8 N) and below the
+controllers' default force cap (15 N), so a mis-scaled activation (an unnormalised envelope, a
+wrong ``emg_scale``) cannot command more than 10 N. Pass a larger finite value for other tasks.
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ from kdtransfer.exceptions import NonFiniteError, ParameterError, ShapeError
 
 FloatArray = NDArray[np.float64]
 DEFAULT_ALPHA = 20.0  # the paper's gain, N per unit activation
+DEFAULT_MAX_FORCE = 10.0  # N, upper saturation of F̂ unless another finite value is given
 
 
 @dataclass(frozen=True)
@@ -53,11 +61,11 @@ class ForceCalibration:
 
 
 class ForceCommand:
-    """F̂ = α c with optional saturation and rate limit (eq. (3)).
+    """F̂ = clip(α c, min_force, max_force) with an optional rate limit (eq. (3)).
 
     Args:
         alpha: gain α > 0, N per unit activation (paper: 20).
-        max_force: upper saturation, N (None: none).
+        max_force: upper saturation, N, finite (default :data:`DEFAULT_MAX_FORCE` = 10 N).
         min_force: lower saturation, N (default 0: a pen cannot pull).
         max_rate: rate limit, N/s (None: none); requires ``dt`` when used.
     """
@@ -66,20 +74,23 @@ class ForceCommand:
         self,
         alpha: float = DEFAULT_ALPHA,
         *,
-        max_force: float | None = None,
+        max_force: float = DEFAULT_MAX_FORCE,
         min_force: float = 0.0,
         max_rate: float | None = None,
     ) -> None:
         if not np.isfinite(alpha) or alpha <= 0:
             raise ParameterError(f"alpha must be finite and > 0, got {alpha}")
-        if max_force is not None and not (np.isfinite(max_force) and max_force > min_force):
-            raise ParameterError(f"max_force must be finite and > min_force ({min_force}) N")
         if not np.isfinite(min_force):
-            raise ParameterError("min_force must be finite")
+            raise ParameterError(f"min_force must be a finite force in N, got {min_force}")
+        if max_force is None or not (np.isfinite(max_force) and max_force > min_force):
+            raise ParameterError(
+                f"max_force must be a finite force in N above min_force ({min_force} N), got "
+                f"{max_force!r}; F̂ always saturates (default {DEFAULT_MAX_FORCE} N)"
+            )
         if max_rate is not None and not (np.isfinite(max_rate) and max_rate > 0):
             raise ParameterError(f"max_rate must be None or a finite rate > 0 N/s, got {max_rate}")
         self.alpha = float(alpha)
-        self.max_force = None if max_force is None else float(max_force)
+        self.max_force = float(max_force)
         self.min_force = float(min_force)
         self.max_rate = None if max_rate is None else float(max_rate)
         self.calibration_: ForceCalibration | None = None
@@ -90,8 +101,7 @@ class ForceCommand:
         self._last = float(value)
 
     def _saturate(self, f: FloatArray) -> FloatArray:
-        hi = np.inf if self.max_force is None else self.max_force
-        return np.clip(f, self.min_force, hi)
+        return np.clip(f, self.min_force, self.max_force)
 
     def __call__(self, activation: ArrayLike, dt: float | None = None) -> FloatArray:
         """F̂ (N) for an activation curve (k,) (or a scalar); rate limited if ``max_rate`` is set.
