@@ -9,7 +9,8 @@ Model (per channel i, EMG sample time t):
 
 with n_i a unit-variance band-limited Gaussian noise (the motor-unit interference pattern;
 20-90 Hz at the Myo's 200 Hz, 20 Hz to min(450 Hz, 0.45 fs) at other rates ``fs``), g_i the
-electrode gain (counts per unit activity; loud and quiet channels), b_i the baseline noise (1-2 counts), d_i a small DC offset and h_i a weak mains pickup.
+electrode gain (counts per unit activity; loud and quiet channels), b_i the baseline noise
+(1-2 counts), d_i a small DC offset and h_i a weak mains pickup.
 
 The three synergies (columns of W_m) follow the paper's placement, ch 1-8 upper arm and ch 9-16
 forearm: index 0 presses the pen (finger/wrist flexors, ch 9-13, with some upper-arm support),
