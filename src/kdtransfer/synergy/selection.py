@@ -6,6 +6,11 @@ with F_h (1 × k) the mat force and c_i (1 × k) the i-th activation curve on th
 The dot product depends on each curve's scale (W's normalisation decides it), so
 ``method="pearson"`` ranks by the Pearson correlation of c_i with F_h instead, which only looks
 at the shapes. A curve with zero variance has correlation −inf (it cannot follow the force).
+
+Sign rule: the *largest signed* score wins, never the largest |score|. An antagonist synergy
+that relaxes as the hand presses has r = −1 (and, on signed curves, a negative dot product); it
+must not be chosen, or the robot would press hardest when the human presses least
+(tests/synergy/test_selection_sign.py).
 """
 
 from __future__ import annotations
