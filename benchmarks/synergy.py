@@ -168,7 +168,7 @@ def bench_online(w: np.ndarray, quick: bool) -> None:
     a = kd.io.align_session(s, rate=200.0)
     samples = a.M[:, : (100 if quick else 2000)]
     solver = FixedNNLS(w)
-    online = kd.synergy.OnlineActivation(w, emg_scale=a.emg_scale)
+    online = kd.synergy.OnlineActivation(w, emg_scale=a.emg_scale, fs=s.emg_rate)
     k = samples.shape[1]
     cols = [np.ascontiguousarray(samples[:, j]) for j in range(k)]
     raw = s.trials[0].emg
@@ -190,6 +190,7 @@ def bench_online(w: np.ndarray, quick: bool) -> None:
     # milliseconds on a loaded 2-core machine, which would measure the machine, not the solver
     windows = [np.ascontiguousarray(samples[:, j : j + 20]) for j in range(0, k, 20)]
     t_batch = loop(solver.solve_many, windows) / 20
+    assert online.envelope is not None
     t_env = loop(online.envelope.update, raw_cols)
     online.reset()
     t_raw = loop(online.update_raw, raw_cols)

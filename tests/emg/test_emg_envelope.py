@@ -37,12 +37,12 @@ def test_envelope_follows_amplitude_modulation() -> None:
 
 def test_max_normalisation_and_reference() -> None:
     x = noise([3.0, 50.0])
-    env = kd.emg.envelope(x)
+    env = kd.emg.envelope(x, FS, normalize="max")
     assert np.allclose(env.max(axis=1), 1.0)
-    raw_env = kd.emg.envelope(x, normalize=None)
+    raw_env = kd.emg.envelope(x, FS, normalize=None)
     ref = np.array([2.0, 4.0])
-    assert np.allclose(kd.emg.envelope(x, normalize=ref), raw_env / ref[:, None])
-    normed, scale = kd.emg.normalize_channels(np.zeros((2, 5)))
+    assert np.allclose(kd.emg.envelope(x, FS, normalize=ref), raw_env / ref[:, None])
+    normed, scale = kd.emg.normalize_channels(np.zeros((2, 5)), "max")
     assert np.all(normed == 0) and np.all(scale == 1)  # dead channel: no NaN
 
 
@@ -51,18 +51,18 @@ def test_bandpass_removes_motion_artefact_and_notch_removes_mains() -> None:
     emg = noise([5.0])[0]
     artefact = 60 * np.sin(2 * np.pi * 2.0 * t)  # 2 Hz cable/motion artefact
     mains = 40 * np.sin(2 * np.pi * 50.0 * t)
-    clean = kd.emg.envelope(emg, normalize=None, bandpass=True)[0]
-    with_art = kd.emg.envelope(emg + artefact, normalize=None, bandpass=True)[0]
-    no_filter = kd.emg.envelope(emg + artefact, normalize=None)[0]
+    clean = kd.emg.envelope(emg, FS, normalize=None, bandpass=True)[0]
+    with_art = kd.emg.envelope(emg + artefact, FS, normalize=None, bandpass=True)[0]
+    no_filter = kd.emg.envelope(emg + artefact, FS, normalize=None)[0]
     assert abs(with_art.mean() / clean.mean() - 1) < 0.05
     assert no_filter.mean() > 5 * clean.mean()
-    plain = kd.emg.envelope(emg, normalize=None)[0]
-    notched = kd.emg.envelope(emg + mains, normalize=None, notch=True)[0]
+    plain = kd.emg.envelope(emg, FS, normalize=None)[0]
+    notched = kd.emg.envelope(emg + mains, FS, normalize=None, notch=True)[0]
     assert abs(notched[200:-200].mean() / plain[200:-200].mean() - 1) < 0.1
-    assert kd.emg.envelope(emg + mains, normalize=None)[0].mean() > 3 * plain.mean()
+    assert kd.emg.envelope(emg + mains, FS, normalize=None)[0].mean() > 3 * plain.mean()
     # 60 Hz mains, and the causal variants run too
     m60 = 40 * np.sin(2 * np.pi * 60.0 * t)
-    n60 = kd.emg.envelope(emg + m60, normalize=None, notch=60.0, causal=True)[0]
+    n60 = kd.emg.envelope(emg + m60, FS, normalize=None, notch=60.0, causal=True)[0]
     assert abs(n60[400:].mean() / plain[400:].mean() - 1) < 0.15
 
 
@@ -71,13 +71,13 @@ def test_causal_envelope_uses_only_the_past() -> None:
     y = x.copy()
     y[:, 300:] = 100 * np.random.default_rng(5).standard_normal((2, 300))
     for kw in ({}, {"bandpass": True, "notch": True}):
-        a = kd.emg.envelope(x, causal=True, normalize=None, **kw)
-        b = kd.emg.envelope(y, causal=True, normalize=None, **kw)
+        a = kd.emg.envelope(x, FS, causal=True, normalize=None, **kw)
+        b = kd.emg.envelope(y, FS, causal=True, normalize=None, **kw)
         assert np.array_equal(a[:, :300], b[:, :300])
         assert not np.allclose(a[:, 300:], b[:, 300:])
     # the offline (zero-phase, centred) envelope does look ahead
-    a = kd.emg.envelope(x, normalize=None)
-    b = kd.emg.envelope(y, normalize=None)
+    a = kd.emg.envelope(x, FS, normalize=None)
+    b = kd.emg.envelope(y, FS, normalize=None)
     assert not np.allclose(a[:, 280:300], b[:, 280:300])
 
 
@@ -85,8 +85,8 @@ def test_causal_envelope_uses_only_the_past() -> None:
 def test_streaming_equals_offline_causal_for_any_chunking(kw) -> None:
     x = kd.datasets.pilot_session(0).trials[6].emg
     scale = np.linspace(5, 20, 16)
-    ref = kd.emg.envelope(x, causal=True, normalize=scale, **kw)
-    stream = kd.emg.CausalEnvelope(16, scale=scale, **kw)
+    ref = kd.emg.envelope(x, FS, causal=True, normalize=scale, **kw)
+    stream = kd.emg.CausalEnvelope(16, FS, scale=scale, **kw)
     rng = np.random.default_rng(0)
     out, j = [], 0
     while j < x.shape[1]:
@@ -104,20 +104,20 @@ def test_bad_input_and_options_are_rejected() -> None:
     bad = x.copy()
     bad[1, 7] = np.nan
     with pytest.raises(NonFiniteError, match="channel 1, sample 7"):
-        kd.emg.envelope(bad)
+        kd.emg.envelope(bad, FS, normalize=None)
     with pytest.raises(ShapeError):
-        kd.emg.envelope(np.zeros((2, 3, 4)))
+        kd.emg.envelope(np.zeros((2, 3, 4)), FS, normalize=None)
     with pytest.raises(ParameterError, match="window"):
-        kd.emg.envelope(x, window_s=0.0)
+        kd.emg.envelope(x, FS, window_s=0.0, normalize=None)
     with pytest.raises(ParameterError, match="fs/2"):
-        kd.emg.envelope(x, bandpass=(20.0, 120.0))
+        kd.emg.envelope(x, FS, bandpass=(20.0, 120.0), normalize=None)
     with pytest.raises(ParameterError, match="notch"):
-        kd.emg.envelope(x, notch=150.0)
+        kd.emg.envelope(x, FS, notch=150.0, normalize=None)
     with pytest.raises(ParameterError):
-        kd.emg.envelope(x, normalize="rms")
+        kd.emg.envelope(x, FS, normalize="rms")
     with pytest.raises(ShapeError):
-        kd.emg.envelope(x, normalize=np.ones(3))
+        kd.emg.envelope(x, FS, normalize=np.ones(3))
     with pytest.raises(ParameterError):
-        kd.emg.envelope(x, normalize=np.array([1.0, 0.0]))
+        kd.emg.envelope(x, FS, normalize=np.array([1.0, 0.0]))
     with pytest.raises(ShapeError):
-        kd.emg.CausalEnvelope(2).process(np.zeros((3, 5)))
+        kd.emg.CausalEnvelope(2, FS, scale=None).process(np.zeros((3, 5)))

@@ -15,7 +15,7 @@ def raw() -> np.ndarray:
 
 
 def test_pilot_channels_are_ok(raw) -> None:
-    report = kd.emg.channel_quality(raw)
+    report = kd.emg.channel_quality(raw, 200.0)
     assert report.ok, report.summary()
     assert report.summary() == "all 16 channels ok"
     assert all(c.saturation_fraction < 0.01 for c in report.channels)
@@ -27,7 +27,7 @@ def test_saturation_flat_line_and_non_finite_are_reported_per_channel(raw) -> No
     x[5, 100:400] = 0.0  # 1.5 s of lift-off: constant reading
     x[9, 50] = np.nan
     x[12, 200:260] = 3.0  # 0.3 s flat: too short to flag with the 0.5 s default
-    report = kd.emg.channel_quality(x)
+    report = kd.emg.channel_quality(x, 200.0)
     assert report.bad_channels == [2, 5, 9]
     by = report.channels
     assert by[2].saturated and by[2].saturation_fraction > 0.05
@@ -42,7 +42,7 @@ def test_saturation_flat_line_and_non_finite_are_reported_per_channel(raw) -> No
 def test_quantisation_flicker_is_still_flat(raw) -> None:
     x = raw.copy()
     x[0, :300] = np.tile([0.0, 0.0, 0.0, 1.0], 75)  # dead electrode toggling one LSB
-    assert kd.emg.channel_quality(x).channels[0].flat
+    assert kd.emg.channel_quality(x, 200.0).channels[0].flat
 
 
 def test_custom_rails_and_names() -> None:
@@ -54,10 +54,10 @@ def test_custom_rails_and_names() -> None:
 
 def test_bad_arguments() -> None:
     with pytest.raises(ShapeError):
-        kd.emg.channel_quality(np.zeros((2, 2, 2)))
+        kd.emg.channel_quality(np.zeros((2, 2, 2)), 200.0)
     with pytest.raises(ParameterError):
         kd.emg.channel_quality(np.zeros((2, 10)), fs=-1)
     with pytest.raises(ParameterError):
-        kd.emg.channel_quality(np.zeros((2, 10)), rails=(5.0, -5.0))
+        kd.emg.channel_quality(np.zeros((2, 10)), 200.0, rails=(5.0, -5.0))
     with pytest.raises(ShapeError):
-        kd.emg.channel_quality(np.zeros((2, 10)), names=["only one"])
+        kd.emg.channel_quality(np.zeros((2, 10)), 200.0, names=["only one"])

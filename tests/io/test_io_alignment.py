@@ -42,7 +42,7 @@ def test_force_is_the_summed_mat_and_envelopes_are_session_normalised(session, a
     assert np.allclose(aligned.force[sl], direct)
     # one reference per channel for the whole session: weak trials stay below strong ones
     assert np.all(aligned.M >= 0) and np.all(aligned.M.max(axis=1) <= 1.0 + 1e-12)
-    env = [kd.emg.envelope(t.emg, normalize=None) for t in session.trials]
+    env = [kd.emg.envelope(t.emg, session.emg_rate, normalize=None) for t in session.trials]
     assert np.allclose(aligned.emg_scale, np.max([e.max(axis=1) for e in env], axis=0))
     strong = np.isin(aligned.trial_index, aligned.trials_labelled("strong"))
     force_channels = slice(8, 12)  # forearm flexors carry the force synergy

@@ -57,7 +57,7 @@ def fitted():
 
 def test_online_update_and_window_agree_with_scipy(fitted) -> None:
     _, a, ext = fitted
-    online = kd.synergy.OnlineActivation(ext.components_, emg_scale=a.emg_scale)
+    online = kd.synergy.OnlineActivation(ext.components_)
     block = a.M[:, :200]
     c_win = online.transform(block)
     c_one = np.column_stack([online.update(block[:, j]) for j in range(200)])
@@ -73,7 +73,7 @@ def test_online_update_and_window_agree_with_scipy(fitted) -> None:
 def test_online_raw_stream_is_causal_and_chunking_invariant(fitted) -> None:
     s, a, ext = fitted
     raw = s.trials[8].emg
-    online = kd.synergy.OnlineActivation(ext.components_, emg_scale=a.emg_scale)
+    online = kd.synergy.OnlineActivation(ext.components_, emg_scale=a.emg_scale, fs=s.emg_rate)
     whole = online.process_raw(raw)
     online.reset()
     pieces = np.concatenate(
@@ -84,7 +84,7 @@ def test_online_raw_stream_is_causal_and_chunking_invariant(fitted) -> None:
     per_sample = np.column_stack([online.update_raw(raw[:, j]) for j in range(60)])
     assert np.allclose(per_sample, whole[:, :60], atol=1e-12)
     # it equals the offline causal envelope (same normalisation) followed by NNLS
-    env = kd.emg.envelope(raw, causal=True, normalize=a.emg_scale)
+    env = kd.emg.envelope(raw, s.emg_rate, causal=True, normalize=a.emg_scale)
     assert np.allclose(whole, kd.synergy.nnls_columns(ext.components_, env), atol=1e-12)
     # and nothing depends on the future
     online.reset()
@@ -98,9 +98,23 @@ def test_online_force_command_follows_the_offline_one(fitted) -> None:
     """Live activations through the causal chain track the offline fit of the same trial."""
     s, a, ext = fitted
     i = kd.synergy.select_force_synergy(ext.activations_, a.force)
-    online = kd.synergy.OnlineActivation(ext.components_, emg_scale=a.emg_scale)
+    online = kd.synergy.OnlineActivation(ext.components_, emg_scale=a.emg_scale, fs=s.emg_rate)
     tr, sl = s.trials[7], a.trial_slice(7)
     live = online.process_raw(tr.emg)[i]
     live_on_clock = np.interp(a.t[sl], tr.emg_t, live)
     assert np.corrcoef(live_on_clock, ext.activations_[i, sl])[0, 1] > 0.9
     assert np.corrcoef(live_on_clock, a.truth_force[sl])[0, 1] > 0.85
+
+
+def test_raw_emg_needs_the_demonstration_scale_and_rate(fitted) -> None:
+    """Without emg_scale the activations would be in raw envelope units (65-95× too large)."""
+    s, a, ext = fitted
+    bare = kd.synergy.OnlineActivation(ext.components_)
+    with pytest.raises(ParameterError, match=r"emg_scale.*fs"):
+        bare.process_raw(s.trials[0].emg)
+    with pytest.raises(ParameterError, match="emg_scale"):
+        bare.update_raw(s.trials[0].emg[:, 0])
+    with pytest.raises(ParameterError, match=r"fs .*missing"):
+        kd.synergy.OnlineActivation(ext.components_, emg_scale=a.emg_scale)
+    with pytest.raises(ParameterError, match="emg_scale is missing"):
+        kd.synergy.OnlineActivation(ext.components_, fs=200.0)

@@ -10,11 +10,18 @@ filters run forwards and backwards) or the N samples ending at t (``causal=True`
 runs forwards only and the DC level is an exponential running mean with time constant
 ``DC_TAU_S``). The paper uses exactly rectification + moving average.
 
-Normalisation (on by default) divides each channel by a reference amplitude so that loud
-electrodes do not dominate the factorisation: its own maximum (``normalize="max"``) or a given
-per-channel reference, e.g. the envelope peak of a maximal voluntary contraction
-(``normalize=array``). Normalise a whole session with one reference per channel, never trial by
-trial, or weak and strong trials end up at the same level (``kd.io.align_session`` does this).
+``fs`` is required: an EMG system's rate (Myo 200 Hz, Delsys Trigno ~2 kHz, ...) decides the
+window length in samples, the filters and the DC time constant, and a wrong rate silently
+changes them all. Every length is given in seconds.
+
+Normalisation must be chosen (``normalize`` has no default): it divides each channel by a
+reference amplitude so that loud electrodes do not dominate the factorisation, either a given
+per-channel reference (``normalize=array``, e.g. ``AlignedSession.emg_scale`` of the
+demonstration, or the envelope peak of a maximal voluntary contraction), the call's own maximum
+(``normalize="max"``: only for a whole session at once — a call on one trial, or on a weak-only
+recording, puts it at the level of the strongest, so F̂ comes out several times too high) or
+None (raw envelope units). ``kd.io.align_session`` normalises a whole session with one
+reference per channel.
 """
 
 from __future__ import annotations
@@ -52,6 +59,20 @@ def as_emg(raw: ArrayLike, name: str = "raw") -> FloatArray:
             "check kd.emg.channel_quality and drop or repair the channel first"
         )
     return x
+
+
+def check_rate(fs: object, name: str = "fs") -> float:
+    """``fs`` as a float if it is a finite rate > 0 Hz; ParameterError naming it otherwise."""
+    try:
+        value = float(fs)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        value = float("nan")
+    if fs is None or not np.isfinite(value) or value <= 0:
+        raise ParameterError(
+            f"{name} must be the EMG sampling rate, a finite number > 0 Hz (e.g. 200 for a Myo, "
+            f"2000 for a Delsys Trigno), got {fs!r}"
+        )
+    return value
 
 
 def window_samples(fs: float, window_s: float) -> int:
@@ -103,10 +124,10 @@ def resolve_filters(
 
 def envelope(
     raw: ArrayLike,
-    fs: float = 200.0,
+    fs: float,
     window_s: float = 0.1,
     *,
-    normalize: Normalize = "max",
+    normalize: Normalize,
     bandpass: bool | tuple[float, float] = False,
     notch: bool | float = False,
     causal: bool = False,
@@ -115,10 +136,11 @@ def envelope(
 
     Args:
         raw: raw EMG, (d, k) (a 1-D array is one channel); any units (Myo: int8 counts).
-        fs: sampling rate, Hz.
-        window_s: moving-average length, s (0.1 s = 20 samples at 200 Hz).
-        normalize: "max" (each channel divided by its maximum), None (raw units) or a per-channel
-            reference amplitude (d,) in envelope units, e.g. a maximal-contraction peak.
+        fs: sampling rate of ``raw``, Hz (required).
+        window_s: moving-average length, s (0.1 s = 20 samples at 200 Hz, 200 at 2 kHz).
+        normalize: required; a per-channel reference amplitude (d,) in envelope units (e.g.
+            ``AlignedSession.emg_scale``), "max" (each channel divided by its maximum over this
+            call) or None (raw units).
         bandpass: False, True (``DEFAULT_BANDPASS_HZ`` = 20-90 Hz) or a (low, high) pair in Hz.
         notch: False, True (``DEFAULT_NOTCH_HZ`` = 50 Hz) or the mains frequency in Hz.
         causal: use only past samples (trailing window, forward filters, running DC estimate),
@@ -128,6 +150,7 @@ def envelope(
         ShapeError, NonFiniteError, ParameterError on bad input or options.
     """
     x = as_emg(raw)
+    check_rate(fs)
     n = window_samples(fs, window_s)
     sos, ba = resolve_filters(fs, bandpass, notch)
     if causal:
@@ -147,9 +170,7 @@ def envelope(
     return normalize_channels(env, normalize)[0]
 
 
-def normalize_channels(
-    env: FloatArray, normalize: Normalize = "max"
-) -> tuple[FloatArray, FloatArray]:
+def normalize_channels(env: FloatArray, normalize: Normalize) -> tuple[FloatArray, FloatArray]:
     """Divide each channel of an envelope by its reference amplitude; returns (env, scale).
 
     ``scale`` (d,) holds the divisors (1 for ``normalize=None``). A channel whose maximum is 0

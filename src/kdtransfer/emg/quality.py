@@ -1,16 +1,23 @@
 """Per-channel EMG quality checks: saturation at the rails, flat line / lift-off, non-finite.
 
-For each channel of raw EMG (d × k, Myo int8 counts by default):
+For each channel of raw EMG (d × k) at ``fs`` Hz (required), in the data's ``units``:
 
-- **saturation**: fraction of samples at or beyond the rails (``rails`` = (−128, 127) counts for
-  the Myo; a sample counts when ``x ≤ lo + rail_margin`` or ``x ≥ hi − rail_margin``, margin 1
-  count, so both −128/−127 and 126/127 are rail hits); flagged above ``max_saturation`` (1 %).
+- **saturation**: fraction of samples at or beyond the rails; flagged above ``max_saturation``
+  (1 %). With ``units="counts"`` the rails default to the Myo's (−128, 127) counts and a sample
+  counts when ``x ≤ lo + rail_margin`` or ``x ≥ hi − rail_margin`` (margin 1 count, so both
+  −128/−127 and 126/127 are rail hits). Give ``rails`` (and ``rail_margin``) in the data's units
+  for another ADC. Without known rails (volts, mV, µV) the rule is relative: a sample is at a
+  rail when it lies within ``1e-6`` of the channel's peak-to-peak range of its own minimum or
+  maximum — a clipped channel piles up there, an unclipped one reaches its extremes on a few
+  samples only.
 - **flat line**: the longest stretch in which the signal's moving standard deviation over
-  ``flat_window_s`` stays below ``flat_std`` counts — a lifted or disconnected electrode reads a
-  constant (or a tiny quantisation flicker); flagged when it lasts ≥ ``flat_min_s`` seconds.
-  A window counts as flat when its standard deviation is below ``flat_std`` (0.5 counts: a
-  dead input toggling one LSB has ≈ 0.43), and all its samples count as flat. The Myo's
-  baseline noise at rest is 1-2 counts, so this catches dead channels, not relaxed muscles.
+  ``flat_window_s`` seconds stays below a threshold — a lifted or disconnected electrode reads a
+  constant (or a tiny quantisation flicker); flagged when it lasts ≥ ``flat_min_s`` seconds,
+  and all samples of a quiet window count as flat. The threshold is ``flat_std`` in the data's
+  units if given; else 0.5 counts for ``units="counts"`` (a dead Myo input toggling one LSB has
+  ≈ 0.43; its baseline noise at rest is 1-2 counts, so relaxed muscles pass); else relative,
+  ``flat_fraction`` (5 %) of the median over channels of each channel's standard deviation over
+  the recording, which works in any unit and at any gain as long as most channels are alive.
 - **non-finite**: count of NaN/inf samples (a real int8 stream has none; they come from
   conversion or gap filling); any is flagged.
 
@@ -26,10 +33,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import maximum_filter1d, uniform_filter1d
 
+from kdtransfer.emg.envelope import check_rate
 from kdtransfer.exceptions import ParameterError, ShapeError
 
 FloatArray = NDArray[np.float64]
 MYO_RAILS = (-128.0, 127.0)  # int8 counts
+UNITS = ("counts", "V", "mV", "uV")
+COUNTS_FLAT_STD = 0.5  # counts, just above a one-LSB flicker (std 0.43)
+RELATIVE_RAIL_TOL = 1e-6  # of the channel's peak-to-peak range
 
 
 @dataclass(frozen=True)
@@ -82,37 +93,61 @@ class QualityReport:
 
 def channel_quality(
     raw: ArrayLike,
-    fs: float = 200.0,
+    fs: float,
     *,
-    rails: tuple[float, float] = MYO_RAILS,
-    rail_margin: float = 1.0,
+    units: str = "counts",
+    rails: tuple[float, float] | None = None,
+    rail_margin: float | None = None,
     max_saturation: float = 0.01,
-    flat_std: float = 0.5,
+    flat_std: float | None = None,
+    flat_fraction: float = 0.05,
     flat_window_s: float = 0.25,
     flat_min_s: float = 0.5,
     names: list[str] | None = None,
 ) -> QualityReport:
-    """Check every channel of raw EMG (d, k); see the module docstring for the rules."""
+    """Check every channel of raw EMG (d, k) sampled at ``fs`` Hz; rules in the module docstring.
+
+    Args:
+        raw: raw EMG (d, k) in ``units``.
+        fs: sampling rate, Hz (required).
+        units: ``"counts"`` (ADC counts; Myo rails by default), ``"V"``, ``"mV"`` or ``"uV"``.
+        rails, rail_margin: ADC limits and margin in ``units`` (None: Myo rails and 1 count
+            for counts, the relative rule otherwise).
+        flat_std: absolute flat-line threshold in ``units`` (None: 0.5 counts, or relative).
+        flat_fraction: relative flat-line threshold (fraction of the median channel std).
+        flat_window_s, flat_min_s: moving window and minimum flat duration, s.
+    """
     x = np.asarray(raw, dtype=float)
     if x.ndim == 1:
         x = x[None, :]
     if x.ndim != 2 or x.shape[1] < 1:
         raise ShapeError(f"raw must be (channels, samples), got {x.shape}")
-    if not np.isfinite(fs) or fs <= 0:
-        raise ParameterError(f"fs must be > 0 Hz, got {fs}")
-    if not rails[0] < rails[1]:
+    fs = check_rate(fs)
+    if units not in UNITS:
+        raise ParameterError(f"units must be one of {UNITS}, got {units!r}")
+    if rails is None and units == "counts":
+        rails, rail_margin = MYO_RAILS, 1.0 if rail_margin is None else rail_margin
+    if rails is not None and not rails[0] < rails[1]:
         raise ParameterError(f"rails must be (low, high) with low < high, got {rails}")
+    if not 0.0 < flat_fraction < 1.0:
+        raise ParameterError(f"flat_fraction must be in (0, 1), got {flat_fraction}")
+    if flat_std is not None and not (np.isfinite(flat_std) and flat_std > 0):
+        raise ParameterError(f"flat_std must be None or > 0 in {units}, got {flat_std}")
+    for name, value in (("flat_window_s", flat_window_s), ("flat_min_s", flat_min_s)):
+        if not (np.isfinite(value) and value > 0):
+            raise ParameterError(f"{name} must be a duration > 0 s, got {value}")
     d = x.shape[0]
     names = names or [f"emg{i + 1}" for i in range(d)]
     if len(names) != d:
         raise ShapeError(f"names must have {d} entries, got {len(names)}")
     finite = np.isfinite(x)
     filled = np.where(finite, x, 0.0)
-    at_rail = finite & ((filled <= rails[0] + rail_margin) | (filled >= rails[1] - rail_margin))
+    at_rail = _at_rails(filled, finite, rails, 0.0 if rail_margin is None else rail_margin)
+    threshold = _flat_threshold(filled, finite, units, flat_std, flat_fraction)
     win = max(2, round(flat_window_s * fs))
     mean = uniform_filter1d(filled, win, axis=1, mode="nearest")
     var = uniform_filter1d(filled**2, win, axis=1, mode="nearest") - mean**2
-    quiet = (np.sqrt(np.maximum(var, 0.0)) < flat_std) & finite
+    quiet = (np.sqrt(np.maximum(var, 0.0)) < threshold) & finite
     # a quiet window marks every sample it covers (undo the erosion of the moving window)
     quiet = maximum_filter1d(quiet.astype(np.uint8), win, axis=1, mode="constant") > 0
     quiet &= finite
@@ -132,6 +167,37 @@ def channel_quality(
             )
         )
     return QualityReport(report)
+
+
+def _at_rails(
+    x: FloatArray, finite: NDArray[np.bool_], rails: tuple[float, float] | None, margin: float
+) -> NDArray[np.bool_]:
+    """Samples at the rails: absolute ``rails`` ± margin, or the relative pile-up rule."""
+    if rails is not None:
+        return finite & ((x <= rails[0] + margin) | (x >= rails[1] - margin))
+    lo = np.where(finite, x, np.inf).min(axis=1, keepdims=True)
+    hi = np.where(finite, x, -np.inf).max(axis=1, keepdims=True)
+    span = hi - lo
+    tol = RELATIVE_RAIL_TOL * np.where(np.isfinite(span), span, 0.0)
+    hit = (x <= lo + tol) | (x >= hi - tol)
+    return finite & hit & (np.isfinite(span) & (span > 0))
+
+
+def _flat_threshold(
+    x: FloatArray,
+    finite: NDArray[np.bool_],
+    units: str,
+    flat_std: float | None,
+    fraction: float,
+) -> float:
+    """The moving-std threshold below which a window is flat, in the data's units."""
+    if flat_std is not None:
+        return float(flat_std)
+    if units == "counts":
+        return COUNTS_FLAT_STD
+    stds = [float(np.std(row[ok])) for row, ok in zip(x, finite, strict=True) if ok.sum() > 1]
+    ref = float(np.median(stds)) if stds else 0.0
+    return fraction * ref if ref > 0 else float(np.finfo(float).tiny)
 
 
 def _longest_run(mask: NDArray[np.bool_]) -> int:

@@ -14,7 +14,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.signal import lfilter, sosfilt
 
-from kdtransfer.emg.envelope import DC_TAU_S, as_emg, resolve_filters, window_samples
+from kdtransfer.emg.envelope import (
+    DC_TAU_S,
+    as_emg,
+    check_rate,
+    resolve_filters,
+    window_samples,
+)
 from kdtransfer.exceptions import NonFiniteError, ParameterError, ShapeError
 
 FloatArray = NDArray[np.float64]
@@ -25,24 +31,26 @@ class CausalEnvelope:
 
     Args:
         n_channels: number of channels d.
-        fs, window_s, bandpass, notch: as in ``kd.emg.envelope``.
-        scale: per-channel divisor (d,) (None: raw envelope units).
+        fs: sampling rate of the raw stream, Hz (required).
+        window_s, bandpass, notch: as in ``kd.emg.envelope`` (window in s).
+        scale: required; the per-channel divisor (d,) in raw envelope units, e.g.
+            ``AlignedSession.emg_scale`` of the demonstration, or None for raw envelope units.
     """
 
     def __init__(
         self,
         n_channels: int,
-        fs: float = 200.0,
+        fs: float,
         window_s: float = 0.1,
         *,
+        scale: ArrayLike | None,
         bandpass: bool | tuple[float, float] = False,
         notch: bool | float = False,
-        scale: ArrayLike | None = None,
     ) -> None:
         if int(n_channels) < 1:
             raise ParameterError(f"n_channels must be >= 1, got {n_channels}")
         self.n_channels = int(n_channels)
-        self.fs = float(fs)
+        self.fs = check_rate(fs)
         self.n_window = window_samples(fs, window_s)
         self._sos, self._ba = resolve_filters(self.fs, bandpass, notch)
         self._a = float(np.exp(-1.0 / (DC_TAU_S * self.fs)))
@@ -51,7 +59,10 @@ class CausalEnvelope:
         else:
             s = np.asarray(scale, dtype=float).reshape(-1)
             if s.shape != (self.n_channels,) or not np.all(np.isfinite(s)) or np.any(s <= 0):
-                raise ParameterError(f"scale must be ({self.n_channels},) finite and > 0")
+                raise ParameterError(
+                    f"scale must be None or ({self.n_channels},) finite values > 0, got shape "
+                    f"{s.shape}"
+                )
             self.scale = s
         self.reset()
 

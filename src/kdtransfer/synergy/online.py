@@ -9,7 +9,11 @@ precomputed maps; a few microseconds per sample for n = 3, see ``benchmarks/syne
 Nothing uses future samples: ``update_raw`` runs the raw sample through a
 :class:`~kdtransfer.emg.streaming.CausalEnvelope` first, normalised by the same per-channel
 reference as the demonstration (``AlignedSession.emg_scale``), so live activations are on the
-scale of the fitted ones and ``ForceCommand`` can be applied to them directly.
+scale of the fitted ones. The raw-EMG methods need that reference and the stream's rate:
+without ``emg_scale`` the activations are in raw envelope units (65-95× too large for the
+pilot's counts) and without ``fs`` the window would be wrong, so they refuse to run unless both
+were given. The envelope-sample methods (``update``, ``transform``) take envelopes that are
+already normalised.
 """
 
 from __future__ import annotations
@@ -29,9 +33,10 @@ class OnlineActivation:
 
     Args:
         W: synergies (d, n), e.g. ``SynergyExtractor.components_``.
-        emg_scale: per-channel normaliser of the envelope (d,), e.g. ``AlignedSession.emg_scale``;
-            only used by the raw-EMG methods.
-        fs, window_s, bandpass, notch: causal envelope options for the raw-EMG methods.
+        emg_scale: per-channel normaliser of the envelope (d,), raw envelope units, e.g.
+            ``AlignedSession.emg_scale``; required by the raw-EMG methods.
+        fs: raw EMG rate, Hz; required by the raw-EMG methods.
+        window_s, bandpass, notch: causal envelope options for the raw-EMG methods (s, Hz).
     """
 
     def __init__(
@@ -39,7 +44,7 @@ class OnlineActivation:
         W: ArrayLike,
         *,
         emg_scale: ArrayLike | None = None,
-        fs: float = 200.0,
+        fs: float | None = None,
         window_s: float = 0.1,
         bandpass: bool | tuple[float, float] = False,
         notch: bool | float = False,
@@ -52,14 +57,22 @@ class OnlineActivation:
         self._solver = FixedNNLS(w)
         self.W = self._solver.W
         self.n_channels, self.n_synergies = self.W.shape
-        self.envelope = CausalEnvelope(
-            self.n_channels, fs, window_s, bandpass=bandpass, notch=notch, scale=emg_scale
-        )
+        self.envelope: CausalEnvelope | None = None
+        if emg_scale is not None and fs is not None:
+            self.envelope = CausalEnvelope(
+                self.n_channels, fs, window_s, bandpass=bandpass, notch=notch, scale=emg_scale
+            )
+        elif emg_scale is not None or fs is not None:
+            missing = "fs (the raw EMG rate, Hz)" if fs is None else "emg_scale"
+            raise ParameterError(
+                f"OnlineActivation: raw-EMG use needs both emg_scale and fs; {missing} is missing"
+            )
         self.last_: FloatArray = np.zeros(self.n_synergies)
 
     def reset(self) -> None:
         """Clear the envelope history and the last activation."""
-        self.envelope.reset()
+        if self.envelope is not None:
+            self.envelope.reset()
         self.last_ = np.zeros(self.n_synergies)
 
     def update(self, envelope_sample: FloatArray) -> FloatArray:
@@ -86,10 +99,20 @@ class OnlineActivation:
             self.last_ = c[:, -1].copy()
         return c
 
+    def _raw_envelope(self) -> CausalEnvelope:
+        if self.envelope is None:
+            raise ParameterError(
+                "OnlineActivation was built without emg_scale and fs, so it cannot take raw "
+                "EMG: pass emg_scale (the demonstration's per-channel envelope reference, e.g. "
+                "AlignedSession.emg_scale) and fs (Hz), or use KinodynamicTransfer."
+                "online_activation()"
+            )
+        return self.envelope
+
     def update_raw(self, raw_sample: ArrayLike) -> FloatArray:
         """Activations (n,) after one raw EMG sample (d,): causal envelope, then NNLS."""
-        return self.update(self.envelope.update(raw_sample))
+        return self.update(self._raw_envelope().update(raw_sample))
 
     def process_raw(self, raw: ArrayLike) -> FloatArray:
         """Activations (n, k) for the next k raw EMG samples (d, k), continuing the stream."""
-        return self.transform(self.envelope.process(raw))
+        return self.transform(self._raw_envelope().process(raw))
