@@ -149,7 +149,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.model:
         model = kd.KinodynamicTransfer.load(args.model)
     else:
-        model = kd.KinodynamicTransfer(n_replicates=2, max_synergies=4).fit(session)
+        model = kd.KinodynamicTransfer(n_replicates=2, max_synergies=4, rank_rule="vaf").fit(
+            session
+        )
     raw = np.concatenate([tr.emg for tr in session.trials[5:7]], axis=1)
     width = model.n_synergies_ + 2
     results: dict[str, np.ndarray] = {}

@@ -152,7 +152,7 @@ def bench_sweep(quick: bool) -> np.ndarray:
     # the VAF rule on the same matrix, through the public API
     t0 = time.perf_counter()
     ext = kd.synergy.SynergyExtractor(
-        n_replicates=reps, max_synergies=max(ranks), random_state=0
+        n_replicates=reps, max_synergies=max(ranks), random_state=0, rank_rule="vaf"
     ).fit(m)
     print(
         f"  public fit (VAF rule, n = 1..{max(ranks)}): chose n = {ext.n_synergies_}, "

@@ -12,7 +12,7 @@ import kdtransfer as kd
 from kdtransfer.exceptions import NotFittedError, ParameterError, ShapeError
 from kdtransfer.pipeline import FORMAT_VERSION, KinodynamicTransfer, ModelFormatError
 
-FAST = {"n_replicates": 3, "max_synergies": 4}  # n = 3 is still found; fit in ~1-2 s
+FAST = {"n_replicates": 3, "max_synergies": 4, "rank_rule": "vaf"}  # n = 3; fit in ~1-2 s
 
 
 @pytest.fixture(scope="module")

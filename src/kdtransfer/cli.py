@@ -56,7 +56,9 @@ def _transfer(args: argparse.Namespace):
 
 def _add_fit_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--alpha", type=float, default=20.0, help="gain α of F̂ = α c_F (default 20)")
-    p.add_argument("--n-synergies", type=int, default=None, help="fix n (default: 90%% VAF rule)")
+    p.add_argument(
+        "--n-synergies", type=int, default=None, help="fix n (default: the noise-floor rank rule)"
+    )
     p.add_argument("--replicates", type=int, default=10, help="NMF restarts per rank (default 10)")
 
 

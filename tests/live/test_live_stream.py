@@ -30,7 +30,7 @@ def session():
 
 @pytest.fixture(scope="module")
 def model(session) -> KinodynamicTransfer:
-    return KinodynamicTransfer(n_replicates=2, max_synergies=4).fit(session)
+    return KinodynamicTransfer(n_replicates=2, max_synergies=4, rank_rule="vaf").fit(session)
 
 
 def _tag() -> str:

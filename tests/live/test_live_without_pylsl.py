@@ -35,7 +35,9 @@ def test_load_pylsl_explains_what_to_install(no_pylsl) -> None:
 def test_cli_live_without_pylsl(no_pylsl, tmp_path, capsys) -> None:
     session = kd.datasets.pilot_session(0)
     path = (
-        KinodynamicTransfer(n_replicates=1, max_synergies=3).fit(session).save(tmp_path / "m.npz")
+        KinodynamicTransfer(n_replicates=1, max_synergies=3, rank_rule="vaf")
+        .fit(session)
+        .save(tmp_path / "m.npz")
     )
     code = cli.main(["live", "--model", str(path), "--no-fingertip"])
     err = capsys.readouterr().err.strip().splitlines()

@@ -74,7 +74,9 @@ def test_tracking_loss_then_outlier_offline():
 @pytest.fixture(scope="module")
 def transfer():
     session = kd.datasets.pilot_session(seed=0)
-    return session, kd.KinodynamicTransfer(n_replicates=2, max_synergies=4).fit(session)
+    return session, kd.KinodynamicTransfer(n_replicates=2, max_synergies=4, rank_rule="vaf").fit(
+        session
+    )
 
 
 def _force_hat(model, raw: np.ndarray, rows: np.ndarray, fs: float) -> np.ndarray:

@@ -243,7 +243,7 @@ def test_zero_force_is_an_error_not_an_arbitrary_force_synergy(pilot):
     for tr in zero.trials:
         tr.mat[:] = 0.0
     with pytest.raises(KdTransferError, match="gain"):
-        kd.KinodynamicTransfer(n_replicates=2, max_synergies=4).fit(zero)
+        kd.KinodynamicTransfer(n_replicates=2, max_synergies=4, rank_rule="vaf").fit(zero)
 
 
 def test_a_genuinely_smaller_channel_set_fits(small):
@@ -251,13 +251,13 @@ def test_a_genuinely_smaller_channel_set_fits(small):
     fewer.channel_names = fewer.channel_names[:12]
     for tr in fewer.trials:
         tr.emg = tr.emg[:12]
-    model = kd.KinodynamicTransfer(n_replicates=2, max_synergies=4).fit(fewer)
+    model = kd.KinodynamicTransfer(n_replicates=2, max_synergies=4, rank_rule="vaf").fit(fewer)
     assert model.components_.shape[0] == 12
 
 
 @pytest.fixture(scope="module")
 def fitted(small):
-    return kd.KinodynamicTransfer(n_replicates=2, max_synergies=4).fit(small)
+    return kd.KinodynamicTransfer(n_replicates=2, max_synergies=4, rank_rule="vaf").fit(small)
 
 
 def test_transform_with_a_missing_channel_names_it(fitted, small):
@@ -276,7 +276,7 @@ def test_fit_rejects_emg_rows_that_do_not_match_the_channel_names(small):
     for tr in bad.trials:
         tr.emg = tr.emg[:15]
     with pytest.raises(KdTransferError):
-        kd.KinodynamicTransfer(n_replicates=2, max_synergies=4).fit(bad)
+        kd.KinodynamicTransfer(n_replicates=2, max_synergies=4, rank_rule="vaf").fit(bad)
 
 
 def test_a_single_trial_fit_is_flagged_when_the_force_synergy_is_poorly_determined(pilot):

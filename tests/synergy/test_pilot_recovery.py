@@ -22,7 +22,12 @@ def one_seed(seed: int) -> dict:
     s = kd.datasets.pilot_session(seed)
     a = kd.io.align_session(s)
     ext = kd.synergy.SynergyExtractor(
-        n_replicates=2, max_synergies=4, tol=1e-3, random_state=seed
+        n_replicates=2,
+        max_synergies=4,
+        tol=1e-3,
+        random_state=seed,
+        rank_rule="vaf",
+        early_stop=False,
     ).fit(a.M)
     w, c = ext.components_, ext.activations_
     cos = w.T @ s.synergies if w.shape[1] == 3 else (ext.solutions_[3][0].T @ s.synergies)

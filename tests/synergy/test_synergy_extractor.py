@@ -37,7 +37,9 @@ def matched_cosines(w_hat, w):
 
 def test_exact_low_rank_data_is_recovered_and_rank_chosen() -> None:
     m, w, _ = low_rank()
-    ext = kd.synergy.SynergyExtractor(n_replicates=3, max_synergies=5, vaf_threshold=0.99).fit(m)
+    ext = kd.synergy.SynergyExtractor(
+        n_replicates=3, max_synergies=5, vaf_threshold=0.99, rank_rule="vaf", early_stop=False
+    ).fit(m)
     assert ext.n_synergies_ == 3 and ext.threshold_reached_
     assert ext.vaf_curve_[2] > 0.9999 and ext.vaf_curve_[1] < 0.99
     assert np.all(np.diff(ext.vaf_curve_) >= -1e-6)  # more synergies never fit worse (to tol)
@@ -53,11 +55,15 @@ def test_exact_low_rank_data_is_recovered_and_rank_chosen() -> None:
 
 def test_deterministic_under_random_state_and_clonable() -> None:
     m, _, _ = low_rank(noise=0.05)
-    a = kd.synergy.SynergyExtractor(n_replicates=3, max_synergies=4, random_state=7).fit(m)
+    a = kd.synergy.SynergyExtractor(
+        n_replicates=3, max_synergies=4, random_state=7, rank_rule="vaf"
+    ).fit(m)
     b = clone(a).fit(m)
     assert np.array_equal(a.components_, b.components_)
-    assert np.array_equal(a.vaf_curve_, b.vaf_curve_)
-    c = kd.synergy.SynergyExtractor(n_replicates=3, max_synergies=4, random_state=8).fit(m)
+    assert np.array_equal(a.vaf_curve_, b.vaf_curve_, equal_nan=True)
+    c = kd.synergy.SynergyExtractor(
+        n_replicates=3, max_synergies=4, random_state=8, rank_rule="vaf"
+    ).fit(m)
     assert not np.array_equal(a.replicate_vaf_[:, 1:], c.replicate_vaf_[:, 1:])
 
 
@@ -73,9 +79,15 @@ def test_fixed_rank_and_muscle_vaf_threshold() -> None:
     assert ext.n_synergies_ == 2 and ext.components_.shape == (12, 2)
     assert ext.vaf_curve_.shape == (2,) and np.isnan(ext.vaf_curve_[0])
     assert set(ext.solutions_) == {2}
-    loose = kd.synergy.SynergyExtractor(vaf_threshold=0.5, n_replicates=2, max_synergies=4).fit(m)
+    loose = kd.synergy.SynergyExtractor(
+        vaf_threshold=0.5, n_replicates=2, max_synergies=4, rank_rule="vaf"
+    ).fit(m)
     strict = kd.synergy.SynergyExtractor(
-        vaf_threshold=0.5, muscle_vaf_threshold=0.97, n_replicates=2, max_synergies=4
+        vaf_threshold=0.5,
+        muscle_vaf_threshold=0.97,
+        n_replicates=2,
+        max_synergies=4,
+        rank_rule="vaf",
     ).fit(m)
     assert strict.n_synergies_ > loose.n_synergies_
     assert np.all(strict.muscle_vaf_ >= 0.97)
@@ -83,8 +95,10 @@ def test_fixed_rank_and_muscle_vaf_threshold() -> None:
 
 def test_unreachable_threshold_warns_and_uses_the_largest_rank() -> None:
     m, _, _ = low_rank(noise=0.5)
-    with pytest.warns(UserWarning, match="no rank up to 2"):
-        ext = kd.synergy.SynergyExtractor(vaf_threshold=1.0, max_synergies=2, n_replicates=1).fit(m)
+    with pytest.warns(UserWarning, match="'vaf' did not decide up to n = 2"):
+        ext = kd.synergy.SynergyExtractor(
+            vaf_threshold=1.0, max_synergies=2, n_replicates=1, rank_rule="vaf"
+        ).fit(m)
     assert ext.n_synergies_ == 2 and not ext.threshold_reached_
 
 

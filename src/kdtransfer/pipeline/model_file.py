@@ -4,7 +4,8 @@ Entries (never unpickled, ``allow_pickle=False``):
 
 * ``header`` — UTF-8 JSON as a uint8 array: ``{"format": "kdtransfer.transfer",
   "version": 2, "params": <KinodynamicTransfer.get_params()>, "fitted": {"n_synergies",
-  "force_synergy", "alpha", "emg_rate", "labels", "alpha_calibration", "n_fit_samples"}}``;
+  "force_synergy", "alpha", "emg_rate", "labels", "alpha_calibration", "n_fit_samples",
+  "force_r"}}``;
 * ``components`` W (d, n) ≥ 0, ``synergy_scale`` (n,) the activation divisors s_i of
   ``params["activation_scaling"]`` (version 2: the law of :mod:`kdtransfer.synergy.scaling`,
   s_i = rms(c_i)·√939 for ``"paper"``), ``emg_scale`` (d,) the envelope reference of each
@@ -51,6 +52,7 @@ def write_model(model: Any, path: Path, overwrite: bool = True) -> Path:
         "emg_rate": float(model.emg_rate_),
         "labels": list(getattr(model, "labels_", [])),
         "n_fit_samples": int(getattr(model, "n_fit_samples_", 0)),
+        "force_r": {str(k): float(v) for k, v in getattr(model, "force_r_", {}).items()},
         "alpha_calibration": None
         if cal is None
         else {k: float(getattr(cal, k)) for k in _CALIBRATION_FIELDS}
@@ -119,6 +121,7 @@ def _restore(cls: Any, path: Path, header: dict[str, Any], entries: dict[str, np
     model.emg_rate_ = float(fitted["emg_rate"])
     model.labels_ = list(fitted.get("labels", []))
     model.n_fit_samples_ = int(fitted.get("n_fit_samples", 0))
+    model.force_r_ = {int(k): float(v) for k, v in fitted.get("force_r", {}).items()}
     cal = fitted.get("alpha_calibration")
     model.alpha_calibration_ = None if cal is None else ForceCalibration(**cal)
     transform = _shape(path, entries, "surface_transform", (4, 4))

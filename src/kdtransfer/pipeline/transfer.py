@@ -4,7 +4,8 @@ The paper's procedure (Sec. II-III), built from the library's stages:
 
 1. **Kinetic part.** ``kd.io.align_session`` (moving-average envelope, summed mat force F_h,
    every trial resampled to the camera's clock and concatenated: M is 16 × K) →
-   ``kd.synergy.SynergyExtractor`` (NMF, smallest n reaching 90 % VAF) → the activation curves
+   ``kd.synergy.SynergyExtractor`` (NMF; n by ``rank_rule``, default the VAF increment at the
+   noise floor, ``"vaf"`` the paper's 90 % rule) → the activation curves
    are rescaled (``activation_scaling``, below) → ``kd.synergy.select_force_synergy``, eq. (2)
    ``argmax_i F_h c_iᵀ`` → ``kd.synergy.ForceCommand``, eq. (3) ``F̂ = α c_F`` (α = 20, or
    fitted to F_h by least squares with ``calibrate_alpha=True``, the paper's future work).
@@ -39,10 +40,12 @@ from numpy.typing import ArrayLike, NDArray
 from kdtransfer.datasets.session import Demonstration
 from kdtransfer.exceptions import NotFittedError, ParameterError, ShapeError
 from kdtransfer.io import AlignedSession, align_session
+from kdtransfer.pipeline import recalibration
 from kdtransfer.pipeline.model_file import read_model, write_model
 from kdtransfer.synergy import (
     DEFAULT_ALPHA,
     DEFAULT_MAX_FORCE,
+    DEFAULT_RANK_RULE,
     SCALING_LAWS,
     ForceCalibration,
     ForceCommand,
@@ -51,6 +54,7 @@ from kdtransfer.synergy import (
     activation_scale,
     select_force_synergy,
 )
+from kdtransfer.synergy.donning import RotationReport
 from kdtransfer.tracking import (
     CartesianLimits,
     FingertipFilter,
@@ -66,17 +70,20 @@ SCALINGS = SCALING_LAWS
 CALIBRATIONS = ("fit", "session")
 SELECTIONS = ("dot", "pearson")
 POOR_FORCE_CORRELATION = 0.5  # Pearson r of ĉ_F with F_h below which fit warns
+FORCE_R_GAIN = 0.05  # fit warns when n + 1 synergies raise the force synergy's r by this much
 
 
 class KinodynamicTransfer:
     """Fit the force and position commands of a demonstration (scikit-learn style).
 
     Args:
-        n_synergies: fixed number of synergies, or None for the VAF rule.
-        vaf_threshold: VAF the chosen rank must reach, in (0, 1] (paper: 0.90).
+        n_synergies: fixed number of synergies, or None for ``rank_rule``.
+        rank_rule: rule for n (``kd.synergy.RANK_RULES``; default ``"noise_floor"``, ``"vaf"``
+            is the paper's 90 % rule).
+        vaf_threshold: VAF of the ``"vaf"`` rules, in (0, 1] (paper: 0.90).
         n_replicates: NMF restarts per rank (≥ 1).
-        max_synergies: largest rank tried for the VAF curve (None: all 16; 6 keeps ``fit``
-            at a few seconds while covering n = 3).
+        max_synergies: largest rank of the sweep (None: all 16; 8, the default, lets the
+            noise-floor rule find up to n = 4-5 and keeps ``fit`` at a few seconds).
         random_state: seed of the NMF restarts.
         selection: force-synergy rule, ``"dot"`` (eq. (2)) or ``"pearson"``.
         alpha: gain α of eq. (3), N per unit (normalised) activation (paper: 20).
@@ -96,7 +103,9 @@ class KinodynamicTransfer:
 
     Fitted attributes: ``aligned_`` (AlignedSession), ``extractor_``, ``components_`` (W, 16 × n,
     unit-norm columns), ``synergy_scale_`` (n,), ``activations_`` (Ĉ, n × K), ``n_synergies_``,
-    ``vaf_curve_``, ``force_synergy_`` (index), ``alpha_``, ``force_command_``,
+    ``vaf_curve_``, ``force_synergy_`` (index), ``force_r_`` ({n: r, n + 1: r}, Pearson r of
+    the force synergy's activation with F_h at the chosen n and one more), ``alpha_``,
+    ``force_command_``,
     ``alpha_calibration_`` (ForceCalibration of the least-squares α, always computed; None
     only for a loaded model without it),
     ``force_hat_`` (F̂ on the aligned clock, N), ``emg_scale_``, ``emg_rate_``, ``tracks_``,
@@ -110,7 +119,8 @@ class KinodynamicTransfer:
         n_synergies: int | None = None,
         vaf_threshold: float = 0.90,
         n_replicates: int = 10,
-        max_synergies: int | None = 6,
+        max_synergies: int | None = 8,
+        rank_rule: str = DEFAULT_RANK_RULE,
         random_state: int | None = 0,
         selection: str = "dot",
         alpha: float = DEFAULT_ALPHA,
@@ -132,6 +142,7 @@ class KinodynamicTransfer:
         self.vaf_threshold = vaf_threshold
         self.n_replicates = n_replicates
         self.max_synergies = max_synergies
+        self.rank_rule = rank_rule
         self.random_state = random_state
         self.selection = selection
         self.alpha = alpha
@@ -158,6 +169,7 @@ class KinodynamicTransfer:
             "vaf_threshold": float(self.vaf_threshold),
             "n_replicates": int(self.n_replicates),
             "max_synergies": self.max_synergies,
+            "rank_rule": self.rank_rule,
             "random_state": self.random_state,
             "selection": self.selection,
             "alpha": float(self.alpha),
@@ -231,6 +243,7 @@ class KinodynamicTransfer:
             n_replicates=self.n_replicates,
             max_synergies=self._max_rank(aligned),
             random_state=self.random_state,
+            rank_rule=self.rank_rule,
         ).fit(aligned.M)
         self.aligned_: AlignedSession = aligned
         self.extractor_ = ext
@@ -245,6 +258,7 @@ class KinodynamicTransfer:
             self.selection,  # type: ignore[arg-type]
         )
         c_f = self.activations_[self.force_synergy_]
+        self.force_r_ = self._force_r_by_rank(ext, aligned.force)
         # F_h ≥ 0 and ĉ ≥ 0, so a non-positive least-squares gain means F_h = 0 throughout:
         # eq. (2) cannot tell the force synergy, and calibrate raises (ParameterError).
         cal = ForceCommand(self.alpha).calibrate(c_f, aligned.force)
@@ -269,6 +283,30 @@ class KinodynamicTransfer:
         self.calibration_ = self._fit_calibration(session, self.tracks_)
         self._paths: dict[int, tuple[Reference, RetimingReport]] = {}
         return self
+
+    def _force_r_by_rank(self, ext: SynergyExtractor, force: FloatArray) -> dict[int, float]:
+        """Pearson r of the selected force synergy's activation with F_h at n and n + 1.
+
+        Warns when n + 1 synergies follow the force much better (r higher by
+        ``FORCE_R_GAIN``): the rank rule may have merged the force synergy with another.
+        """
+        n = int(ext.n_synergies_)
+        out: dict[int, float] = {}
+        for rank in (n, n + 1):
+            if rank not in ext.solutions_:
+                continue
+            c = ext.solutions_[rank][1]
+            i = select_force_synergy(c, force, self.selection)  # type: ignore[arg-type]
+            ok = c[i].std() > 0 and force.std() > 0
+            out[rank] = float(np.corrcoef(c[i], force)[0, 1]) if ok else 0.0
+        if n + 1 in out and out[n + 1] >= out[n] + FORCE_R_GAIN:
+            warnings.warn(
+                f"with n = {n + 1} synergies the force synergy follows F_h much better "
+                f"(r = {out[n + 1]:.2f} against {out[n]:.2f} at n = {n}); consider "
+                f"n_synergies={n + 1} or another rank_rule",
+                stacklevel=3,
+            )
+        return out
 
     def _max_rank(self, aligned: AlignedSession) -> int | None:
         if self.max_synergies is None:
@@ -360,13 +398,22 @@ class KinodynamicTransfer:
         return [self.reference(j, alpha) for j in range(len(self.tracks_))]
 
     def transform(
-        self, session: Demonstration, trials: Sequence[int] | None = None
+        self,
+        session: Demonstration,
+        trials: Sequence[int] | None = None,
+        *,
+        check_donning: bool = True,
     ) -> list[Reference]:
         """References for a new session with the fitted W, scales, α and calibration.
 
         ``trials``: indices of the trials to transform (default all), in the order given. Each
         trial is processed on its own (the EMG reference is the fitted one), so a subset gives
         the same references as the whole session.
+
+        ``check_donning``: first find the circular electrode rotation of each 8-channel
+        armband that best explains the session on W (:mod:`kdtransfer.synergy.donning`),
+        apply it and keep the report in ``donning_``; raises ``DonningError`` when no rotation
+        fits (VAF < 0.85).
         """
         self._check_fitted()
         if trials is not None:
@@ -378,7 +425,13 @@ class KinodynamicTransfer:
         # Envelopes in raw units, then the demonstration's per-channel reference. (Passing the
         # array as align_session(normalize=...) trips over `normalize == "max"` in io.)
         aligned = align_session(session, rate=self.rate, window_s=self.window_s, normalize=None)
-        c = self.activations(aligned.M / self.emg_scale_[:, None])
+        m_raw = aligned.M
+        self.donning_: RotationReport | None = None
+        if check_donning:
+            self.donning_ = recalibration.check_donning(self, m_raw)
+            if self.donning_ is not None:
+                m_raw = m_raw[self.donning_.order]
+        c = self.activations(m_raw / self.emg_scale_[:, None])
         force_hat = self.force_command_(c[self.force_synergy_])
         flt = FingertipFilter(**(self.filter_params or {}))
         refs = []
@@ -394,6 +447,14 @@ class KinodynamicTransfer:
         return (
             OnlineActivation(self.components_).transform(envelopes) / self.synergy_scale_[:, None]
         )
+
+    def recalibrate(
+        self, session: Demonstration, *, fit_alpha: bool | None = None
+    ) -> recalibration.RecalibrationReport:
+        """Re-fit the channel scales (and α) on a short session, W unchanged
+        (:mod:`kdtransfer.pipeline.recalibration`); returns what changed."""
+        self._check_fitted()
+        return recalibration.recalibrate(self, session, fit_alpha)
 
     def online_activation(self) -> OnlineActivation:
         """A causal raw-EMG → activation stream for live use (divide by ``synergy_scale_``)."""

@@ -6,10 +6,14 @@ C (n × k) their activations. For each rank n = 1..``max_synergies`` the factori
 descent; replicate 0 starts from NNDSVDa, the others from random starts drawn from
 ``random_state``, because scikit-learn's NMF has no restarts of its own), the replicate with the
 smallest reconstruction error is kept and, with ``refine=True``, polished from where it stopped
-with a 100× tighter tolerance. The chosen rank is the smallest whose VAF reaches
-``vaf_threshold`` (the paper: 90 %), and, if ``muscle_vaf_threshold`` is set, whose every
-per-muscle VAF reaches it too; ``n_synergies`` fixes the rank instead (then only that rank
-is fitted and the other entries of the VAF curve are NaN).
+with a 100× tighter tolerance. The rank is chosen by ``rank_rule``
+(:mod:`kdtransfer.synergy.rank_rules`: the VAF increment at the noise floor by default, which
+needs the whole sweep; ``"vaf"`` is the paper's 90 % rule, with the optional per-muscle floor
+``muscle_vaf_threshold``). With ``early_stop=True`` (default) a rule that can decide early
+(``"vaf"``, ``"vaf_muscle"``, ``"centred"``, ``"linear_fit"``) stops the sweep as soon as it
+has, after fitting one rank more than the chosen one (so that n + 1 can be compared); entries
+of the curves for ranks not fitted are NaN. ``n_synergies`` fixes the rank instead (then only
+that rank is fitted).
 
 Scale: NMF leaves ``W D`` and ``D⁻¹ C`` equivalent for any positive diagonal D; the columns of
 W are normalised to unit Euclidean norm and C rescaled to compensate (the paper's inter-channel
@@ -29,7 +33,18 @@ from sklearn.utils import check_random_state
 
 from kdtransfer.exceptions import NonFiniteError, NotFittedError, ParameterError, ShapeError
 from kdtransfer.synergy.nnls import FixedNNLS
-from kdtransfer.synergy.vaf import muscle_vaf, vaf
+from kdtransfer.synergy.rank_rules import (
+    CENTRED_THRESHOLD,
+    DEFAULT_RANK_RULE,
+    LINEAR_FIT_MSE,
+    LINEAR_FIT_WINDOW,
+    NOISE_FACTOR,
+    RankRule,
+    fallback_rank,
+    full_sweep_rank,
+    rank_decision,
+)
+from kdtransfer.synergy.vaf import centred_vaf, muscle_vaf, vaf
 
 FloatArray = NDArray[np.float64]
 
@@ -61,14 +76,21 @@ def normalise_synergies(W: FloatArray, C: FloatArray) -> tuple[FloatArray, Float
 
 
 class SynergyExtractor(BaseEstimator):
-    """NMF synergy extraction with replicates, the VAF curve and the VAF rank rule.
+    """NMF synergy extraction with replicates, the VAF curves and a rank rule.
 
     Args:
-        n_synergies: fixed rank, or None to choose it by ``vaf_threshold``.
-        vaf_threshold: global VAF the chosen rank must reach, in (0, 1] (paper: 0.90).
+        n_synergies: fixed rank, or None to choose it by ``rank_rule``.
+        rank_rule: ``"noise_floor"`` (default), ``"linear_fit"``, ``"vaf"``, ``"vaf_muscle"``,
+            ``"centred"`` or ``"elbow"`` (:mod:`kdtransfer.synergy.rank_rules`).
+        vaf_threshold: global VAF of the ``"vaf"`` rules, in (0, 1] (paper: 0.90).
         n_replicates: NMF runs per rank (≥ 1); the best reconstruction is kept.
         max_synergies: largest rank tried when choosing (default: d, the channel count).
-        muscle_vaf_threshold: optional per-muscle VAF every channel must also reach.
+        muscle_vaf_threshold: per-muscle VAF floor of the ``"vaf"`` rules (None: none for
+            ``"vaf"``, 0.9 for ``"vaf_muscle"``).
+        centred_threshold: centred VAF (R²) of the ``"centred"`` rule (0.8).
+        linear_fit_mse, linear_fit_window: the ``"linear_fit"`` rule's threshold and window.
+        noise_factor: the ``"noise_floor"`` rule's factor k (d(n) < k · tail increment).
+        early_stop: stop the sweep once the rule has decided (plus one rank).
         random_state: seed of the replicate starts (int → deterministic).
         tol, max_iter: coordinate-descent tolerance and iteration cap of each replicate.
         refine: polish the best replicate with tolerance ``tol / 100`` and ``5 · max_iter``.
@@ -77,7 +99,9 @@ class SynergyExtractor(BaseEstimator):
         components_: W, (d, n) unit-norm columns.  activations_: C, (n, k).
         n_synergies_: the rank used.  vaf_: its global VAF.  muscle_vaf_: (d,) its per-muscle VAF.
         vaf_curve_: (max_rank,) best VAF for n = 1..max_rank (NaN where not fitted).
+        centred_vaf_curve_: (max_rank,) centred VAF (R²).
         muscle_vaf_curve_: (max_rank, d).  replicate_vaf_: (max_rank, n_replicates).
+        n_fitted_: the ranks fitted (the sweep's last rank).
         solutions_: {n: (W, C)} for every rank tried.  threshold_reached_: bool.
         n_features_in_: d.
     """
@@ -93,8 +117,20 @@ class SynergyExtractor(BaseEstimator):
         tol: float = 1e-4,
         max_iter: int = 400,
         refine: bool = False,
+        rank_rule: str = DEFAULT_RANK_RULE,
+        centred_threshold: float = CENTRED_THRESHOLD,
+        linear_fit_mse: float = LINEAR_FIT_MSE,
+        linear_fit_window: int = LINEAR_FIT_WINDOW,
+        noise_factor: float = NOISE_FACTOR,
+        early_stop: bool = True,
     ) -> None:
+        self.noise_factor = noise_factor
         self.n_synergies = n_synergies
+        self.rank_rule = rank_rule
+        self.centred_threshold = centred_threshold
+        self.linear_fit_mse = linear_fit_mse
+        self.linear_fit_window = linear_fit_window
+        self.early_stop = early_stop
         self.vaf_threshold = vaf_threshold
         self.n_replicates = n_replicates
         self.max_synergies = max_synergies
@@ -107,11 +143,7 @@ class SynergyExtractor(BaseEstimator):
     def _check_params(self, d: int, k: int) -> int:
         """Validate the parameters for data (d, k); return the largest rank to try."""
         limit = min(d, k)
-        if not 0.0 < float(self.vaf_threshold) <= 1.0:
-            raise ParameterError(f"vaf_threshold must be in (0, 1], got {self.vaf_threshold}")
-        mvt = self.muscle_vaf_threshold
-        if mvt is not None and not 0.0 < float(mvt) <= 1.0:
-            raise ParameterError(f"muscle_vaf_threshold must be None or in (0, 1], got {mvt}")
+        self._rule().validate()
         if int(self.n_replicates) < 1:
             raise ParameterError(f"n_replicates must be >= 1, got {self.n_replicates}")
         if self.tol <= 0 or self.max_iter < 1:
@@ -123,7 +155,26 @@ class SynergyExtractor(BaseEstimator):
         top = limit if self.max_synergies is None else int(self.max_synergies)
         if not 1 <= top <= limit:
             raise ParameterError(f"max_synergies must be in [1, {limit}], got {self.max_synergies}")
+        rule = self._rule()
+        if rule.name == "noise_floor" and top < rule.noise_ranks + 2:
+            raise ParameterError(
+                f"rank_rule 'noise_floor' reads the noise level off the last {rule.noise_ranks} "
+                f"steps of the sweep, so it needs max_synergies >= {rule.noise_ranks + 2} (and at "
+                f"least the expected n + 4); got {top}. Raise max_synergies or use "
+                "rank_rule='vaf' or 'linear_fit'"
+            )
         return top
+
+    def _rule(self) -> RankRule:
+        return RankRule(
+            name=self.rank_rule,
+            vaf_threshold=self.vaf_threshold,
+            muscle_vaf_threshold=self.muscle_vaf_threshold,
+            centred_threshold=self.centred_threshold,
+            linear_fit_mse=self.linear_fit_mse,
+            linear_fit_window=self.linear_fit_window,
+            noise_factor=self.noise_factor,
+        )
 
     def fit(self, M: ArrayLike, y: None = None) -> SynergyExtractor:
         """Fit the synergies of M (d × k, non-negative); returns self."""
@@ -133,9 +184,11 @@ class SynergyExtractor(BaseEstimator):
         seeds = check_random_state(self.random_state).randint(0, 2**31 - 1, self.n_replicates)
         x = m.T  # scikit-learn's orientation: samples × features
         self.vaf_curve_ = np.full(top, np.nan)
+        self.centred_vaf_curve_ = np.full(top, np.nan)
         self.muscle_vaf_curve_ = np.full((top, d), np.nan)
         self.replicate_vaf_ = np.full((top, self.n_replicates), np.nan)
         self.solutions_: dict[int, tuple[FloatArray, FloatArray]] = {}
+        rule = self._rule()
         chosen = None
         first = top if self.n_synergies is not None else 1  # a fixed rank is fitted alone
         for n in range(first, top + 1):
@@ -143,18 +196,29 @@ class SynergyExtractor(BaseEstimator):
             recon = w @ c
             self.solutions_[n] = (w, c)
             self.vaf_curve_[n - 1] = vaf(m, recon)
+            self.centred_vaf_curve_[n - 1] = centred_vaf(m, recon)
             self.muscle_vaf_curve_[n - 1] = muscle_vaf(m, recon)
-            if chosen is None and self.n_synergies is None and self._meets(n):
-                chosen = n
-        self.threshold_reached_ = chosen is not None or self.n_synergies is not None
-        if chosen is None:
-            chosen = top
-            if self.n_synergies is None:
-                warnings.warn(
-                    f"no rank up to {top} reached VAF {self.vaf_threshold}; using n = {top} "
-                    f"(VAF curve: {np.round(self.vaf_curve_, 3).tolist()})",
-                    stacklevel=2,
+            self.n_fitted_ = n
+            if self.n_synergies is not None or rule.needs_full_sweep:
+                continue
+            if chosen is None:
+                chosen = rank_decision(
+                    rule, self.vaf_curve_, self.muscle_vaf_curve_, self.centred_vaf_curve_, n
                 )
+            if chosen is not None and self.early_stop and n >= chosen + 1:
+                break
+        if self.n_synergies is not None:
+            chosen = int(self.n_synergies)
+        elif rule.needs_full_sweep:
+            chosen = full_sweep_rank(rule, self.vaf_curve_, top)
+        self.threshold_reached_ = chosen is not None
+        if chosen is None:
+            chosen = fallback_rank(rule, self.vaf_curve_, top)
+            warnings.warn(
+                f"rank rule {rule.name!r} did not decide up to n = {top}; using n = {chosen} "
+                f"(VAF curve: {np.round(self.vaf_curve_, 3).tolist()}); raise max_synergies",
+                stacklevel=2,
+            )
         self.n_synergies_ = chosen
         self.components_, self.activations_ = self.solutions_[chosen]
         self.vaf_ = float(self.vaf_curve_[chosen - 1])
@@ -162,12 +226,6 @@ class SynergyExtractor(BaseEstimator):
         self.n_features_in_ = d
         self._solver = FixedNNLS(self.components_)
         return self
-
-    def _meets(self, n: int) -> bool:
-        if self.vaf_curve_[n - 1] < self.vaf_threshold:
-            return False
-        mvt = self.muscle_vaf_threshold
-        return mvt is None or bool(np.all(self.muscle_vaf_curve_[n - 1] >= mvt))
 
     def _fit_rank(
         self, x: FloatArray, n: int, seeds: NDArray[np.int64]
