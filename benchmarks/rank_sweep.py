@@ -82,7 +82,7 @@ def plain_loop(m: np.ndarray, top: int, reps: int, tol: float, max_iter: int) ->
 
 def bench_sweep(report: Report, quick: bool) -> None:
     m = paper_matrix()
-    top, reps, rounds = (4, 2, 1) if quick else (8, 10, 2)
+    top, reps, rounds = (5, 2, 1) if quick else (8, 10, 2)
     kw = {"n_replicates": reps, "max_synergies": top, "random_state": 0}
     variants = {
         "plain loop (baseline)": lambda: plain_loop(m, top, reps, 1e-4, 400),

@@ -24,7 +24,8 @@ DEFAULT_OUT = "kdtransfer-demo"
 
 # ---------------------------------------------------------------------- shared helpers
 def load_any_session(spec: str | None):
-    """``None``/``"pilot"``/``"pilot:SEED"`` → the embedded pilot, else a session file/folder."""
+    """``None``/``"pilot"``/``"pilot:SEED"`` → the embedded pilot, ``*.xdf`` → a LabRecorder
+    recording (``kd.io.load_xdf``), else a session file/folder."""
     from kdtransfer.datasets import pilot_session
     from kdtransfer.io import load_session
 
@@ -40,6 +41,10 @@ def load_any_session(spec: str | None):
         raise FileNotFoundError(
             f"session {spec!r} not found (give a session file/folder or 'pilot')"
         )
+    if path.suffix.lower() in (".xdf", ".xdfz"):
+        from kdtransfer.io import load_xdf
+
+        return load_xdf(path), str(path)
     return load_session(path), str(path)
 
 
