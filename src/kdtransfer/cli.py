@@ -272,7 +272,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Fit on a session (default: the embedded pilot), draw every "
         "trial in the MuJoCo simulation, write figures, report and logs.",
     )
-    p.add_argument("--session", default=None, help="session file/folder or pilot[:SEED]")
+    p.add_argument("--session", default=None, help="session file/folder, .xdf or pilot[:SEED]")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default ./{DEFAULT_OUT})")
     p.add_argument(
         "--calibrate-alpha",
