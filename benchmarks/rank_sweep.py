@@ -11,7 +11,7 @@ Tables, all measured in this process:
    iteration cap that ``SynergyExtractor`` uses, keeping the best replicate per rank. Rows:
    ``SynergyExtractor`` over the same full sweep (``early_stop=False``), with the paper's VAF
    rule and early stop (it stops one rank after the choice), and with the default noise-floor
-   rule (which needs the full sweep). Best of interleaved repetitions; identical VAF checked.
+   rule (which needs the full sweep). Best of 3 interleaved repetitions; identical VAF checked.
 2. the rank rules on the tests' known-rank generator (tests/synergy/rank_data.py; 3, 4 and 5
    synergies, 10 draws each) and on the pilot (true n = 3, seeds 0-19): how often each rule
    picks the true n (sweep to 8, 3 replicates, tol 1e-3).
@@ -82,7 +82,7 @@ def plain_loop(m: np.ndarray, top: int, reps: int, tol: float, max_iter: int) ->
 
 def bench_sweep(report: Report, quick: bool) -> None:
     m = paper_matrix()
-    top, reps, rounds = (5, 2, 1) if quick else (8, 10, 2)
+    top, reps, rounds = (5, 2, 1) if quick else (8, 10, 3)
     kw = {"n_replicates": reps, "max_synergies": top, "random_state": 0}
     variants = {
         "plain loop (baseline)": lambda: plain_loop(m, top, reps, 1e-4, 400),
