@@ -152,9 +152,10 @@ def bench_rules(report: Report, quick: bool) -> None:
     from rank_data import known_rank_session
 
     draws, pilots = (1, 1) if quick else (10, 20)
+    n_values = (4,) if quick else (3, 4, 5)
     hits: dict[str, list[int]] = {name: [] for name in RANK_RULES}
     columns = []
-    for n_true in (3, 4, 5):
+    for n_true in n_values:
         count = dict.fromkeys(RANK_RULES, 0)
         for seed in range(draws):
             picks = _choices(_curves(known_rank_session(n_true, 100 * n_true + seed)[0], 0), 8)
