@@ -32,6 +32,7 @@ def test_real_recording_without_truth_round_trips(session, tmp_path) -> None:
     tr = session.trials[0]
     real = kd.datasets.Demonstration(
         trials=[kd.datasets.Trial(**{**tr.__dict__, "truth": None})],
+        emg_rate=session.emg_rate,
         mat_rate=session.mat_rate,
         meta={"subject": "S01", "note": "no truth"},
     )

@@ -91,7 +91,7 @@ class Demonstration:
 
     Attributes:
         trials: the trials in recording order (the pilot: 5 weak, then 5 strong).
-        emg_rate: nominal EMG rate, Hz (Myo: 200).
+        emg_rate: nominal EMG rate, Hz (Myo: 200; required, no default).
         mat_rate: nominal mat frame rate, Hz.
         camera_rate: nominal camera rate, Hz (Azure Kinect body tracking: 30).
         channel_names: names of the 16 EMG channels.
@@ -102,7 +102,7 @@ class Demonstration:
     """
 
     trials: list[Trial]
-    emg_rate: float = 200.0
+    emg_rate: float  # required: no EMG system's rate is safe to assume
     mat_rate: float = 100.0
     camera_rate: float = 30.0
     channel_names: list[str] = field(
