@@ -47,9 +47,10 @@ def test_force_hat_is_the_same_at_30_60_and_200_hz(session) -> None:
 def test_force_hat_with_ten_more_trials(session) -> None:
     """Ten more trials (fresh seed, same subject and press levels): the first ten keep F̂.
 
-    Measured on extra seeds 1000-1002: means within 1.1-2.5 %, peaks within 2.6-8.0 % (the
-    refitted W and the per-channel EMG maxima move with the extra data); the old law halved F̂
-    by 1/√2 here."""
+    Measured on extra seeds 1000-1002 with these settings (3 replicates): means within
+    1.1-2.5 %, peaks within 2.6-8.0 % (the refitted W and the per-channel EMG maxima move with
+    the extra data; with 10 replicates the means moved 8.6-9.5 %, README); the old law scaled
+    F̂ by 1/√2 here."""
     more = kd.datasets.pilot_session(0, extra_seed=1000, extra_forces="same")
     assert more.n_trials == 20
     np.testing.assert_array_equal(more.trials[3].emg, session.trials[3].emg)
