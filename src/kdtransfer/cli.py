@@ -24,7 +24,8 @@ DEFAULT_OUT = "kdtransfer-demo"
 
 # ---------------------------------------------------------------------- shared helpers
 def load_any_session(spec: str | None):
-    """``None``/``"pilot"``/``"pilot:SEED"`` → the embedded pilot, else a session file/folder."""
+    """``None``/``"pilot"``/``"pilot:SEED"`` → the embedded pilot, ``*.xdf`` → a LabRecorder
+    recording (``kd.io.load_xdf``), else a session file/folder."""
     from kdtransfer.datasets import pilot_session
     from kdtransfer.io import load_session
 
@@ -40,6 +41,10 @@ def load_any_session(spec: str | None):
         raise FileNotFoundError(
             f"session {spec!r} not found (give a session file/folder or 'pilot')"
         )
+    if path.suffix.lower() in (".xdf", ".xdfz"):
+        from kdtransfer.io import load_xdf
+
+        return load_xdf(path), str(path)
     return load_session(path), str(path)
 
 
@@ -56,7 +61,9 @@ def _transfer(args: argparse.Namespace):
 
 def _add_fit_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--alpha", type=float, default=20.0, help="gain α of F̂ = α c_F (default 20)")
-    p.add_argument("--n-synergies", type=int, default=None, help="fix n (default: 90%% VAF rule)")
+    p.add_argument(
+        "--n-synergies", type=int, default=None, help="fix n (default: the noise-floor rank rule)"
+    )
     p.add_argument("--replicates", type=int, default=10, help="NMF restarts per rank (default 10)")
 
 
@@ -265,7 +272,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Fit on a session (default: the embedded pilot), draw every "
         "trial in the MuJoCo simulation, write figures, report and logs.",
     )
-    p.add_argument("--session", default=None, help="session file/folder or pilot[:SEED]")
+    p.add_argument("--session", default=None, help="session file/folder, .xdf or pilot[:SEED]")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default ./{DEFAULT_OUT})")
     p.add_argument(
         "--calibrate-alpha",

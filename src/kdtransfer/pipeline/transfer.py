@@ -4,7 +4,8 @@ The paper's procedure (Sec. II-III), built from the library's stages:
 
 1. **Kinetic part.** ``kd.io.align_session`` (moving-average envelope, summed mat force F_h,
    every trial resampled to the camera's clock and concatenated: M is 16 × K) →
-   ``kd.synergy.SynergyExtractor`` (NMF, smallest n reaching 90 % VAF) → the activation curves
+   ``kd.synergy.SynergyExtractor`` (NMF; n by ``rank_rule``, default the VAF increment at the
+   noise floor, ``"vaf"`` the paper's 90 % rule) → the activation curves
    are rescaled (``activation_scaling``, below) → ``kd.synergy.select_force_synergy``, eq. (2)
    ``argmax_i F_h c_iᵀ`` → ``kd.synergy.ForceCommand``, eq. (3) ``F̂ = α c_F`` (α = 20, or
    fitted to F_h by least squares with ``calibrate_alpha=True``, the paper's future work).
@@ -13,13 +14,14 @@ The paper's procedure (Sec. II-III), built from the library's stages:
    session's known transform) → ``kd.tracking.retime`` (B-spline within the drawing limits,
    sampled at ``reference_rate``), which also carries F̂ through the same time warp.
 
-**Activation scale.** NMF fixes W C but not the split of scale between W and C. With
-``activation_scaling="unit_norm"`` (default) W keeps unit-norm columns and each activation
-curve is divided by its Euclidean norm over the concatenated session, ĉ_i = c_i / ‖c_i‖ (the
-paper's "inter-channel normalised" curves); then M ≈ W diag(s) Ĉ with s = ``synergy_scale_``.
-On the pilot session this puts α = 20 at F̂_strong ≈ [0, 1.4] N, the paper's [0, 1.5] range
-(``kdtransfer demo``). ``"max"`` divides by the session maximum instead, ``"none"`` keeps
-the envelope units of ``SynergyExtractor``.
+**Activation scale.** NMF fixes W C but not the split of scale between W and C. W keeps
+unit-norm columns and each activation curve is divided by a per-synergy scale s_i fixed at fit
+time, ĉ_i = c_i / s_i, so that M ≈ W diag(s) Ĉ with s = ``synergy_scale_``. The default law
+``activation_scaling="paper"`` is the paper's unit-norm activation referred to its 16 × 939
+matrix, s_i = rms(c_i) · √939 (:mod:`kdtransfer.synergy.scaling`): it does not depend on the
+clock rate or the number of trials, so α = 20 N keeps the paper's meaning on any recording.
+``"max"`` divides by the session maximum instead, ``"none"`` keeps the envelope units of
+``SynergyExtractor``. F̂ always saturates at ``max_force`` (default 10 N).
 
 The fitted model is saved as one versioned ``.npz`` (:mod:`kdtransfer.pipeline.model_file`).
 """
@@ -38,15 +40,21 @@ from numpy.typing import ArrayLike, NDArray
 from kdtransfer.datasets.session import Demonstration
 from kdtransfer.exceptions import NotFittedError, ParameterError, ShapeError
 from kdtransfer.io import AlignedSession, align_session
+from kdtransfer.pipeline import recalibration
 from kdtransfer.pipeline.model_file import read_model, write_model
 from kdtransfer.synergy import (
     DEFAULT_ALPHA,
+    DEFAULT_MAX_FORCE,
+    DEFAULT_RANK_RULE,
+    SCALING_LAWS,
     ForceCalibration,
     ForceCommand,
     OnlineActivation,
     SynergyExtractor,
+    activation_scale,
     select_force_synergy,
 )
+from kdtransfer.synergy.donning import RotationReport
 from kdtransfer.tracking import (
     CartesianLimits,
     FingertipFilter,
@@ -58,27 +66,30 @@ from kdtransfer.tracking import (
 )
 
 FloatArray = NDArray[np.float64]
-SCALINGS = ("unit_norm", "max", "none")
+SCALINGS = SCALING_LAWS
 CALIBRATIONS = ("fit", "session")
 SELECTIONS = ("dot", "pearson")
 POOR_FORCE_CORRELATION = 0.5  # Pearson r of ĉ_F with F_h below which fit warns
+FORCE_R_GAIN = 0.05  # fit warns when n + 1 synergies raise the force synergy's r by this much
 
 
 class KinodynamicTransfer:
     """Fit the force and position commands of a demonstration (scikit-learn style).
 
     Args:
-        n_synergies: fixed number of synergies, or None for the VAF rule.
-        vaf_threshold: VAF the chosen rank must reach, in (0, 1] (paper: 0.90).
+        n_synergies: fixed number of synergies, or None for ``rank_rule``.
+        rank_rule: rule for n (``kd.synergy.RANK_RULES``; default ``"noise_floor"``, ``"vaf"``
+            is the paper's 90 % rule).
+        vaf_threshold: VAF of the ``"vaf"`` rules, in (0, 1] (paper: 0.90).
         n_replicates: NMF restarts per rank (≥ 1).
-        max_synergies: largest rank tried for the VAF curve (None: all 16; 6 keeps ``fit``
-            at a few seconds while covering n = 3).
+        max_synergies: largest rank of the sweep (None: all 16; 8, the default, lets the
+            noise-floor rule find up to n = 4-5 and keeps ``fit`` at a few seconds).
         random_state: seed of the NMF restarts.
         selection: force-synergy rule, ``"dot"`` (eq. (2)) or ``"pearson"``.
         alpha: gain α of eq. (3), N per unit (normalised) activation (paper: 20).
         calibrate_alpha: replace α by the least-squares fit of α ĉ_F to F_h.
-        activation_scaling: ``"unit_norm"``, ``"max"`` or ``"none"`` (module docstring).
-        max_force: saturation of F̂, N (None: none).
+        activation_scaling: ``"paper"``, ``"max"`` or ``"none"`` (module docstring).
+        max_force: saturation of F̂, N, finite (default 10 N).
         window_s: EMG moving-average window, s.
         rate: common clock of the aligned session, Hz (None: the camera rate).
         filter_params: keyword arguments of ``FingertipFilter`` (None: its defaults).
@@ -92,7 +103,9 @@ class KinodynamicTransfer:
 
     Fitted attributes: ``aligned_`` (AlignedSession), ``extractor_``, ``components_`` (W, 16 × n,
     unit-norm columns), ``synergy_scale_`` (n,), ``activations_`` (Ĉ, n × K), ``n_synergies_``,
-    ``vaf_curve_``, ``force_synergy_`` (index), ``alpha_``, ``force_command_``,
+    ``vaf_curve_``, ``force_synergy_`` (index), ``force_r_`` ({n: r, n + 1: r}, Pearson r of
+    the force synergy's activation with F_h at the chosen n and one more), ``alpha_``,
+    ``force_command_``,
     ``alpha_calibration_`` (ForceCalibration of the least-squares α, always computed; None
     only for a loaded model without it),
     ``force_hat_`` (F̂ on the aligned clock, N), ``emg_scale_``, ``emg_rate_``, ``tracks_``,
@@ -106,13 +119,14 @@ class KinodynamicTransfer:
         n_synergies: int | None = None,
         vaf_threshold: float = 0.90,
         n_replicates: int = 10,
-        max_synergies: int | None = 6,
+        max_synergies: int | None = 8,
+        rank_rule: str = DEFAULT_RANK_RULE,
         random_state: int | None = 0,
         selection: str = "dot",
         alpha: float = DEFAULT_ALPHA,
         calibrate_alpha: bool = False,
-        activation_scaling: str = "unit_norm",
-        max_force: float | None = None,
+        activation_scaling: str = "paper",
+        max_force: float = DEFAULT_MAX_FORCE,
         window_s: float = 0.1,
         rate: float | None = None,
         filter_params: dict[str, Any] | None = None,
@@ -128,6 +142,7 @@ class KinodynamicTransfer:
         self.vaf_threshold = vaf_threshold
         self.n_replicates = n_replicates
         self.max_synergies = max_synergies
+        self.rank_rule = rank_rule
         self.random_state = random_state
         self.selection = selection
         self.alpha = alpha
@@ -154,12 +169,13 @@ class KinodynamicTransfer:
             "vaf_threshold": float(self.vaf_threshold),
             "n_replicates": int(self.n_replicates),
             "max_synergies": self.max_synergies,
+            "rank_rule": self.rank_rule,
             "random_state": self.random_state,
             "selection": self.selection,
             "alpha": float(self.alpha),
             "calibrate_alpha": bool(self.calibrate_alpha),
             "activation_scaling": self.activation_scaling,
-            "max_force": self.max_force,
+            "max_force": float(self.max_force),
             "window_s": float(self.window_s),
             "rate": self.rate,
             "filter_params": dict(self.filter_params or {}),
@@ -198,6 +214,11 @@ class KinodynamicTransfer:
             raise ParameterError(
                 f"calibration must be one of {CALIBRATIONS}, got {self.calibration!r}"
             )
+        if self.max_force is None or not (np.isfinite(self.max_force) and self.max_force > 0):
+            raise ParameterError(
+                f"max_force must be a finite force > 0 N (F̂ always saturates), got "
+                f"{self.max_force!r}"
+            )
         if not (np.isfinite(self.alpha) and self.alpha > 0):
             raise ParameterError(f"alpha must be finite and > 0 (N per unit), got {self.alpha}")
         if not (np.isfinite(self.reference_rate) and 10.0 <= self.reference_rate <= 10_000.0):
@@ -222,11 +243,12 @@ class KinodynamicTransfer:
             n_replicates=self.n_replicates,
             max_synergies=self._max_rank(aligned),
             random_state=self.random_state,
+            rank_rule=self.rank_rule,
         ).fit(aligned.M)
         self.aligned_: AlignedSession = aligned
         self.extractor_ = ext
         self.components_ = np.asarray(ext.components_, dtype=float)
-        self.synergy_scale_ = _scales(ext.activations_, self.activation_scaling)
+        self.synergy_scale_ = activation_scale(ext.activations_, self.activation_scaling)
         self.activations_ = ext.activations_ / self.synergy_scale_[:, None]
         self.n_synergies_ = int(ext.n_synergies_)
         self.vaf_curve_ = np.asarray(ext.vaf_curve_, dtype=float)
@@ -236,6 +258,7 @@ class KinodynamicTransfer:
             self.selection,  # type: ignore[arg-type]
         )
         c_f = self.activations_[self.force_synergy_]
+        self.force_r_ = self._force_r_by_rank(ext, aligned.force)
         # F_h ≥ 0 and ĉ ≥ 0, so a non-positive least-squares gain means F_h = 0 throughout:
         # eq. (2) cannot tell the force synergy, and calibrate raises (ParameterError).
         cal = ForceCommand(self.alpha).calibrate(c_f, aligned.force)
@@ -254,11 +277,36 @@ class KinodynamicTransfer:
         self.emg_scale_ = np.asarray(aligned.emg_scale, dtype=float)
         self.emg_rate_ = float(session.emg_rate)
         self.labels_ = list(aligned.labels)
+        self.n_fit_samples_ = int(aligned.n_samples)
         flt = FingertipFilter(**(self.filter_params or {}))
         self.tracks_: list[FingertipTrack] = [flt.filter_trial(tr) for tr in session.trials]
         self.calibration_ = self._fit_calibration(session, self.tracks_)
         self._paths: dict[int, tuple[Reference, RetimingReport]] = {}
         return self
+
+    def _force_r_by_rank(self, ext: SynergyExtractor, force: FloatArray) -> dict[int, float]:
+        """Pearson r of the selected force synergy's activation with F_h at n and n + 1.
+
+        Warns when n + 1 synergies follow the force much better (r higher by
+        ``FORCE_R_GAIN``): the rank rule may have merged the force synergy with another.
+        """
+        n = int(ext.n_synergies_)
+        out: dict[int, float] = {}
+        for rank in (n, n + 1):
+            if rank not in ext.solutions_:
+                continue
+            c = ext.solutions_[rank][1]
+            i = select_force_synergy(c, force, self.selection)  # type: ignore[arg-type]
+            ok = c[i].std() > 0 and force.std() > 0
+            out[rank] = float(np.corrcoef(c[i], force)[0, 1]) if ok else 0.0
+        if n + 1 in out and out[n + 1] >= out[n] + FORCE_R_GAIN:
+            warnings.warn(
+                f"with n = {n + 1} synergies the force synergy follows F_h much better "
+                f"(r = {out[n + 1]:.2f} against {out[n]:.2f} at n = {n}); consider "
+                f"n_synergies={n + 1} or another rank_rule",
+                stacklevel=3,
+            )
+        return out
 
     def _max_rank(self, aligned: AlignedSession) -> int | None:
         if self.max_synergies is None:
@@ -350,13 +398,22 @@ class KinodynamicTransfer:
         return [self.reference(j, alpha) for j in range(len(self.tracks_))]
 
     def transform(
-        self, session: Demonstration, trials: Sequence[int] | None = None
+        self,
+        session: Demonstration,
+        trials: Sequence[int] | None = None,
+        *,
+        check_donning: bool = True,
     ) -> list[Reference]:
         """References for a new session with the fitted W, scales, α and calibration.
 
         ``trials``: indices of the trials to transform (default all), in the order given. Each
         trial is processed on its own (the EMG reference is the fitted one), so a subset gives
         the same references as the whole session.
+
+        ``check_donning``: first find the circular electrode rotation of each 8-channel
+        armband that best explains the session on W (:mod:`kdtransfer.synergy.donning`),
+        apply it and keep the report in ``donning_``; raises ``DonningError`` when no rotation
+        fits (VAF < 0.85).
         """
         self._check_fitted()
         if trials is not None:
@@ -368,7 +425,13 @@ class KinodynamicTransfer:
         # Envelopes in raw units, then the demonstration's per-channel reference. (Passing the
         # array as align_session(normalize=...) trips over `normalize == "max"` in io.)
         aligned = align_session(session, rate=self.rate, window_s=self.window_s, normalize=None)
-        c = self.activations(aligned.M / self.emg_scale_[:, None])
+        m_raw = aligned.M
+        self.donning_: RotationReport | None = None
+        if check_donning:
+            self.donning_ = recalibration.check_donning(self, m_raw)
+            if self.donning_ is not None:
+                m_raw = m_raw[self.donning_.order]
+        c = self.activations(m_raw / self.emg_scale_[:, None])
         force_hat = self.force_command_(c[self.force_synergy_])
         flt = FingertipFilter(**(self.filter_params or {}))
         refs = []
@@ -384,6 +447,14 @@ class KinodynamicTransfer:
         return (
             OnlineActivation(self.components_).transform(envelopes) / self.synergy_scale_[:, None]
         )
+
+    def recalibrate(
+        self, session: Demonstration, *, fit_alpha: bool | None = None
+    ) -> recalibration.RecalibrationReport:
+        """Re-fit the channel scales (and α) on a short session, W unchanged
+        (:mod:`kdtransfer.pipeline.recalibration`); returns what changed."""
+        self._check_fitted()
+        return recalibration.recalibrate(self, session, fit_alpha)
 
     def online_activation(self) -> OnlineActivation:
         """A causal raw-EMG → activation stream for live use (divide by ``synergy_scale_``)."""
@@ -414,17 +485,6 @@ class KinodynamicTransfer:
             f"KinodynamicTransfer(alpha={self.alpha}, calibrate_alpha={self.calibrate_alpha}"
             f"{fitted})"
         )
-
-
-def _scales(c: FloatArray, scaling: str) -> FloatArray:
-    """Per-synergy divisor of the activation curves (n,), > 0."""
-    if scaling == "unit_norm":
-        s = np.linalg.norm(c, axis=1)
-    elif scaling == "max":
-        s = np.max(c, axis=1)
-    else:
-        s = np.ones(c.shape[0])
-    return np.where(s > 0, s, 1.0).astype(float)
 
 
 def _check_channels(session: Demonstration, d: int, what: str) -> None:
