@@ -524,7 +524,7 @@ class HybridForcePositionController:
         if flags & _TIMEOUT or mon.sensor_fault:  # decided before this tick's torque is kept
             why = "approach timeout" if flags & _TIMEOUT else "force sensor"
             return self._hold(ControllerStatus.SAFE_HOLD, q, v, why, as_flag(flags))
-        if not solved:
+        if not solved and self.tau_prev is not None:  # (None went to the hold above)
             out = self._emit(self.tau_prev, self._lb_tau, self._ub_tau)
             status = ControllerStatus.QP_RELAXED
         else:
@@ -637,7 +637,7 @@ class HybridForcePositionController:
             hold.sent(None)
         if self.monitor.sensor_fault:
             flags |= ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
-        info = dict.fromkeys(INFO_KEYS, NAN)
+        info: dict[str, Any] = dict.fromkeys(INFO_KEYS, NAN)
         info.update(
             phase=self.machine.phase,
             qp_status="",

@@ -224,6 +224,8 @@ class InputChecker:
                     f"Setpoint.{name} must be a finite float array of shape (2,), "
                     f"got {describe(given)}"
                 )
+        if p is None or v is None or a is None:  # (checked above; for the type checker)
+            return "p, v and a must be arrays"
         # written as `not (x <= bound)` so that NaN (and inf) fail
         px, py = p.tolist()
         if not (px * px + py * py <= MAX_TARGET_DISTANCE**2):
