@@ -169,6 +169,8 @@ class InputChecker:
                 return (
                     f"RobotState.{name} must be a finite float array of shape ({nv},), got {what}"
                 )
+        if q is None or v is None:  # (checked above; for the type checker)
+            return "q and v must be arrays"
         ql, vl = q.tolist(), v.tolist()
         if not _in_box(ql, self.q_lo, self.q_hi):
             return _invalid("q is outside the joint limits", q, v)
