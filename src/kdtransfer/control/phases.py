@@ -16,7 +16,12 @@
 * Contact is *lost* when, in RAMP_UP or DRAW, the measured force stays below
   max(``loss_floor``, ``loss_fraction`` × f_ref) for ``loss_time`` s (only while f_ref is above
   2 × ``loss_floor``: a smaller reference cannot be told from no contact), or the tip sinks more
-  than ``max_sink`` (m) below the height where contact was found. The machine then goes to
+  than ``max_sink`` (m) below the *surface height estimate*: the height where contact was
+  found, then tracked while the pen presses (measured force at or above the loss floor) by a
+  first-order filter of time constant ``surface_track_time`` (s),
+  c_h ← c_h + (dt / T) (h − c_h). A surface that is tilted, offset or curved without the
+  controller being told changes under a sliding pen at a few mm/s and is followed; a pen
+  falling into a hole moves faster than T allows and is a loss. The machine then goes to
   LIFT and stays latched in ``lost`` until the desired force returns to zero (end of stroke).
 * APPROACH gives up (``lost``) when the tip is ``max_search`` (m) below the nominal plane
   without finding the surface.
@@ -45,6 +50,7 @@ class PhaseSettings:
     loss_floor: float = 0.02  # N
     loss_time: float = 0.015  # s
     max_sink: float = 0.005  # m
+    surface_track_time: float = 0.1  # s, time constant of the contact-height estimate
     max_search: float = 0.03  # m
     hover: float = 0.015  # m above the contact height (or the nominal plane)
 
@@ -60,6 +66,7 @@ class PhaseSettings:
             "loss_floor": (0.0, 100.0),
             "loss_time": (0.0, 10.0),
             "max_sink": (0.0, 0.1),
+            "surface_track_time": (1e-3, 1e3),
             "max_search": (0.0, 0.5),
             "hover": (0.0, 0.2),
         }
@@ -149,6 +156,9 @@ class ContactPhaseMachine:
         below = f_meas < floor and self.f_ref > 2.0 * s.loss_floor
         self._below_time = self._below_time + self.dt if below else 0.0
         sunk = self.contact_height is not None and height < self.contact_height - s.max_sink
+        if self.contact_height is not None and not below:
+            gain = min(1.0, self.dt / s.surface_track_time)
+            self.contact_height += gain * (height - self.contact_height)
         if self._below_time >= s.loss_time or sunk:
             self.lost = True
             self.f_ref = 0.0

@@ -73,6 +73,7 @@ PHASE_SETTINGS = (
     "loss_floor",
     "loss_time",
     "max_sink",
+    "surface_track_time",
     "max_search",
     "hover",
     "dt",
@@ -158,13 +159,17 @@ def phase_step(
     below1 = ie(is_below, below + dt, 0.0)
     sunk = ca.logic_and(has_h > 0.5, height < c_h - s["max_sink"])
     lose = ca.logic_or(below1 >= s["loss_time"], sunk)
+    track = ca.fmin(1.0, dt / s["surface_track_time"])
+    c_h_next = ie(
+        ca.logic_and(has_h > 0.5, ca.logic_not(is_below)), c_h + track * (height - c_h), c_h
+    )
     contact_br = {
         "phase": ie(ramping_down, ie(f1 <= 0.0, LIFT, RAMP_DOWN), ie(lose, LIFT, ph2)),
         "f_ref": ie(ramping_down, f1, ie(lose, 0.0, f1)),
         "lost": ie(ramping_down, lost, ie(lose, 1.0, lost)),
         "above": above,
         "below_time": ie(ramping_down, below, below1),
-        "contact_height": c_h,
+        "contact_height": ie(ramping_down, c_h, c_h_next),
         "has_contact_height": has_h,
     }
 
