@@ -51,17 +51,60 @@ import numpy as np
 
 from kdtransfer.control.admittance_ik import PenTipIK
 from kdtransfer.control.admittance_law import AdmittanceGains, normal_velocity
+from kdtransfer.control.admittance_limits import (
+    JOINT_SPEED_ACTIVE,
+    PLANE_ERROR_LIMIT,
+    PRE_CONTACT_GAIN,
+    PRE_CONTACT_REACH,
+    PRE_CONTACT_SPEED,
+    PRE_DONE_DISTANCE,
+    PRE_DONE_TILT,
+    PRE_ENTRY_DISTANCE,
+    PRE_ENTRY_TILT,
+    PRE_MAX_HEIGHT,
+    PRE_MIN_HEIGHT,
+    TIP_ACCEL_LIMIT,
+    TIP_SPEED_LIMIT,
+    bound_velocity,
+    impact_speed_limit,
+    pen_tilt,
+    rotation_step,
+    saturate,
+)
+from kdtransfer.control.admittance_monitor import (
+    CAP_HEADROOM,
+    DEGRADED_TIME,
+    FORCE_ERROR_ABS,
+    FORCE_ERROR_REL,
+    IMPLAUSIBLE_TICKS,
+    LIMIT_ACTIVE_TIME,
+    NEGATIVE_FORCE_TOL,
+    PATH_ERROR_LIMIT,
+    TARE_MIN_HEIGHT,
+    TARGET_DISTANCE_LIMIT,
+    ForceTare,
+    Timer,
+    blank_info,
+    depth_tolerance,
+)
 from kdtransfer.control.limits import ForceLimit
 from kdtransfer.control.phases import ContactPhaseMachine, PhaseSettings
 from kdtransfer.control.safety import MAX_MEASURED_FORCE, InputChecker
 from kdtransfer.control.staleness import SetpointClock
 from kdtransfer.control.surface import SurfaceFrame
-from kdtransfer.control.types import ContactPhase, ControllerStatus, ControlOutput, RobotState
+from kdtransfer.control.types import (
+    ContactPhase,
+    ControlFlag,
+    ControllerStatus,
+    ControlOutput,
+    RobotState,
+)
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.robot.model import RobotModel
 
 SAFE_JACOBIAN_DAMPING = 1e-6  # λ of the damped least squares of the retreat, m²
 LIFT_BAND_M = 0.002  # below hover − this, LIFT moves up at full lift speed
+DEFAULT_APPROACH_TIMEOUT = 6.0  # s: from PRE_MAX_HEIGHT to max_search below at 1 cm/s
 
 
 def default_phases(dt: float) -> PhaseSettings:
@@ -101,6 +144,7 @@ class AdmittanceController:
         solver_options: dict[str, Any] | None = None,
         stale_timeout: float = 0.05,
         latch_timeout: float = 0.25,
+        approach_timeout: float = DEFAULT_APPROACH_TIMEOUT,
     ) -> None:
         if not isinstance(robot, RobotModel):
             raise ParameterError("robot must be a kdtransfer RobotModel (kd.robot.kinova_gen2())")
@@ -112,20 +156,31 @@ class AdmittanceController:
             raise ParameterError("gains must be an AdmittanceGains or None")
         if phases is not None and not isinstance(phases, PhaseSettings):
             raise ParameterError("phases must be a PhaseSettings or None")
+        ok_timeout = isinstance(approach_timeout, (int, float)) and math.isfinite(approach_timeout)
+        if not (ok_timeout and 0.1 <= approach_timeout <= 60.0):
+            raise ParameterError(
+                f"approach_timeout must be in [0.1, 60] s, got {approach_timeout!r}"
+            )
+        self.approach_timeout = float(approach_timeout)
         self.clock = SetpointClock(dt, stale_timeout, latch_timeout)
         self.robot = robot
         self.nv = nv = robot.nv
         self.dt = float(dt)
         self.surface = SurfaceFrame() if surface is None else surface
         self.force_cap = ForceLimit(force_cap).f_cap
+        self.f_max = (1.0 - CAP_HEADROOM) * self.force_cap  # ceiling of the force reference
         self.gains = AdmittanceGains.for_period(self.dt) if gains is None else gains
+        self.approach_speed = min(self.gains.approach_speed, impact_speed_limit(self.force_cap))
+        self._plane_speed = min(self.gains.max_plane_speed, TIP_SPEED_LIMIT)
         self.stale_timeout = self.clock.stale_timeout
         self.latch_timeout = self.clock.latch_timeout
         self.checker = InputChecker(robot.limits)
         self.machine = ContactPhaseMachine(phases or default_phases(self.dt), self.dt)
-        self.ik = PenTipIK(
-            robot, self.gains, solver, solver_options, min(1.0, self.gains.k_rot * self.dt)
-        )
+        self.ik = PenTipIK(robot, self.gains, solver, solver_options, 1.0)
+        self.tare = ForceTare()
+        self._force_timer = Timer(self.dt)
+        self._path_timer = Timer(self.dt)
+        self._limit_timer = Timer(self.dt)
         self.solver = solver
         self._posture_given = posture is not None
         if posture is not None:
@@ -135,6 +190,7 @@ class AdmittanceController:
             self.ik.set_posture(post)
         lim = robot.limits
         self._v_max_l = lim.velocity.tolist()
+        self._v_max = lim.velocity.copy()
         self._q_lo_l = lim.position_lower.tolist()
         self._q_hi_l = lim.position_upper.tolist()
         self._rs = self.surface.rotation.copy()
@@ -146,7 +202,8 @@ class AdmittanceController:
 
     # ------------------------------------------------------------------ lifecycle
     def reset(self) -> None:
-        """Back to the state right after construction (phases, faults, posture, yaw)."""
+        """Back to the state right after construction (phases, faults, posture, yaw, tare,
+        stages, latched sensor fault)."""
         self.machine.reset()
         self.clock.reset()
         self._posture_set = self._posture_given
@@ -154,6 +211,19 @@ class AdmittanceController:
         self._last_state_t: float | None = None
         self._f_hold = 0.0
         self._f_ref_prev = 0.0
+        self._goal_rot = np.eye(3)
+        self._stage = "free"
+        self._h_pre = PRE_MIN_HEIGHT
+        self._approach_time = 0.0
+        self._contacted = False
+        self._implausible = False
+        self._implausible_ticks = 0
+        self._v_prev = np.zeros(3)
+        self._omega = 0.0
+        self._flags = ControlFlag.NONE
+        self.tare.reset()
+        for timer in (self._force_timer, self._path_timer, self._limit_timer):
+            timer.t = 0.0
 
     @property
     def phase(self) -> ContactPhase:
@@ -174,72 +244,218 @@ class AdmittanceController:
 
     def _step(self, state: Any, setpoint: Any) -> ControlOutput:
         t_start = time.perf_counter()
+        self._flags = ControlFlag.NONE
         parsed = self.checker.state(state)
         if isinstance(parsed, str):
             return self._safe(ControllerStatus.INVALID_STATE, *self._usable(state, parsed), parsed)
-        q, _v, f_meas, _tan = parsed
+        q, _v, f_raw, _tan = parsed
         st = _finite_or_none(getattr(state, "t", None))
         if st is not None and self._last_state_t is not None and st < self._last_state_t:
-            return self._safe(ControllerStatus.INVALID_STATE, q, f_meas, "state time went back")
+            return self._safe(ControllerStatus.INVALID_STATE, q, f_raw, "state time went back")
         self._last_state_t = st
         if not self._posture_set:
             self.ik.set_posture(q)
             self._posture_set = True
         if self.latched:
-            return self._safe(ControllerStatus.FAULT_LATCHED, q, f_meas, "latched: call reset()")
+            return self._safe(ControllerStatus.FAULT_LATCHED, q, f_raw, "latched: call reset()")
         sp = self.checker.setpoint(setpoint)
         if isinstance(sp, str):
-            return self._safe(ControllerStatus.INVALID_SETPOINT, q, f_meas, sp)
-        p_ref, v_ref, _a_ref, f_des = sp
+            return self._safe(ControllerStatus.INVALID_SETPOINT, q, f_raw, sp)
+        p_ref, v_ref, a_ref, f_req = sp
         stale = self.clock.check(setpoint.t)
         if stale is not None:
-            return self._safe(stale[0], q, f_meas, stale[1])
-        f_des = min(f_des, self.force_cap)
+            return self._safe(stale[0], q, f_raw, stale[1])
+        flags = ControlFlag.NONE
+        if f_req > self.f_max:
+            flags |= ControlFlag.FORCE_CAPPED
+        f_des = min(f_req, self.f_max)
+        v_ref_x, v_ref_y = float(v_ref[0]), float(v_ref[1])
+        if math.hypot(v_ref_x, v_ref_y) > TIP_SPEED_LIMIT or (
+            math.hypot(float(a_ref[0]), float(a_ref[1])) > TIP_ACCEL_LIMIT
+        ):
+            flags |= ControlFlag.REFERENCE_INFEASIBLE
+        v_ref_x, v_ref_y, _ = saturate(v_ref_x, v_ref_y, TIP_SPEED_LIMIT)
 
-        # kinematics, phase, wanted tip motion in the surface frame
+        # kinematics, stage, phase
         pos, xmat = self.ik.update(q)
+        rot = xmat.reshape(3, 3)
         ps = self._rt @ (pos - self._origin)
+        x, y, h = float(ps[0]), float(ps[1]), float(ps[2])
         if not self._yaw_set:
-            self.ik.set_orientation(self._pen_rotation(xmat.reshape(3, 3)))
+            self._goal_rot = self._pen_rotation(rot)
             self._yaw_set = True
         mach, g, dt = self.machine, self.gains, self.dt
-        phase = mach.update(f_des, f_meas, float(ps[2]))
+        ex, ey = float(p_ref[0]) - x, float(p_ref[1]) - y
+        dist = math.hypot(ex, ey)
+        f_meas = f_raw - self.tare.bias
+        tilt = pen_tilt(rot, self._normal)
+        self._sensor_check(f_meas, x, y, h)
+        if self._implausible:
+            flags |= ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
+            return self._safe(
+                ControllerStatus.SAFE_HOLD, q, None, "force sensor implausible", flags, h
+            )
+        stage = self._stage_of(f_des, tilt, dist, h)
+        if stage == "pre_contact":
+            phase = mach.update(f_des, 0.0, h)  # no contact detection while re-posing
+        elif stage == "timeout":
+            phase = mach.phase
+        else:
+            if stage == "approach" and h > TARE_MIN_HEIGHT and not self._contacted:
+                self.tare.sample(f_raw)
+                f_meas = f_raw - self.tare.bias
+            phase = mach.update(f_des, f_meas, h)
+            if mach.in_contact:
+                self._contacted = True
+                stage = "contact"
+            elif phase is ContactPhase.LIFT:
+                stage = "lift"
+            elif stage == "free":
+                stage = "approach"
+        if (dist > TARGET_DISTANCE_LIMIT and mach.in_contact) or dist > PRE_CONTACT_REACH:
+            flags |= ControlFlag.REFERENCE_INFEASIBLE
         rate = mach.s.force_rate  # ḟ_ref, bounded: f_ref jumps when contact is found or lost
         f_rate = max(-rate, min(rate, (mach.f_ref - self._f_ref_prev) / dt))
         self._f_ref_prev = mach.f_ref
-        v_n = self._normal_speed(phase, f_meas, f_rate, float(ps[2]))
-        vx = float(v_ref[0]) + g.k_xy * (float(p_ref[0]) - float(ps[0]))
-        vy = float(v_ref[1]) + g.k_xy * (float(p_ref[1]) - float(ps[1]))
-        speed = math.hypot(vx, vy)
-        if speed > g.max_plane_speed:
-            vx, vy = vx * g.max_plane_speed / speed, vy * g.max_plane_speed / speed
-        self.ik.set_position(pos + self._rs @ np.array([vx * dt, vy * dt, v_n * dt]))
+
+        # wanted tip velocity (surface frame), then its Cartesian bounds (world)
+        limited = False
+        if stage == "pre_contact":
+            ez = self._h_pre - h
+            vx, vy, vz = PRE_CONTACT_GAIN * ex, PRE_CONTACT_GAIN * ey, PRE_CONTACT_GAIN * ez
+            n = math.sqrt(vx * vx + vy * vy + vz * vz)
+            if n > PRE_CONTACT_SPEED:
+                vx, vy, vz = (c * PRE_CONTACT_SPEED / n for c in (vx, vy, vz))
+            v_n = vz
+        else:
+            sx, sy, limited = saturate(ex, ey, PLANE_ERROR_LIMIT)
+            vx, vy = v_ref_x + g.k_xy * sx, v_ref_y + g.k_xy * sy
+            vx, vy, lim2 = saturate(vx, vy, self._plane_speed)
+            limited = limited or lim2
+            if stage == "timeout":  # back up to the pre-contact height and wait there
+                dz = self._h_pre - h
+                v_n = max(-g.lift_speed, min(g.lift_speed, g.k_lift * dz))
+            else:
+                v_n = self._normal_speed(phase, f_meas, f_rate, h)
+        v_s = np.array([vx, vy, v_n])
+        v_w = self._rs @ v_s
+        v_prev = self._v_prev
+        if stage == "contact":  # the admittance law's normal speed is not rate limited
+            v_prev = v_prev + self._normal * float((v_w - v_prev) @ self._normal)
+        v_w, lim3 = bound_velocity(v_w, v_prev, dt)
+        limited = limited or lim3
+        self._v_prev = v_w
+        vx, vy, v_n = (float(c) for c in self._rt @ v_w)
+        self.ik.set_position(pos + v_w * dt)
+        target, self._omega = rotation_step(rot, self._goal_rot, g.k_rot, dt, self._omega)
+        self.ik.set_orientation(target)
         t_build = time.perf_counter()
         try:
             qdot = self.ik.solve(dt)
         except Exception as exc:  # mink.NoSolutionFound or a solver error
-            return self._safe(ControllerStatus.SAFE_HOLD, q, f_meas, f"IK failed: {exc!r}")
+            return self._safe(ControllerStatus.SAFE_HOLD, q, f_meas, f"IK failed: {exc!r}", flags)
         t_solve = time.perf_counter()
         if not math.isfinite(float(qdot @ qdot)):
             return self._safe(ControllerStatus.SAFE_HOLD, q, f_meas, "IK returned non-finite q̇")
         out = self._clip(qdot, q)
+        clipped = bool(np.any(out != qdot))
+        at_limit = bool(np.any(np.abs(out) >= JOINT_SPEED_ACTIVE * self._v_max))
         self._f_hold = mach.f_ref if mach.in_contact else 0.0
+        flags |= self._monitor(stage, phase, f_meas, dist, limited or clipped or at_limit)
         status = ControllerStatus.CONTACT_LOST if mach.lost else ControllerStatus.OK
+        self._flags = flags
         t_end = time.perf_counter()
-        info = {
-            "phase": phase,
-            "f_ref": mach.f_ref,
-            "force_error": mach.f_ref - f_meas if mach.in_contact else 0.0,
-            "v_normal": v_n,
-            "v_plane": (vx, vy),
-            "clipped": bool(np.any(out != qdot)),
-            "solver": self.solver,
-            "build_us": (t_build - t_start) * 1e6,
-            "solve_us": (t_solve - t_build) * 1e6,
-            "tick_us": (t_end - t_start) * 1e6,
-            "tip": ps.tolist(),
-        }
-        return ControlOutput(np.zeros(self.nv), status, info, out)
+        info = blank_info(self.solver)
+        info.update(
+            phase=phase,
+            stage=stage,
+            reason="contact lost" if mach.lost else "",
+            f_ref=mach.f_ref,
+            f_max=self.f_max,
+            f_bias=self.tare.bias,
+            f_hold=self._f_hold,
+            force_error=mach.f_ref - f_meas if mach.in_contact else 0.0,
+            path_error=dist,
+            v_normal=v_n,
+            v_plane=(vx, vy),
+            tip_speed=float(np.linalg.norm(v_w)),
+            clipped=clipped,
+            limited=limited,
+            build_us=(t_build - t_start) * 1e6,
+            solve_us=(t_solve - t_build) * 1e6,
+            tick_us=(t_end - t_start) * 1e6,
+            tip=ps.tolist(),
+            flags=flags,
+        )
+        return ControlOutput(np.zeros(self.nv), status, info, out, flags)
+
+    def _stage_of(self, f_des: float, tilt: float, dist: float, h: float) -> str:
+        """ "pre_contact", "approach", "timeout" or "free" (in contact or lifting: the phase
+        machine decides) for this tick."""
+        mach = self.machine
+        if f_des <= 0.0:
+            self._contacted = False  # the stroke is over: the next one starts afresh
+        approaching = f_des > 0.0 and not mach.lost and not mach.in_contact
+        if not approaching or self._contacted:
+            self._stage = "free"
+            self._approach_time = 0.0
+            return "free"
+        if self._stage == "pre_contact":
+            done = (
+                tilt <= PRE_DONE_TILT
+                and dist <= PRE_DONE_DISTANCE
+                and abs(h - self._h_pre) <= PRE_DONE_DISTANCE
+            )
+            if not done:
+                return "pre_contact"
+        elif (
+            self._stage != "approach"
+            and self._stage != "timeout"
+            and (tilt > PRE_ENTRY_TILT or dist > PRE_ENTRY_DISTANCE)
+        ):
+            self._stage = "pre_contact"
+            self._h_pre = min(PRE_MAX_HEIGHT, max(PRE_MIN_HEIGHT, h))
+            return "pre_contact"
+        if self._stage not in ("approach", "timeout"):
+            self._stage = "approach"
+            self._approach_time = 0.0
+            self._h_pre = min(PRE_MAX_HEIGHT, max(PRE_MIN_HEIGHT, h))
+        self._approach_time += self.dt
+        if self._approach_time > self.approach_timeout:
+            self._stage = "timeout"
+        return self._stage
+
+    def _sensor_check(self, f_meas: float, x: float, y: float, h: float) -> None:
+        """Latch ``_implausible`` (see :mod:`~kdtransfer.control.admittance_monitor`)."""
+        s = self.machine.s
+        deep = (
+            not self._contacted
+            and not self.machine.in_contact
+            and h < -depth_tolerance(x, y)
+            and f_meas < s.contact_threshold
+        )
+        wrong_sign = f_meas < -NEGATIVE_FORCE_TOL
+        self._implausible_ticks = self._implausible_ticks + 1 if (deep or wrong_sign) else 0
+        if self._implausible_ticks >= IMPLAUSIBLE_TICKS:
+            self._implausible = True
+
+    def _monitor(
+        self, stage: str, phase: ContactPhase, f_meas: float, dist: float, limit_active: bool
+    ) -> ControlFlag:
+        """TRACKING_DEGRADED and APPROACH_TIMEOUT of this tick."""
+        flags = ControlFlag.NONE
+        drawing = phase is ContactPhase.DRAW
+        f_ref = self.machine.f_ref
+        f_bad = drawing and abs(f_ref - f_meas) > max(FORCE_ERROR_ABS, FORCE_ERROR_REL * f_ref)
+        p_bad = drawing and dist > PATH_ERROR_LIMIT
+        t_f = self._force_timer.update(f_bad)
+        t_p = self._path_timer.update(p_bad)
+        t_l = self._limit_timer.update(limit_active and stage != "pre_contact")
+        if t_f > DEGRADED_TIME or t_p > DEGRADED_TIME or t_l > LIMIT_ACTIVE_TIME:
+            flags |= ControlFlag.TRACKING_DEGRADED
+        if stage == "timeout":
+            flags |= ControlFlag.APPROACH_TIMEOUT
+        return flags
 
     def _usable(self, state: Any, reason: str) -> tuple[np.ndarray | None, float | None]:
         """What of a rejected state can still be used: q (finite, in range ± slack, with a
@@ -255,7 +471,7 @@ class AdmittanceController:
         """v_n (m/s, + = away from the surface) for this phase."""
         g, mach = self.gains, self.machine
         if phase is ContactPhase.APPROACH:
-            return -g.approach_speed
+            return -self.approach_speed
         if phase is ContactPhase.LIFT:
             dz = mach.lift_height - h
             if dz > LIFT_BAND_M:
@@ -263,7 +479,7 @@ class AdmittanceController:
             return max(-g.lift_speed, min(g.lift_speed, g.k_lift * dz))
         v_n = normal_velocity(mach.f_ref, f_meas, g, f_rate)
         if f_meas < mach.s.contact_threshold and phase is not ContactPhase.RAMP_DOWN:
-            v_n = min(v_n, -g.approach_speed)  # the force has not built up (yet): approach
+            v_n = min(v_n, -self.approach_speed)  # the force has not built up (yet): approach
         return v_n
 
     def _pen_rotation(self, rot: np.ndarray) -> np.ndarray:
@@ -289,9 +505,17 @@ class AdmittanceController:
         return np.array(out)
 
     def _safe(
-        self, status: ControllerStatus, q: np.ndarray | None, f_meas: float | None, reason: str
+        self,
+        status: ControllerStatus,
+        q: np.ndarray | None,
+        f_meas: float | None,
+        reason: str,
+        flags: ControlFlag = ControlFlag.NONE,
+        height: float | None = None,
     ) -> ControlOutput:
-        """Zero motion but, while pressing, a retreat along n̂ with the force ramped down."""
+        """Zero motion but, while pressing, a retreat along n̂ with the force ramped down; with
+        ``height`` (m, a distrusted force sensor) an open-loop retreat to PRE_MIN_HEIGHT."""
+        t_start = time.perf_counter()
         nv = self.nv
         out = np.zeros(nv)
         v_n = 0.0
@@ -299,7 +523,12 @@ class AdmittanceController:
             g, s = self.gains, self.machine.s
             unloading = self._f_hold > 0.0
             self._f_hold = max(0.0, self._f_hold - s.force_rate * self.dt)
-            if unloading and f_meas is not None:  # admittance to the falling hold force
+            if height is not None:  # up to the pre-contact height, whatever the force says
+                dz = PRE_MIN_HEIGHT - height
+                v_n = (
+                    g.lift_speed if dz > LIFT_BAND_M else max(0.0, min(g.lift_speed, g.k_lift * dz))
+                )
+            elif unloading and f_meas is not None:  # admittance to the falling hold force
                 v_n = max(0.0, normal_velocity(self._f_hold, f_meas, g, -s.force_rate))
             elif unloading:  # no usable force reading: unload open loop at the force rate
                 v_n = min(g.max_normal_speed, s.force_rate / g.unload_stiffness)
@@ -317,13 +546,21 @@ class AdmittanceController:
             out = np.zeros(nv)
         if not math.isfinite(float(out @ out)):
             out = np.zeros(nv)
-        info = {
-            "phase": self.machine.phase,
-            "reason": reason,
-            "f_hold": self._f_hold,
-            "v_normal": v_n,
-        }
-        return ControlOutput(np.zeros(nv), status, info, out)
+        self._v_prev = np.zeros(3)
+        self._omega = 0.0
+        self._flags = flags
+        info = blank_info(self.solver)
+        info.update(
+            phase=self.machine.phase,
+            reason=reason,
+            f_max=self.f_max,
+            f_bias=self.tare.bias,
+            f_hold=self._f_hold,
+            v_normal=v_n,
+            tick_us=(time.perf_counter() - t_start) * 1e6,
+            flags=flags,
+        )
+        return ControlOutput(np.zeros(nv), status, info, out, flags)
 
 
 def _finite_or_none(x: Any) -> float | None:

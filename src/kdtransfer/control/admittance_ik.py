@@ -6,12 +6,14 @@ for its position (gain 1) and one for its orientation (gain α_R < 1: mink's tas
 first-order filter, so the pen is turned back to perpendicular at the rate α_R/dt); a
 :class:`mink.PostureTask`; and the limits from the Gen2 limits table — a
 :class:`mink.ConfigurationLimit` on the URDF position range shrunk by ``POSITION_MARGIN_RAD``
-and a :class:`mink.VelocityLimit` on ``robot.limits.velocity``. Per tick only
-``Configuration.update(q)``, the position task's ``set_target`` and ``mink.solve_ik`` run (the
-orientation target, the pen perpendicular to the surface, is set once). The QP is
+and a :class:`mink.VelocityLimit` on ``VELOCITY_LIMIT_FRACTION`` × ``robot.limits.velocity``
+(headroom for the velocity servo's overshoot; the controller's final clip is at the full
+limit). Per tick only ``Configuration.update(q)``, the two tasks' ``set_target`` and
+``mink.solve_ik`` run (the orientation target is the controller's rate-limited step towards the
+pen-perpendicular rotation, so the orientation task's gain is 1). The QP is
 
     min_Δq  c_p² ‖J_p Δq + e_p‖² + c_R² ‖J_R Δq + α_R e_R‖² + c_q² ‖Δq + (q − q_post)‖² + λ ‖Δq‖²
-    s.t.    q⁻ ≤ q + Δq ≤ q⁺ (at most 95 % of the way per tick),   |Δq| ≤ v̄ dt
+    s.t.    q⁻ ≤ q + Δq ≤ q⁺ (at most 95 % of the way per tick),   |Δq| ≤ 0.9 v̄ dt
 
 with e_p, e_R the body-frame position and rotation errors to the targets, q̇ = Δq / dt. The
 position target is *where the tip should be after one period*, so the controller's own gains
@@ -37,6 +39,7 @@ from kdtransfer.robot.model import RobotModel
 FloatArray = NDArray[np.float64]
 TIP_SITE = "pen_tip"
 CONFIGURATION_LIMIT_GAIN = 0.95  # fraction of the distance to a joint limit allowed per tick
+VELOCITY_LIMIT_FRACTION = 0.9  # of the joint speed limit, inside the QP
 MODEL_AGREEMENT_TOL_M = 1e-9  # MJCF tip vs Pinocchio tip at a probe posture
 
 
@@ -106,7 +109,11 @@ class PenTipIK:
                 min_distance_from_limits=POSITION_MARGIN_RAD,
             ),
             mink.VelocityLimit(
-                model, {n: float(v) for n, v in zip(names, robot.limits.velocity, strict=True)}
+                model,
+                {
+                    n: VELOCITY_LIMIT_FRACTION * float(v)
+                    for n, v in zip(names, robot.limits.velocity, strict=True)
+                },
             ),
         ]
         sid = model.site(TIP_SITE).id

@@ -20,6 +20,11 @@ gains=AdmittanceGains(admittance=K_a)))``, force RMSE relative to the reference 
 K_a = 0.003: 2.5 % / 5.4 %; 0.004: 2.0 % / 4.3 %; 0.005: 1.9 % / 3.7 %; 0.006: 34 % / 3.3 %
 (a period-two limit cycle at 8 N: at the loop's Nyquist rate the servoed arm is stiffer than
 its quasi-static k).
+
+**Gain schedule.** The contact stiffness grows with the force (through the servo, the two values
+above fit k ∝ f^0.28), so above ``SCHEDULE_FORCE`` the admittance is lowered to keep k·K_a·dt at
+its value there: K_a(f_ref) = K_a · min(1, (``SCHEDULE_FORCE`` / f_ref)^``SCHEDULE_EXPONENT``).
+Without it the default K_a falls into the same period-two cycle near 15 N.
 """
 
 from __future__ import annotations
@@ -28,6 +33,9 @@ import math
 from dataclasses import dataclass, fields
 
 from kdtransfer.exceptions import ParameterError
+
+SCHEDULE_FORCE = 8.0  # N, the force up to which K_a is used unscaled
+SCHEDULE_EXPONENT = 0.3  # exponent of the stiffness's growth with the force (rounded up)
 
 # (lower, upper) bounds of every gain, in the field's unit.
 GAIN_RANGES: dict[str, tuple[float, float]] = {
@@ -117,10 +125,21 @@ def dead_band(e: float, width: float) -> float:
     return 0.0
 
 
+def scheduled_admittance(g: AdmittanceGains, f_ref: float) -> float:
+    """K_a(f_ref), m/s per N (module docstring, gain schedule)."""
+    if f_ref <= SCHEDULE_FORCE:
+        return g.admittance
+    return g.admittance * (SCHEDULE_FORCE / f_ref) ** SCHEDULE_EXPONENT
+
+
 def normal_velocity(
     f_ref: float, f_meas: float, g: AdmittanceGains, f_ref_rate: float = 0.0
 ) -> float:
-    """The admittance law v_n (m/s, + = away from the surface) of the module docstring."""
-    v = -g.admittance * dead_band(f_ref - f_meas, g.dead_band) - f_ref_rate / g.contact_stiffness
+    """The admittance law v_n (m/s, + = away from the surface) of the module docstring, with
+    the scheduled admittance K_a(f_ref)."""
+    v = (
+        -scheduled_admittance(g, f_ref) * dead_band(f_ref - f_meas, g.dead_band)
+        - f_ref_rate / g.contact_stiffness
+    )
     vmax = g.max_normal_speed
     return vmax if v > vmax else (-vmax if v < -vmax else v)

@@ -44,7 +44,9 @@ class ControlFlag(enum.IntFlag):
 
     NONE = 0
     FORCE_CAPPED = enum.auto()  # the requested force is above the force cap; the cap is used
-    REFERENCE_INFEASIBLE = enum.auto()  # setpoint too far, too fast or too sharp: tracked at the limit
+    REFERENCE_INFEASIBLE = (
+        enum.auto()
+    )  # setpoint too far, too fast or too sharp: tracked at the limit
     TRACKING_DEGRADED = enum.auto()  # path/force error above threshold or a limit active too long
     APPROACH_TIMEOUT = enum.auto()  # no contact within the approach timeout
     FORCE_SENSOR_IMPLAUSIBLE = enum.auto()  # force reading contradicts the kinematics or sign
