@@ -221,7 +221,8 @@ def test_output_is_clipped_last_to_velocity_and_joint_limits(robot):
     q = lim.position_upper - np.array([0.004, 0.004, 0.004, 0.001, 0.002, 0.003])
     q[0] = 0.0
     ctrl.ik.solve = lambda dt: np.full(6, 50.0)
-    out = ctrl.step(RobotState(q, np.zeros(6), 0.0), Setpoint(p=np.zeros(2)))
+    for _ in range(40):  # the joint command's rate limit reaches the bounds in 0.21 s at most
+        out = ctrl.step(RobotState(q, np.zeros(6), 0.0), Setpoint(p=np.zeros(2)))
     assert out.info["clipped"]
     assert np.all(np.abs(out.qdot) <= lim.velocity + 1e-12)
     assert np.all(q + out.qdot * DT <= lim.position_upper + 1e-12)

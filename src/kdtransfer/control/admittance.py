@@ -52,6 +52,7 @@ import numpy as np
 from kdtransfer.control.admittance_ik import PenTipIK
 from kdtransfer.control.admittance_law import AdmittanceGains, normal_velocity
 from kdtransfer.control.admittance_limits import (
+    JOINT_ACCEL_LIMIT,
     JOINT_SPEED_ACTIVE,
     PLANE_ERROR_LIMIT,
     PRE_CONTACT_GAIN,
@@ -219,6 +220,7 @@ class AdmittanceController:
         self._implausible = False
         self._implausible_ticks = 0
         self._v_prev = np.zeros(3)
+        self._qdot_prev = np.zeros(self.nv)
         self._omega = 0.0
         self._flags = ControlFlag.NONE
         self.tare.reset()
@@ -357,7 +359,9 @@ class AdmittanceController:
         t_solve = time.perf_counter()
         if not math.isfinite(float(qdot @ qdot)):
             return self._safe(ControllerStatus.SAFE_HOLD, q, f_meas, "IK returned non-finite q̇")
-        out = self._clip(qdot, q)
+        step = JOINT_ACCEL_LIMIT * dt  # |q̇_k − q̇_{k−1}| ≤ q̈̄·dt, then the hard limits
+        out = self._clip(np.clip(qdot, self._qdot_prev - step, self._qdot_prev + step), q)
+        self._qdot_prev = out
         clipped = bool(np.any(out != qdot))
         at_limit = bool(np.any(np.abs(out) >= JOINT_SPEED_ACTIVE * self._v_max))
         self._f_hold = mach.f_ref if mach.in_contact else 0.0
@@ -450,7 +454,7 @@ class AdmittanceController:
         p_bad = drawing and dist > PATH_ERROR_LIMIT
         t_f = self._force_timer.update(f_bad)
         t_p = self._path_timer.update(p_bad)
-        t_l = self._limit_timer.update(limit_active and stage != "pre_contact")
+        t_l = self._limit_timer.update(limit_active)
         if t_f > DEGRADED_TIME or t_p > DEGRADED_TIME or t_l > LIMIT_ACTIVE_TIME:
             flags |= ControlFlag.TRACKING_DEGRADED
         if stage == "timeout":
@@ -547,6 +551,7 @@ class AdmittanceController:
         if not math.isfinite(float(out @ out)):
             out = np.zeros(nv)
         self._v_prev = np.zeros(3)
+        self._qdot_prev = out
         self._omega = 0.0
         self._flags = flags
         info = blank_info(self.solver)

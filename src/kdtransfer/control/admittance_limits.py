@@ -17,6 +17,9 @@ clip (:mod:`~kdtransfer.control.admittance_ik`). On top of them, the commanded t
 |                              |            | 36°/s wrist speed limit                             |
 | ``ROTATION_ACCEL_LIMIT``     | 0.5 rad/s² | kdtransfer choice: full rate after 0.5 s            |
 | ``PRE_CONTACT_SPEED``        | 0.05 m/s   | kdtransfer choice: a quarter of the tip speed limit |
+| ``JOINT_ACCEL_LIMIT``        | 4 rad/s²   | kdtransfer choice: the 48°/s limit reached in 0.2 s;|
+|                              |            | a joint command reversing at the wrist singularity |
+|                              |            | is ramped, so the servo does not overshoot it      |
 
 **Pre-contact pose (any start).** Before a stroke's first contact, when the pen is more than
 ``PRE_ENTRY_TILT`` off the told normal or the tip more than ``PRE_ENTRY_DISTANCE`` from the first
@@ -35,7 +38,10 @@ k_xy·sat(p_ref − p, ``PLANE_ERROR_LIMIT``) (the error vector scaled to that n
 orientation target moves towards the pen-perpendicular one at ω_k = min(k_rot·θ, ω̄,
 ω_{k−1} + α̇·dt) (θ the rotation angle left, ω̄ = ``ROTATION_RATE_LIMIT``, α̇ =
 ``ROTATION_ACCEL_LIMIT``), and the whole commanded tip velocity is first bounded
-in norm by ``TIP_SPEED_LIMIT`` and then rate-limited: ‖v_k − v_{k−1}‖ ≤ ``TIP_ACCEL_LIMIT``·dt.
+in norm by ``TIP_SPEED_LIMIT`` and then rate-limited: ‖v_k − v_{k−1}‖ ≤ ``TIP_ACCEL_LIMIT``·dt
+(in contact only its in-plane part: the admittance law's normal speed is not delayed). The
+IK's joint command is rate-limited last, |q̇_k − q̇_{k−1}| ≤ ``JOINT_ACCEL_LIMIT``·dt, before
+the hard clip to the joint speed and position limits.
 
 **Impact model (approach speed).** A tip of effective mass m meeting a surface of stiffness k
 at speed v peaks, undamped, at F = v·√(m k) (the energy ½ m v² stored as ½ F²/k). With
@@ -72,6 +78,7 @@ PRE_DONE_TILT = math.radians(0.5)  # rad
 PRE_DONE_DISTANCE = 0.001  # m
 PRE_MIN_HEIGHT = 0.015  # m above the told surface
 PRE_MAX_HEIGHT = 0.03  # m above the told surface
+JOINT_ACCEL_LIMIT = 4.0  # rad/s², bound of the joint command's change per second
 JOINT_SPEED_ACTIVE = 0.99  # fraction of a joint speed limit at which it counts as active
 EFFECTIVE_TIP_MASS_KG = 2.8  # kg, assumed effective mass of the arm at the tip
 SOFT_SURFACE_STIFFNESS = 6e3  # N/m

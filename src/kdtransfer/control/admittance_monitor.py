@@ -36,7 +36,7 @@ from typing import Any
 
 from kdtransfer.control.types import ControlFlag
 
-CAP_HEADROOM = 0.1  # of the force cap
+CAP_HEADROOM = 0.15  # of the force cap
 TARGET_DISTANCE_LIMIT = 0.02  # m
 PATH_ERROR_LIMIT = 0.005  # m
 FORCE_ERROR_ABS = 1.0  # N
