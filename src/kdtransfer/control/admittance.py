@@ -64,6 +64,7 @@ from kdtransfer.control.admittance_limits import (
     PRE_ENTRY_TILT,
     PRE_MAX_HEIGHT,
     PRE_MIN_HEIGHT,
+    PRE_TIMEOUT,
     TIP_ACCEL_LIMIT,
     TIP_SPEED_LIMIT,
     bound_velocity,
@@ -217,6 +218,8 @@ class AdmittanceController:
         self._h_pre = PRE_MIN_HEIGHT
         self._approach_time = 0.0
         self._contacted = False
+        self._pre_time = 0.0
+        self._pre_incomplete = False
         self._implausible = False
         self._implausible_ticks = 0
         self._v_prev = np.zeros(3)
@@ -399,6 +402,7 @@ class AdmittanceController:
         mach = self.machine
         if f_des <= 0.0:
             self._contacted = False  # the stroke is over: the next one starts afresh
+            self._pre_incomplete = False
         approaching = f_des > 0.0 and not mach.lost and not mach.in_contact
         if not approaching or self._contacted:
             self._stage = "free"
@@ -410,14 +414,17 @@ class AdmittanceController:
                 and dist <= PRE_DONE_DISTANCE
                 and abs(h - self._h_pre) <= PRE_DONE_DISTANCE
             )
-            if not done:
+            self._pre_time += self.dt
+            if not done and self._pre_time <= PRE_TIMEOUT:
                 return "pre_contact"
+            self._pre_incomplete = not done  # given up: the approach starts from here
         elif (
             self._stage != "approach"
             and self._stage != "timeout"
             and (tilt > PRE_ENTRY_TILT or dist > PRE_ENTRY_DISTANCE)
         ):
             self._stage = "pre_contact"
+            self._pre_time = 0.0
             self._h_pre = min(PRE_MAX_HEIGHT, max(PRE_MIN_HEIGHT, h))
             return "pre_contact"
         if self._stage not in ("approach", "timeout"):
@@ -455,7 +462,8 @@ class AdmittanceController:
         t_f = self._force_timer.update(f_bad)
         t_p = self._path_timer.update(p_bad)
         t_l = self._limit_timer.update(limit_active)
-        if t_f > DEGRADED_TIME or t_p > DEGRADED_TIME or t_l > LIMIT_ACTIVE_TIME:
+        late = self._pre_incomplete and stage == "approach"  # pre-contact pose not reached
+        if t_f > DEGRADED_TIME or t_p > DEGRADED_TIME or t_l > LIMIT_ACTIVE_TIME or late:
             flags |= ControlFlag.TRACKING_DEGRADED
         if stage == "timeout":
             flags |= ControlFlag.APPROACH_TIMEOUT

@@ -29,7 +29,9 @@ surface, pen perpendicular. The tip velocity is v = K_pre·(p_pre − p) bounded
 ``PRE_CONTACT_SPEED`` (K_pre = ``PRE_CONTACT_GAIN``), the pen turned at the rotation rate
 above; force readings are not used for contact detection meanwhile (the wrist sensor sees the
 arm's inertia). The stage ends when the pen is within ``PRE_DONE_TILT`` of perpendicular and the
-tip within ``PRE_DONE_DISTANCE`` of p_pre; the approach follows at the impact-limited speed.
+tip within ``PRE_DONE_DISTANCE`` of p_pre, or after ``PRE_TIMEOUT`` (e.g. stuck at the wrist
+singularity q₅ = π; the approach then starts from where the pen is, flagged
+``TRACKING_DEGRADED`` until contact); the approach follows at the impact-limited speed.
 ``PRE_MIN_HEIGHT`` (15 mm) leaves 5 mm over a surface up to ``SURFACE_OFFSET_TOL`` (1 cm,
 :mod:`~kdtransfer.control.admittance_monitor`) higher than told.
 
@@ -76,6 +78,7 @@ PRE_ENTRY_TILT = math.radians(3.0)  # rad
 PRE_ENTRY_DISTANCE = 0.005  # m
 PRE_DONE_TILT = math.radians(0.5)  # rad
 PRE_DONE_DISTANCE = 0.001  # m
+PRE_TIMEOUT = 4.0  # s: 10 cm at PRE_CONTACT_SPEED plus 30° at ROTATION_RATE_LIMIT, doubled
 PRE_MIN_HEIGHT = 0.015  # m above the told surface
 PRE_MAX_HEIGHT = 0.03  # m above the told surface
 JOINT_ACCEL_LIMIT = 4.0  # rad/s², bound of the joint command's change per second
