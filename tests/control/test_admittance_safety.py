@@ -47,8 +47,8 @@ from kdtransfer.control.admittance_limits import (
 )
 from kdtransfer.control.admittance_monitor import (
     CAP_HEADROOM,
-    INFO_KEYS,
     IMPLAUSIBLE_TICKS,
+    INFO_KEYS,
     NEGATIVE_FORCE_TOL,
     depth_tolerance,
 )
