@@ -31,6 +31,7 @@ from kdtransfer.control.admittance_law import (
 )
 from kdtransfer.control.admittance_limits import (
     EFFECTIVE_TIP_MASS_KG,
+    PLANE_ERROR_LIMIT,
     JOINT_ACCEL_LIMIT,
     PRE_CONTACT_SPEED,
     PRE_DONE_TILT,
@@ -77,6 +78,7 @@ class Loop:
         self.outs: list = []
         self.forces: list[float] = []
         self.tips: list[np.ndarray] = []
+        self.qs: list[np.ndarray] = []
 
     def height(self) -> float:
         return float(self.world.to_surface(self.robot.tip_pose(self.q).translation)[2]) - (
@@ -96,6 +98,7 @@ class Loop:
                 RobotState(self.q.copy(), np.zeros(6), self.sense(f, 0), None, self.t), sp
             )
             self.outs.append(out)
+            self.qs.append(self.q.copy())
             self.forces.append(f)
             self.tips.append(self.ctrl.surface.to_surface(self.robot.tip_pose(self.q).translation))
             self.q = self.q + out.qdot * DT
@@ -328,6 +331,8 @@ def test_setpoint_jump_in_contact_is_flagged_and_tracked_smoothly(robot):
     assert not any(o.flags & ControlFlag.REFERENCE_INFEASIBLE for o in loop.outs[:n0])
     steps = np.diff(np.array(loop.tips)[n0 - 1 :, 0])
     assert steps.max() <= TIP_SPEED_LIMIT * DT + 1e-6  # no jump: at most the speed limit
+    plane = max(math.hypot(*o.info["v_plane"]) for o in after)  # saturated error feedback
+    assert plane == pytest.approx(ctrl.gains.k_xy * PLANE_ERROR_LIMIT)
     assert max(loop.forces) <= ctrl.force_cap + 0.5
     assert_limits(robot, loop)
 
@@ -462,6 +467,12 @@ def test_any_start_moves_to_the_pre_contact_pose_then_approaches(
     assert max(o.info["tip_speed"] for o in pre) <= PRE_CONTACT_SPEED + 1e-9
     assert max(loop.forces[:n_pre]) == 0.0  # the pose is reached in free space
     assert pen_tilt(robot.tip_pose(loop.q).rotation, told.normal) < 2 * PRE_DONE_TILT
+    rots = [robot.tip_pose(q).rotation for q in loop.qs[:n_pre]]
+    rates = [
+        math.acos(min(1.0, 0.5 * (np.trace(a.T @ b) - 1.0))) / DT
+        for a, b in zip(rots, rots[1:], strict=False)
+    ]
+    assert max(rates) <= 1.2 * ROTATION_RATE_LIMIT  # the pen is turned at the limited rate
     assert ctrl.phase is ContactPhase.DRAW
     assert max(loop.forces) <= ctrl.force_cap + 0.5
     assert_limits(robot, loop)
