@@ -86,7 +86,10 @@ class PlainMink:
     limits), solving recorded targets."""
 
     def __init__(self, robot, solver: str, options: dict | None = None) -> None:
-        from kdtransfer.control.admittance_ik import CONFIGURATION_LIMIT_GAIN
+        from kdtransfer.control.admittance_ik import (
+            CONFIGURATION_LIMIT_GAIN,
+            VELOCITY_LIMIT_FRACTION,
+        )
         from kdtransfer.control.admittance_law import AdmittanceGains
         from kdtransfer.control.limits.joint_limits import POSITION_MARGIN_RAD
 
@@ -94,9 +97,8 @@ class PlainMink:
         model = mujoco.MjModel.from_xml_string(robot_xml(robot))
         self.cfg = mink.Configuration(model)
         self.tip = mink.FrameTask(TIP_SITE, "site", g.position_cost, 0.0)
-        self.axis = mink.FrameTask(
-            TIP_SITE, "site", 0.0, g.orientation_cost, gain=min(1.0, g.k_rot * DT)
-        )
+        # the controller steps the orientation target itself (rate-limited): mink gain 1
+        self.axis = mink.FrameTask(TIP_SITE, "site", 0.0, g.orientation_cost, gain=1.0)
         self.posture = mink.PostureTask(model, cost=g.posture_cost)
         self.tasks = [self.tip, self.axis, self.posture]
         names = robot.joint_names
@@ -104,7 +106,10 @@ class PlainMink:
             mink.ConfigurationLimit(
                 model, CONFIGURATION_LIMIT_GAIN, min_distance_from_limits=POSITION_MARGIN_RAD
             ),
-            mink.VelocityLimit(model, dict(zip(names, robot.limits.velocity, strict=True))),
+            mink.VelocityLimit(
+                model,
+                dict(zip(names, VELOCITY_LIMIT_FRACTION * robot.limits.velocity, strict=True)),
+            ),
         ]
         self.damping = g.lm_damping
         self.solver, self.options = solver, dict(options or {})

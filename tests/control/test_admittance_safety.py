@@ -177,6 +177,7 @@ def test_qp_itself_keeps_joint_speeds_under_mink_velocity_limit(robot, q_draw):
     the final clip, for a target 10 cm away in either direction."""
     ctrl = AdmittanceController(robot, dt=DT)
     ik = ctrl.ik
+    assert 0.5 <= VELOCITY_LIMIT_FRACTION < 1.0  # headroom under the real limit, not above it
     lim = VELOCITY_LIMIT_FRACTION * robot.limits.velocity
     for d in (np.array([0.1, 0.0, 0.0]), np.array([-0.1, 0.0, 0.05]), np.array([0.0, -0.1, 0.0])):
         pos, xmat = ik.update(q_draw)
@@ -185,6 +186,7 @@ def test_qp_itself_keeps_joint_speeds_under_mink_velocity_limit(robot, q_draw):
         ik.set_position(pos + d)
         qdot = ik.solve(DT)
         assert np.all(np.abs(qdot) <= lim + 1e-6), (d, qdot / lim)
+        assert np.all(np.abs(qdot) < robot.limits.velocity)
         assert np.abs(qdot / lim).max() > 0.99  # the limit is what bounds it
 
 
@@ -247,6 +249,16 @@ def test_force_request_above_the_ceiling_is_capped_and_flagged(robot):
     assert not any(o.ok for o in loop.outs)
     assert max(o.info["f_ref"] for o in loop.outs) == pytest.approx(f_max)
     assert max(loop.forces) <= 10.0 + 0.5
+
+
+def test_request_between_the_ceiling_and_the_cap_is_flagged_too(robot):
+    """The reference stops at f_max = (1 − CAP_HEADROOM)·cap: a request above it is not met."""
+    ctrl = AdmittanceController(robot, dt=DT, force_cap=10.0)
+    assert ctrl.f_max == pytest.approx(8.5)
+    q0 = start(robot)
+    for f, flagged in ((9.5, True), (8.6, True), (8.4, False)):
+        out = ctrl.step(RobotState(q0, np.zeros(6), 0.0), Setpoint(p=np.array([X0, 0.0]), force=f))
+        assert bool(out.flags & ControlFlag.FORCE_CAPPED) == flagged
 
 
 def test_force_request_below_the_ceiling_is_not_flagged(nominal):

@@ -397,8 +397,8 @@ class AdmittanceController:
         return ControlOutput(np.zeros(self.nv), status, info, out, flags)
 
     def _stage_of(self, f_des: float, tilt: float, dist: float, h: float) -> str:
-        """ "pre_contact", "approach", "timeout" or "free" (in contact or lifting: the phase
-        machine decides) for this tick."""
+        """The stage of this tick: "pre_contact", "approach", "timeout" or "free" (in contact
+        or lifting: the phase machine decides)."""
         mach = self.machine
         if f_des <= 0.0:
             self._contacted = False  # the stroke is over: the next one starts afresh
