@@ -67,7 +67,7 @@ def tilted(deg: float, shift=(0.0, 0.0)) -> SurfaceFrame:
 
 
 class Loop:
-    """Kinematic closed loop; ``sense(f_true, h) -> reading`` models the force sensor."""
+    """Kinematic closed loop; ``sense(f_true, t) -> reading`` models the force sensor."""
 
     def __init__(self, robot, ctrl, q0, world=None, k=5e3, offset=0.0, sense=None) -> None:
         self.robot, self.ctrl, self.q, self.k = robot, ctrl, np.array(q0, float), k
@@ -95,7 +95,7 @@ class Loop:
             sp = setpoint(len(self.outs), self)
             sp.t = self.t
             out = self.ctrl.step(
-                RobotState(self.q.copy(), np.zeros(6), self.sense(f, 0), None, self.t), sp
+                RobotState(self.q.copy(), np.zeros(6), self.sense(f, self.t), None, self.t), sp
             )
             self.outs.append(out)
             self.qs.append(self.q.copy())
@@ -359,7 +359,8 @@ def test_path_error_held_above_threshold_flags_tracking_degraded(robot):
     n0 = len(loop.outs)
     loop.run(30, hold(x=X0 + 0.015))
     degraded = [bool(o.flags & ControlFlag.TRACKING_DEGRADED) for o in loop.outs[n0:]]
-    assert not any(degraded[:10]) and all(degraded[-10:])  # after DEGRADED_TIME (0.1 s)
+    # after DEGRADED_TIME (0.1 s), before the saturated error counts as a limit (0.2 s)
+    assert not any(degraded[:10]) and all(degraded[11:])
 
 
 def test_force_error_held_above_threshold_flags_tracking_degraded(robot):
@@ -468,7 +469,8 @@ def test_any_start_moves_to_the_pre_contact_pose_then_approaches(
     told = tilted(told_tilt, shift)
     ctrl = AdmittanceController(robot, dt=DT, surface=told)
     q0 = start(robot, SurfaceFrame(), xy=(X0, 0.0), height=height)  # perpendicular to the table
-    loop = Loop(robot, ctrl, q0, world=told)
+    # the wrist sensor sees the arm's inertia while it re-poses: not a contact
+    loop = Loop(robot, ctrl, q0, world=told, sense=lambda f, t: f + (0.8 if t < 0.5 else 0.0))
     loop.run(700, hold())
     stages = [o.info["stage"] for o in loop.outs]
     assert stages[0] == "pre_contact"
