@@ -8,6 +8,7 @@ f = k·max(0, −h) with h the Pinocchio tip height above the real plane; the Mu
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -31,8 +32,8 @@ from kdtransfer.control.admittance_law import (
 )
 from kdtransfer.control.admittance_limits import (
     EFFECTIVE_TIP_MASS_KG,
-    PLANE_ERROR_LIMIT,
     JOINT_ACCEL_LIMIT,
+    PLANE_ERROR_LIMIT,
     PRE_CONTACT_SPEED,
     PRE_DONE_TILT,
     ROTATION_ACCEL_LIMIT,
@@ -484,7 +485,7 @@ def test_any_start_moves_to_the_pre_contact_pose_then_approaches(
     rots = [robot.tip_pose(q).rotation for q in loop.qs[:n_pre]]
     rates = [
         math.acos(min(1.0, 0.5 * (np.trace(a.T @ b) - 1.0))) / DT
-        for a, b in zip(rots, rots[1:], strict=False)
+        for a, b in itertools.pairwise(rots)
     ]
     assert max(rates) <= 1.2 * ROTATION_RATE_LIMIT  # the pen is turned at the limited rate
     assert ctrl.phase is ContactPhase.DRAW

@@ -3,18 +3,30 @@
 For arms driven through joint-velocity commands (the real Gen2's 100 Hz interface). Each tick:
 
 1. the state and setpoint pass the same :class:`~kdtransfer.control.safety.InputChecker` as the
-   torque controller, and the same :class:`~kdtransfer.control.phases.ContactPhaseMachine`
-   turns the desired and measured forces into a phase and a rate-limited force reference;
-2. the tip velocity wanted in the surface frame is, in the plane,
-   v_xy = v_ref + k_xy (p_ref − p_xy) (bounded by ``max_plane_speed``) and, along the normal,
-   by phase: APPROACH −v_approach; RAMP_UP / DRAW / RAMP_DOWN the admittance law of
+   torque controller; the requested force is capped at f_max = (1 − ``CAP_HEADROOM``)·cap
+   and the force reading tared (:mod:`~kdtransfer.control.admittance_monitor`);
+2. the *stage*: before a stroke's first contact, a pen off the told normal or a tip away from
+   the first setpoint is first re-posed (``"pre_contact"``, see
+   :mod:`~kdtransfer.control.admittance_limits`), then ``"approach"`` (``"timeout"`` after
+   ``approach_timeout``); from contact on the
+   :class:`~kdtransfer.control.phases.ContactPhaseMachine` decides (``"contact"``, ``"lift"``)
+   and turns the desired and measured forces into a phase and a rate-limited force reference;
+3. the tip velocity wanted in the surface frame is, in the plane,
+   v_xy = sat(v_ref) + k_xy·sat(p_ref − p_xy) (errors and feed-forward saturated, the sum bounded
+   by min(``max_plane_speed``, 0.2 m/s)) and, along the normal, by phase: APPROACH −v_approach
+   (impact-limited); RAMP_UP / DRAW / RAMP_DOWN the admittance law of
    :mod:`~kdtransfer.control.admittance_law`; LIFT +v_lift up to the hover height, then
-   k_lift (h_hover − h);
-3. the target of mink's position FrameTask (see :mod:`~kdtransfer.control.admittance_ik`) is
-   where the tip should be one period later, p + R_s [v_xy dt, v_n dt]; the orientation task
-   holds the pen perpendicular (yaw kept at its first value) with mink gain min(1, k_rot dt);
-4. one mink QP gives q̇; it is clipped last to |q̇| ≤ ``robot.limits.velocity`` and to
-   q⁻ ≤ q + q̇ dt ≤ q⁺.
+   k_lift (h_hover − h); in ``"pre_contact"`` a bounded P-law to the pre-contact pose. The
+   whole tip velocity is bounded in norm (0.2 m/s) and rate (1 m/s²);
+4. the target of mink's position FrameTask (see :mod:`~kdtransfer.control.admittance_ik`) is
+   where the tip should be one period later, p + v dt; the orientation target is a
+   rate-limited step towards the pen-perpendicular rotation (yaw kept at its first value);
+5. one mink QP (with mink's ConfigurationLimit and VelocityLimit) gives q̇; it is rate-limited
+   (|Δq̇| ≤ ``JOINT_ACCEL_LIMIT``·dt) and clipped last to |q̇| ≤ ``robot.limits.velocity`` and to
+   q⁻ ≤ q + q̇ dt ≤ q⁺;
+6. the flags of :class:`~kdtransfer.control.types.ControlFlag` are set as documented in
+   :mod:`~kdtransfer.control.admittance_monitor`; ``info`` has its fixed keys
+   (``INFO_KEYS`` there) on every tick.
 
 **Solver.** ``solver="daqp"`` through qpsolvers (as mink intends): a dual active-set method,
 exact on these dense 6-variable problems, with no tolerance to tune. Measured with
@@ -25,15 +37,16 @@ building the problem. But ProxQP at its default tolerances is off by up to 0.65 
 random ticks with active velocity limits (3e-5 rad/s only with eps_abs = 1e-10, eps_rel = 0):
 Δq = q̇·dt is of order 1e-3 rad, so its default absolute tolerance is loose here. quadprog
 matches daqp to 1e-14 but needs a strictly positive-definite Hessian (here only the small
-damping λ guarantees it). The admittance step costs 1.34× the plain mink step and 6.85× the
-torque controller's step (last run, with the torque controller's closed-form QP; 1.30× before).
+damping λ guarantees it). The step's cost against the plain mink step is in README's
+benchmark table.
 
 In contact, a measured force below the phase machine's contact threshold means the contact has
 not built up (or has faded): the normal velocity is then at least the approach speed into the
 surface. Contact loss is the phase machine's (``loss_time`` 3 ticks at 100 Hz), and the
 reaction is its LIFT phase with status ``CONTACT_LOST``.
 
-``step`` never raises. Invalid input, stale references and IK failures give the *safe output*:
+``step`` never raises. Invalid input, stale references, IK failures and an implausible force
+sensor (then an open-loop retreat to ``PRE_MIN_HEIGHT``) give the *safe output*:
 no motion except, while the pen still presses, a retreat along n̂ that unloads the contact with
 the force reference ramped to zero at the phase machine's force rate (the admittance law
 towards that ramp, retreat only; open loop at the rate over ``unload_stiffness`` when the
