@@ -495,3 +495,14 @@ def test_any_start_moves_to_the_pre_contact_pose_then_approaches(
         assert all(o.ok for o in loop.outs)
     else:  # honest: a limit was active for longer than LIMIT_ACTIVE_TIME
         assert flags_of(loop.outs) == ControlFlag.TRACKING_DEGRADED
+
+
+def test_setpoint_in_world_coordinates_by_mistake_is_flagged_and_not_jumped_to(robot):
+    """(0.45, 0) m is the mat's centre in world coordinates, 49 cm from the first setpoint."""
+    ctrl = AdmittanceController(robot, dt=DT)
+    loop = Loop(robot, ctrl, start(robot))
+    loop.run(30, hold(x=0.45))
+    assert all(o.flags & ControlFlag.REFERENCE_INFEASIBLE for o in loop.outs)
+    assert not any(o.ok for o in loop.outs)
+    assert max(o.info["tip_speed"] for o in loop.outs) <= PRE_CONTACT_SPEED + 1e-9
+    assert_limits(robot, loop)
