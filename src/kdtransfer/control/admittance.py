@@ -375,8 +375,7 @@ class AdmittanceController:
         t_solve = time.perf_counter()
         if not math.isfinite(float(qdot @ qdot)):
             return self._safe(ControllerStatus.SAFE_HOLD, q, f_meas, "IK returned non-finite q̇")
-        step = JOINT_ACCEL_LIMIT * dt  # |q̇_k − q̇_{k−1}| ≤ q̈̄·dt, then the hard limits
-        out = self._clip(np.clip(qdot, self._qdot_prev - step, self._qdot_prev + step), q)
+        out = self._clip(qdot, q, self._qdot_prev)  # rate limit, then the hard limits
         self._qdot_prev = out
         clipped = bool(np.any(out != qdot))
         at_limit = bool(np.any(np.abs(out) >= JOINT_SPEED_ACTIVE * self._v_max))
@@ -513,11 +512,18 @@ class AdmittanceController:
         return self.surface.tool_rotation(math.atan2(m[1, 0], m[0, 0]))
 
     # ------------------------------------------------------------------ outputs
-    def _clip(self, qdot: np.ndarray, q: np.ndarray | None) -> np.ndarray:
-        """|q̇| ≤ v̄ and, when q is known, q⁻ ≤ q + q̇ dt ≤ q⁺ (0 always allowed). Plain Python
+    def _clip(
+        self, qdot: np.ndarray, q: np.ndarray | None, prev: np.ndarray | None = None
+    ) -> np.ndarray:
+        """With ``prev`` first |q̇ − prev| ≤ ``JOINT_ACCEL_LIMIT``·dt; then, always winning,
+        |q̇| ≤ v̄ and, when q is known, q⁻ ≤ q + q̇ dt ≤ q⁺ (0 always allowed). Plain Python
         floats: cheaper than NumPy calls at size 6."""
         out = qdot.tolist()
         vmax = self._v_max_l
+        if prev is not None:
+            step = JOINT_ACCEL_LIMIT * self.dt
+            for i, p in enumerate(prev.tolist()):
+                out[i] = min(p + step, max(p - step, out[i]))
         if q is None:
             for i, x in enumerate(out):
                 out[i] = min(vmax[i], max(-vmax[i], x))

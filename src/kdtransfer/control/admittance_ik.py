@@ -145,8 +145,11 @@ class PenTipIK:
         return self._xpos, self._xmat
 
     def set_orientation(self, rotation: FloatArray) -> None:
-        """Orientation target: world-from-tip rotation (3, 3)."""
-        self.pen_axis.set_target(mink.SE3.from_rotation(mink.SO3.from_matrix(rotation)))
+        """Orientation target: world-from-tip rotation (3, 3) (its quaternion by MuJoCo's
+        ``mju_mat2Quat``, the translation unused by the orientation-only task)."""
+        pose = np.zeros(7)
+        mujoco.mju_mat2Quat(pose[:4], np.ascontiguousarray(rotation, dtype=float).reshape(9))
+        self.pen_axis.set_target(mink.SE3(wxyz_xyz=pose))
 
     def set_position(self, position: FloatArray) -> None:
         """Position target (3,), m, world; its rotation is the tip's current one, so the

@@ -107,20 +107,23 @@ def saturate(x: float, y: float, limit: float) -> tuple[float, float, bool]:
 
 def bound_velocity(v: FloatArray, v_prev: FloatArray, dt: float) -> tuple[FloatArray, bool]:
     """v bounded to ‖v‖ ≤ TIP_SPEED_LIMIT, then ‖v − v_prev‖ ≤ TIP_ACCEL_LIMIT·dt (3-vectors,
-    m/s); the bool says whether either bound was active."""
-    out = np.asarray(v, dtype=float).copy()
+    m/s); the bool says whether either bound was active. Plain floats: cheaper at size 3."""
+    x, y, z = (float(c) for c in v)
+    px, py, pz = (float(c) for c in v_prev)
     limited = False
-    n = float(np.linalg.norm(out))
+    n = math.sqrt(x * x + y * y + z * z)
     if n > TIP_SPEED_LIMIT:
-        out *= TIP_SPEED_LIMIT / n
+        s = TIP_SPEED_LIMIT / n
+        x, y, z = x * s, y * s, z * s
         limited = True
-    dv = out - v_prev
-    step = float(np.linalg.norm(dv))
+    dx, dy, dz = x - px, y - py, z - pz
+    step = math.sqrt(dx * dx + dy * dy + dz * dz)
     dmax = TIP_ACCEL_LIMIT * dt
     if step > dmax:
-        out = v_prev + dv * (dmax / step)
+        s = dmax / step
+        x, y, z = px + dx * s, py + dy * s, pz + dz * s
         limited = True
-    return out, limited
+    return np.array([x, y, z]), limited
 
 
 def rotation_step(
@@ -129,9 +132,10 @@ def rotation_step(
     """(The rotation a fraction of the way from ``current`` to ``goal`` (world-from-tip, 3×3),
     its rate ω_k rad/s): the angle moved this tick is ω_k·dt with ω_k = min(k_rot·θ,
     ROTATION_RATE_LIMIT, ω_{k−1} + ROTATION_ACCEL_LIMIT·dt), θ the angle between them
-    (axis-angle of currentᵀ·goal, Rodrigues' formula)."""
+    (axis-angle of currentᵀ·goal; the step is Rodrigues' R = cI + sK + (1 − c)aaᵀ)."""
     rel = current.T @ goal
-    c = max(-1.0, min(1.0, 0.5 * (float(np.trace(rel)) - 1.0)))
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rel.tolist()
+    c = max(-1.0, min(1.0, 0.5 * (r00 + r11 + r22 - 1.0)))
     theta = math.acos(c)
     if theta < 1e-9:
         return np.array(goal, dtype=float), 0.0
@@ -139,12 +143,19 @@ def rotation_step(
     step = min(omega * dt, theta)
     if math.pi - theta < 1e-6:  # half-turn: axis from the symmetric part
         w, vecs = np.linalg.eigh(0.5 * (rel + rel.T))
-        axis = vecs[:, int(np.argmax(w))]
+        ax, ay, az = vecs[:, int(np.argmax(w))].tolist()
     else:
-        axis = np.array([rel[2, 1] - rel[1, 2], rel[0, 2] - rel[2, 0], rel[1, 0] - rel[0, 1]])
-        axis /= 2.0 * math.sin(theta)
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    r = np.eye(3) + math.sin(step) * k + (1.0 - math.cos(step)) * (k @ k)
+        k = 0.5 / math.sin(theta)
+        ax, ay, az = (r21 - r12) * k, (r02 - r20) * k, (r10 - r01) * k
+    cs, sn = math.cos(step), math.sin(step)
+    t = 1.0 - cs
+    r = np.array(
+        [
+            [cs + t * ax * ax, t * ax * ay - sn * az, t * ax * az + sn * ay],
+            [t * ay * ax + sn * az, cs + t * ay * ay, t * ay * az - sn * ax],
+            [t * az * ax - sn * ay, t * az * ay + sn * ax, cs + t * az * az],
+        ]
+    )
     return np.asarray(current @ r, dtype=float), omega
 
 
