@@ -1,0 +1,147 @@
+"""Off-nominal closed loops of the admittance controller (issue 15): README's table.
+
+Each row is ``kd.sim.simulate(scenario, controller=AdmittanceController(robot, **kwargs),
+seed=0)`` at 100 Hz through the velocity servo; a wrapper adds a bias to the force reading or
+flips its sign where the row says so. Columns: the largest |q̇_i| / v̄_i of the simulated arm
+after the first 20 ms, ticks with q out of range, the peak true contact force, the cap + 0.5 N
+bound, whether the stroke was drawn (DRAW for ≥ 95 % of the reference), the flags raised on any
+tick and the statuses seen. Deterministic for the seed (no wall-clock quantity).
+
+    python benchmarks/admittance_safety_table.py            # every row
+    python benchmarks/admittance_safety_table.py --quick    # the clean row only (smoke test)
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+import kdtransfer as kd
+from kdtransfer.control import AdmittanceController, ControlFlag, ControlOutput, SurfaceFrame
+
+
+class Distorted(AdmittanceController):
+    """The controller, its force reading ``sign · f + bias``, keeping every output."""
+
+    bias = 0.0
+    sign = 1.0
+
+    def reset(self) -> None:
+        super().reset()
+        self.outs: list[ControlOutput] = []
+
+    def step(self, state: Any, setpoint: Any) -> ControlOutput:
+        f = state.force
+        state.force = self.sign * f + self.bias
+        try:
+            out = super().step(state, setpoint)
+        finally:
+            state.force = f
+        self.outs.append(out)
+        return out
+
+
+def rows() -> list[tuple[str, kd.sim.Scenario, dict[str, Any]]]:
+    line = kd.sim.Scenario.line_drawing
+    short: dict[str, Any] = {"length": 0.06, "duration": 1.5, "controller_rate": 100}
+    told = kd.sim.true_surface
+    return [
+        (
+            "repro: 20 N request, force_cap 15",
+            line(force=20, controller_rate=100),
+            {"force_cap": 15},
+        ),
+        (
+            "repro: told 20° plane, start 3 cm above the table",
+            line(
+                force=5,
+                length=0.08,
+                surface_tilt_deg=20,
+                start_height=0.03,
+                approach_timeout=6,
+                controller_rate=100,
+            ),
+            {"surface": told(0, 20)},
+        ),
+        (
+            "told 30° plane, start 10 cm above",
+            line(force=5, surface_tilt_deg=30, start_height=0.1, approach_timeout=10, **short),
+            {"surface": told(0, 30)},
+        ),
+        (
+            "start 10 cm off the first setpoint in the plane",
+            line(force=5, approach_timeout=10, **short),
+            {"surface": SurfaceFrame(origin=np.array([0.55, 0.0, 0.0]))},
+        ),
+        (
+            "told −30° plane, start 5 cm above (wrist passes q₅ = π)",
+            line(force=5, surface_tilt_deg=-30, start_height=0.05, approach_timeout=10, **short),
+            {"surface": told(0, -30)},
+        ),
+        ("45 N request (3× the cap)", line(force=45, **short), {"force_cap": 15}),
+        (
+            "reference at 0.3 m/s (16 cm in 1 s)",
+            line(force=5, length=0.16, duration=1.0, controller_rate=100),
+            {},
+        ),
+        ("force sensor bias +1 N", line(force=5, **short), {"bias": 1.0}),
+        ("sign-flipped force sensor", line(force=5, approach_timeout=3, **short), {"sign": -1.0}),
+        (
+            "untold surface offset −1 cm",
+            line(force=5, surface_offset=-0.01, approach_timeout=6, **short),
+            {},
+        ),
+        ("untold surface offset +1 cm", line(force=5, surface_offset=0.01, **short), {}),
+        (
+            "stiff surface (MuJoCo default solimp), 5 N",
+            line(force=5, surface_solimp=(0.9, 0.95, 0.001), **short),
+            {},
+        ),
+        (
+            "friction 0.6, 15 N request, cap 15",
+            line(force=15, friction=0.6, **short),
+            {"force_cap": 15},
+        ),
+        ("clean 5 N, 6 cm", line(force=5, **short), {}),
+    ]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="the clean row only")
+    args = parser.parse_args(argv)
+    robot = kd.sim.default_robot()
+    table = rows()[-1:] if args.quick else rows()
+    print(
+        "| scenario | max \\|q̇\\|/limit | q violations | peak force (N) | cap + 0.5 "
+        "| stroke drawn | flags raised | statuses |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for name, scn, kwargs in table:
+        kw = dict(kwargs)
+        bias, sign = kw.pop("bias", 0.0), kw.pop("sign", 1.0)
+        ctrl = Distorted(robot, **kw)
+        ctrl.bias, ctrl.sign = bias, sign
+        res = kd.sim.simulate(scn, controller=ctrl, raise_on_warning=False)
+        m = res.metrics
+        raised = ControlFlag.NONE
+        for o in ctrl.outs:
+            raised |= o.flags
+        statuses = sorted({o.status.name for o in ctrl.outs})
+        speed = float((np.abs(res.v[res.t >= 0.02]) / robot.limits.velocity).max())
+        drawn = m["draw_time"] >= 0.95 * scn.resolved_reference().t1
+        flags = "/".join(f.name for f in ControlFlag if f and f in raised) or "—"
+        print(
+            f"| {name} | {speed:.2f} | {m['position_violations']} | {m['peak_force']:.2f} "
+            f"| {ctrl.force_cap + 0.5:.1f} | {'yes' if drawn else 'no'} | {flags} "
+            f"| {', '.join(statuses)} |",
+            flush=True,
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
