@@ -90,6 +90,11 @@ def rows() -> list[tuple[str, kd.sim.Scenario, dict[str, Any]]]:
         ("force sensor bias +1 N", line(force=5, **short), {"bias": 1.0}),
         ("sign-flipped force sensor", line(force=5, approach_timeout=3, **short), {"sign": -1.0}),
         (
+            "force reading frozen 0.3 s into the stroke",
+            line(force=5, sensor_dropout=(0.3, 1.2), sensor_dropout_mode="frozen", **short),
+            {},
+        ),
+        (
             "untold surface offset −1 cm",
             line(force=5, surface_offset=-0.01, approach_timeout=6, **short),
             {},

@@ -49,6 +49,7 @@ from kdtransfer.control.admittance_limits import (
 )
 from kdtransfer.control.admittance_monitor import (
     CAP_HEADROOM,
+    FROZEN_TICKS,
     IMPLAUSIBLE_TICKS,
     INFO_KEYS,
     NEGATIVE_FORCE_TOL,
@@ -104,6 +105,11 @@ class Loop:
             self.tips.append(self.ctrl.surface.to_surface(self.robot.tip_pose(self.q).translation))
             self.q = self.q + out.qdot * DT
             self.t += DT
+
+
+def noisy(f: float, t: float) -> float:
+    """A reading with a deterministic 0.1 mN ripple, as a live sensor never repeats exactly."""
+    return f + 1e-4 * math.sin(977.0 * t)
 
 
 def hold(x=X0, y=0.0, force=5.0, v=(0.0, 0.0), a=(0.0, 0.0)):
@@ -357,6 +363,7 @@ def test_path_error_held_above_threshold_flags_tracking_degraded(robot):
     loop.run(300, hold())
     assert not flags_of(loop.outs) & ControlFlag.TRACKING_DEGRADED
     ctrl.ik.solve = lambda dt: np.zeros(6)  # the arm stops following the IK
+    loop.sense = noisy  # a live sensor (a bit-for-bit constant reading is a frozen one)
     n0 = len(loop.outs)
     loop.run(30, hold(x=X0 + 0.015))
     degraded = [bool(o.flags & ControlFlag.TRACKING_DEGRADED) for o in loop.outs[n0:]]
@@ -369,7 +376,7 @@ def test_force_error_held_above_threshold_flags_tracking_degraded(robot):
     loop = Loop(robot, ctrl, start(robot))
     loop.run(300, hold())
     n0 = len(loop.outs)
-    loop.sense = lambda f, h: f + 2.0 if f > 0.5 else f  # 2 N off in contact
+    loop.sense = lambda f, t: noisy(f + 2.0 if f > 0.5 else f, t)  # 2 N off in contact
     ctrl.ik.solve = lambda dt: np.zeros(6)
     loop.run(30, hold())
     degraded = [bool(o.flags & ControlFlag.TRACKING_DEGRADED) for o in loop.outs[n0:]]
@@ -506,3 +513,24 @@ def test_setpoint_in_world_coordinates_by_mistake_is_flagged_and_not_jumped_to(r
     assert not any(o.ok for o in loop.outs)
     assert max(o.info["tip_speed"] for o in loop.outs) <= PRE_CONTACT_SPEED + 1e-9
     assert_limits(robot, loop)
+
+
+def test_frozen_reading_in_contact_is_flagged_and_the_pen_unloads(robot):
+    ctrl = AdmittanceController(robot, dt=DT)
+    loop = Loop(robot, ctrl, start(robot), sense=noisy)
+    loop.run(300, hold())
+    assert ctrl.phase is ContactPhase.DRAW
+    n0 = len(loop.outs)
+    frozen = loop.forces[-1]
+    loop.sense = lambda f, t: frozen  # the bus keeps delivering the last value
+    x = [X0]
+
+    def moving(k, lp):  # a stroke at 2 cm/s: the arm moves, the reading does not
+        x[0] += 0.02 * DT
+        return Setpoint(p=np.array([x[0], 0.0]), v=np.array([0.02, 0.0]), force=5.0)
+
+    loop.run(60, moving)
+    flagged = [bool(o.flags & ControlFlag.FORCE_SENSOR_IMPLAUSIBLE) for o in loop.outs[n0:]]
+    assert not any(flagged[: FROZEN_TICKS - 1]) and all(flagged[FROZEN_TICKS + 2 :])
+    assert not any(o.flags & ControlFlag.FORCE_SENSOR_IMPLAUSIBLE for o in loop.outs[:n0])
+    assert loop.forces[-1] == 0.0  # unloaded and lifted open loop

@@ -154,3 +154,17 @@ def test_stiff_surface_impact_stays_under_twice_the_cap():
     assert np.abs(res.v[res.t >= 0.02] / lim.velocity).max() <= 1.0
     # the admittance loop is too stiff there: its force error is reported, not hidden
     assert flags_of(ctrl) & ControlFlag.TRACKING_DEGRADED
+
+
+def test_frozen_force_reading_mid_stroke_is_flagged_and_the_pen_unloads():
+    scn = Scenario.line_drawing(
+        force=5, sensor_dropout=(0.3, 1.2), sensor_dropout_mode="frozen", **SHORT
+    )
+    res, ctrl = run(scn)
+    assert_safe(res, ctrl)
+    assert flags_of(ctrl) & ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
+    t_frozen = res.events["sensor_dropout"]
+    first = next(i for i, o in enumerate(ctrl.outs) if o.flags)
+    assert first * 0.01 <= t_frozen + 0.15  # FROZEN_TICKS (0.1 s) after the freeze, + a tick
+    force = res.contact_world @ res.true_surface.normal
+    assert force[-1] == 0.0

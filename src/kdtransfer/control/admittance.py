@@ -91,6 +91,8 @@ from kdtransfer.control.admittance_monitor import (
     DEGRADED_TIME,
     FORCE_ERROR_ABS,
     FORCE_ERROR_REL,
+    FROZEN_MIN_SPEED,
+    FROZEN_TICKS,
     IMPLAUSIBLE_TICKS,
     LIMIT_ACTIVE_TIME,
     NEGATIVE_FORCE_TOL,
@@ -235,6 +237,8 @@ class AdmittanceController:
         self._pre_incomplete = False
         self._implausible = False
         self._implausible_ticks = 0
+        self._frozen_ticks = 0
+        self._f_last = math.nan
         self._v_prev = np.zeros(3)
         self._qdot_prev = np.zeros(self.nv)
         self._omega = 0.0
@@ -459,7 +463,11 @@ class AdmittanceController:
         )
         wrong_sign = f_meas < -NEGATIVE_FORCE_TOL
         self._implausible_ticks = self._implausible_ticks + 1 if (deep or wrong_sign) else 0
-        if self._implausible_ticks >= IMPLAUSIBLE_TICKS:
+        moving = float(self._v_prev @ self._v_prev) > FROZEN_MIN_SPEED**2
+        frozen = self.machine.in_contact and moving and f_meas == self._f_last
+        self._frozen_ticks = self._frozen_ticks + 1 if frozen else 0
+        self._f_last = f_meas
+        if self._implausible_ticks >= IMPLAUSIBLE_TICKS or self._frozen_ticks >= FROZEN_TICKS:
             self._implausible = True
 
     def _monitor(

@@ -26,7 +26,10 @@ but a contact or a fault). The controller uses f = f_meas − b from then on; b 
   told surface (p_xy the tip's in-plane distance from the told origin: the height error an
   untold tilt makes there) while the tared force is below the contact threshold; or, any time,
   the tared force is below −``NEGATIVE_FORCE_TOL`` (the wrong sign) for ``IMPLAUSIBLE_TICKS``
-  ticks in a row. Latched until ``reset()``: the controller retreats and holds.
+  ticks in a row; or, in contact while the commanded tip speed is above ``FROZEN_MIN_SPEED``,
+  the reading is bit-for-bit the same for ``FROZEN_TICKS`` ticks in a row (a live sensor's
+  noise never repeats exactly: a frozen bus or driver). Latched until ``reset()``: the
+  controller retreats (open loop, to the pre-contact height) and holds.
 """
 
 from __future__ import annotations
@@ -48,6 +51,8 @@ SURFACE_TILT_TOL = math.radians(10.0)  # rad, untold surface tilt the controller
 DEPTH_MARGIN = 0.005  # m
 NEGATIVE_FORCE_TOL = 0.5  # N, ≈ 15σ of the wrist sensor's noise
 IMPLAUSIBLE_TICKS = 3
+FROZEN_TICKS = 10
+FROZEN_MIN_SPEED = 1e-3  # m/s
 TARE_MIN_HEIGHT = SURFACE_OFFSET_TOL + 0.002  # m
 TARE_MAX_BIAS = 2.0  # N
 
