@@ -26,10 +26,12 @@ class RecordingAdmittance(AdmittanceController):
     def reset(self) -> None:
         super().reset()
         self.commands: list[np.ndarray] = []
+        self.outputs: list[ControlOutput] = []
 
     def step(self, state, setpoint) -> ControlOutput:
         out = super().step(state, setpoint)
         self.commands.append(out.qdot.copy())
+        self.outputs.append(out)
         return out
 
 
@@ -45,11 +47,12 @@ def run(force: float):
 
 @pytest.mark.parametrize("force", FORCES)
 def test_line_is_drawn_completely_with_every_tick_ok(force):
-    res, _ = run(force)
+    res, ctrl = run(force)
     m = res.metrics
     assert m["stroke_started"] == 1.0
     assert m["draw_time"] >= 0.95 * 3.0, m
     assert m["non_ok_ticks"] == 0, m
+    assert all(out.ok for out in ctrl.outputs)  # and no ControlFlag raised on any tick
 
 
 @pytest.mark.parametrize("force", FORCES)
