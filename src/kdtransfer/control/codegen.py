@@ -33,6 +33,13 @@ log = logging.getLogger(__name__)
 
 FLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared")
 MODE_ENV = "KDTRANSFER_KERNELS"
+_LOADED: dict[str, Path] = {}  # kernel name → library this process loaded it from
+
+
+def loaded_libraries() -> dict[str, Path]:
+    """Kernel name → cached library file this process has loaded (e.g. to ship the compiled
+    kernels to workers that share no disk: copy the files into their :func:`cache_dir`)."""
+    return dict(_LOADED)
 
 
 def cache_dir() -> Path:
@@ -68,13 +75,14 @@ def _build(source: Path, target: Path, cc: str) -> None:
 
 def compile_functions(name: str, functions: Sequence[ca.Function]) -> list[ca.Function]:
     """Native versions of ``functions`` (same names, inputs and outputs), or the functions
-    themselves when compilation is switched off or impossible."""
+    themselves when compilation is switched off or impossible.
+
+    A library already in the cache is loaded even without a compiler (e.g. one copied there
+    from another machine with the same CasADi and the same generated source); a compiler is
+    needed only to build a missing or unloadable one."""
     if os.environ.get(MODE_ENV, "compiled") == "interpreted":
         return list(functions)
     cc = compiler()
-    if cc is None:
-        log.warning("no C compiler found: kdtransfer kernels run interpreted (about 10x slower)")
-        return list(functions)
     try:
         with tempfile.TemporaryDirectory() as tmp:
             gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
@@ -87,16 +95,24 @@ def compile_functions(name: str, functions: Sequence[ca.Function]) -> list[ca.Fu
                 text + str(getattr(ca, "__version__", "")).encode() + " ".join(FLAGS).encode()
             ).hexdigest()[:16]
             target = cache_dir() / f"{name}-{key}.so"
-            if not target.exists():
+            loaded = None
+            if target.exists():
+                try:
+                    loaded = [ca.external(f.name(), str(target)) for f in functions]
+                except RuntimeError:
+                    # an unloadable library in the cache (truncated, foreign): build it again
+                    log.warning("cached kernel library %s could not be loaded: rebuilding", target)
+            if loaded is None:
+                if cc is None:
+                    log.warning(
+                        "no C compiler found: kdtransfer kernels run interpreted (about 10x slower)"
+                    )
+                    return list(functions)
                 target.parent.mkdir(parents=True, exist_ok=True)
                 _build(source, target, cc)
-            try:
-                return [ca.external(f.name(), str(target)) for f in functions]
-            except RuntimeError:
-                # an unloadable library in the cache (truncated, foreign): build it again
-                log.warning("cached kernel library %s could not be loaded: rebuilding", target)
-                _build(source, target, cc)
-                return [ca.external(f.name(), str(target)) for f in functions]
+                loaded = [ca.external(f.name(), str(target)) for f in functions]
+            _LOADED[name] = target
+            return loaded
     except (OSError, subprocess.SubprocessError, RuntimeError) as exc:
         detail = getattr(exc, "stderr", "") or exc
         log.warning("compiling kdtransfer kernels failed (%s): running interpreted", detail)

@@ -2,7 +2,8 @@
 
 ``simulate(Scenario.line_drawing(force=8.0))`` runs the hybrid controller on the simulated Gen2
 pressing a pen on a 16 × 10-cell pressure mat and returns a :class:`TrialResult` with per-tick
-logs and the metrics of DESIGN.md §4.
+logs and the metrics of DESIGN.md §4. ``sweep(...)`` runs many episodes over a design
+(:mod:`kdtransfer.sweep`).
 """
 
 from kdtransfer.sim.command import COMMAND_MODES, TorqueCommand
@@ -50,5 +51,8 @@ __all__ = [
     "line_reference",
     "min_jerk",
     "simulate",
+    "sweep",
     "true_surface",
 ]
+
+from kdtransfer.sweep.run import sweep
