@@ -51,6 +51,8 @@ def format_cell(value: Any) -> str:
         return str(int(value))
     if isinstance(value, float):
         return repr(value)
+    if isinstance(value, int):
+        return str(value)
     if isinstance(value, (tuple, list)):
         return json.dumps(list(value))
     if hasattr(value, "item"):  # NumPy scalar
