@@ -71,7 +71,7 @@ def test_controller_axes_reach_the_controller():
     )
     stiff, soft = table.column("path_rmse")
     assert soft > 3 * stiff  # a 10x lower in-plane bandwidth lags the path
-    with pytest.raises(ParameterError, match="ctrl.gains.nope"):
+    with pytest.raises(ParameterError, match=r"ctrl\.gains\.nope"):
         kd.sweep.hybrid_factory({"gains.nope": 1.0}, kd.sim.default_robot(), kd.sim.Scenario())
 
 
