@@ -1,4 +1,4 @@
-"""The ``kdtransfer`` command: demo, fit, simulate, report, bench, live.
+"""The ``kdtransfer`` command: demo, fit, simulate, sweep, report, bench, live.
 
 Every subcommand has ``--help``. Errors the library raises on purpose (``KdTransferError``) and
 file-system errors (``OSError``) are printed as one line, ``kdtransfer: error: ...``, on stderr
@@ -165,8 +165,20 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from kdtransfer.sweep.cli_support import run_sweep_command
+
+    return run_sweep_command(args)
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     from kdtransfer.report import rebuild
+    from kdtransfer.sweep.report import is_sweep_folder
+
+    if is_sweep_folder(args.run_dir):
+        from kdtransfer.sweep.cli_support import print_sweep_report
+
+        return print_sweep_report(Path(args.run_dir), args.threshold)
 
     paths = rebuild(Path(args.run_dir), html=not args.no_html)
     n_fig = sum(str(p).endswith(".png") for p in paths.values())
@@ -314,9 +326,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("report", help="re-make figures and report of a demo run from its logs")
-    p.add_argument("run_dir", metavar="RUN_DIR", help="a folder written by kdtransfer demo")
+    from kdtransfer.sweep.cli_support import add_sweep_parser, add_threshold_option
+
+    add_sweep_parser(sub, cmd_sweep)
+
+    p = sub.add_parser(
+        "report", help="re-make figures and report of a demo run (or maps of a sweep folder)"
+    )
+    p.add_argument(
+        "run_dir", metavar="RUN_DIR", help="a folder written by kdtransfer demo or sweep"
+    )
     p.add_argument("--no-html", action="store_true", help="Markdown report only")
+    add_threshold_option(p)
     p.set_defaults(func=cmd_report)
 
     p = sub.add_parser(
