@@ -44,3 +44,7 @@ class WorkspaceError(KdTransferError, ValueError):
 
 class SimulationError(KdTransferError, RuntimeError):
     """The MuJoCo simulation reported a warning or diverged."""
+
+
+class RenderError(KdTransferError, RuntimeError):
+    """Offscreen rendering (video) is impossible here: no OpenGL backend, or no video writer."""

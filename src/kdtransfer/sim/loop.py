@@ -90,6 +90,9 @@ class ClosedLoop:
         self._sp_row = np.zeros(log.capacity, dtype=np.int64)  # reference-table row per tick
         self._table: tuple[np.ndarray, np.ndarray] | None = None
         self._i_start: int | None = None  # tick the stroke started at
+        # optional per-tick observer (e.g. sim/video.py's recorder): ``start(loop)`` returns
+        # the first tick to observe, ``observe(i)`` (after tick i's physics and logs) the next
+        self.observer: Any = None
 
     def _check_warnings(self, t: float) -> None:
         num = np.asarray(self.d.warning.number[: len(WARNING_NAMES)], dtype=np.int64)
@@ -229,6 +232,8 @@ class ClosedLoop:
         next_warn = 0
         next_mat = 0
         next_bar = 0 if bar is not None else -1
+        observer = self.observer
+        next_obs = observer.start(self) if observer is not None else -1
         for i in range(n_max):
             t = i * dt
             if started:
@@ -331,6 +336,8 @@ class ClosedLoop:
             if i == next_bar:
                 next_bar += PROGRESS_EVERY
                 bar.update(PROGRESS_EVERY)
+            if i == next_obs:
+                next_obs = observer.observe(i)
             if ended:
                 if ph is lift:
                     h = float((tip_row - o_real) @ n_real) - self.surface_shift

@@ -75,6 +75,7 @@ def simulate(
     raise_on_warning: bool = True,
     robot: RobotModel | None = None,
     command: str = "torque",
+    video: Any = None,
 ) -> TrialResult:
     """Run one scenario in closed loop and score it.
 
@@ -93,6 +94,10 @@ def simulate(
             controller with the attribute ``command = "velocity"`` (``AdmittanceController``)
             is always run through the 1 kHz joint-velocity servo of
             :mod:`kdtransfer.sim.velocity_servo`, which servoes ``ControlOutput.qdot``.
+        video: a ``.mp4``/``.gif`` path or a :class:`~kdtransfer.sim.video.VideoSpec`: render
+            the run offscreen into that file (:mod:`kdtransfer.sim.video`; needs the
+            ``video`` extra and an OpenGL backend, else ``RenderError``). The simulation is
+            unchanged; the rendering time is not counted in ``wall_time``.
 
     Returns:
         a :class:`TrialResult` with per-tick logs and ``metrics``.
@@ -101,6 +106,11 @@ def simulate(
         raise ParameterError(f"simulate needs a Scenario, got {type(scenario).__name__}")
     if not (isinstance(seed, (int, np.integer)) and seed >= 0):
         raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
+    recorder = None
+    if video is not None:
+        from kdtransfer.sim.video import VideoRecorder, as_video_spec
+
+        recorder = VideoRecorder(as_video_spec(video))
     robot = default_robot() if robot is None else robot
     nominal = SurfaceFrame()
     scene = build_scene(
@@ -167,6 +177,7 @@ def simulate(
         _command_mode(controller, command, robot, dt),
         raise_on_warning,
     )
+    loop.observer = recorder
     bar = None
     if progress:
         from tqdm import tqdm
@@ -178,7 +189,9 @@ def simulate(
     finally:
         if bar is not None:
             bar.close()
-    loop_time = time.perf_counter() - start
+        if recorder is not None:
+            recorder.close()
+    loop_time = time.perf_counter() - start - (recorder.seconds if recorder is not None else 0.0)
     return _result(scenario, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time)
 
 
