@@ -90,6 +90,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
         jobs=jobs,
         seed=args.seed,
         progress=not args.no_progress,
+        video_dir=str(out / "videos") if args.video else None,
+        video_format=args.video or "mp4",
     )
     run = run_experiment(transfer, config, session=desc)
     out.mkdir(parents=True, exist_ok=True)
@@ -106,6 +108,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     figs = sorted(p.name for k, p in paths.items() if str(p).endswith(".png"))
     print(f"\nfigures: {', '.join(figs)}")
     print(f"report: {paths['markdown']}" + (f", {paths['html']}" if "html" in paths else ""))
+    if run.meta.get("videos"):
+        print(f"videos: {len(run.meta['videos'])} in {out / 'videos'}")
     print(
         f"wall time: {run.meta['total_wall_s']:.1f} s (fit {fit_s:.1f} s, retime "
         f"{run.meta['retime_wall_s']:.1f} s, simulate {run.meta['simulate_wall_s']:.1f} s "
@@ -293,6 +297,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="simulation noise seed")
     p.add_argument("--no-html", action="store_true", help="Markdown report only")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.add_argument(
+        "--video",
+        nargs="?",
+        const="mp4",
+        choices=("mp4", "gif"),
+        default=None,
+        help="also render every trial to OUT/videos/ (mp4 default, or gif; needs the video extra)",
+    )
     _add_fit_options(p)
     p.set_defaults(func=cmd_demo)
 

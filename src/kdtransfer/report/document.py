@@ -143,6 +143,12 @@ def build_blocks(run: RunLog, figures: dict[str, str]) -> list[Block]:
         ):
             if name in figures:
                 blocks.append(("img", (figures[name], CAPTIONS[name])))
+    videos = meta.get("videos") or {}
+    if videos:
+        blocks.append(("h2", "Videos of the simulated trials"))
+        for key, v in videos.items():
+            variant, trial = key.split("/")
+            blocks.append(("video", (v["video"], v.get("poster"), f"trial {trial} ({variant})")))
     ps = meta.get("phase_settings")
     blocks += [
         ("h2", "Controller settings and notes"),
@@ -186,6 +192,10 @@ def to_markdown(blocks: list[Block]) -> str:
         elif kind == "img":
             path, caption = payload
             out.append(f"![{Path(path).stem}]({path})\n\n*{caption}*\n")
+        elif kind == "video":
+            path, poster, caption = payload
+            shown = f"![{caption}]({poster})" if poster else caption
+            out.append(f"[{shown}]({path}) *{caption}: video {Path(path).name}*\n")
     return "\n".join(out)
 
 
@@ -208,6 +218,14 @@ def to_html(blocks: list[Block], title: str = "kdtransfer report") -> str:
                 f'<figure><img src="{e(path)}" alt="{e(caption)}">'
                 f"<figcaption>{e(caption)}</figcaption></figure>"
             )
+        elif kind == "video":
+            path, poster, caption = payload
+            if Path(path).suffix == ".gif":
+                media = f'<img src="{e(path)}" alt="{e(caption)}">'
+            else:
+                extra = f' poster="{e(poster)}"' if poster else ""
+                media = f'<video controls muted loop src="{e(path)}"{extra}></video>'
+            body.append(f"<figure>{media}<figcaption>{e(caption)}</figcaption></figure>")
     style = (
         "body{font-family:sans-serif;max-width:70em;margin:2em auto;line-height:1.4}"
         "table{border-collapse:collapse;font-size:0.8em}td,th{border:1px solid #ccc;"

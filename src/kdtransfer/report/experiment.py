@@ -20,6 +20,7 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from kdtransfer.exceptions import ParameterError
@@ -41,6 +42,9 @@ class ExperimentConfig:
         seed: simulation noise seed (the same for every trial).
         phase_settings: ``PhaseSettings`` fields for the controller, None = its defaults.
         progress: show tqdm progress bars.
+        video_dir: folder for a video of every simulated trial (``trial_NN_<variant>.<ext>``
+            with its first frame as ``.png``; ``kd.sim.simulate(video=...)``); None: no video.
+        video_format: ``"mp4"`` or ``"gif"``.
     """
 
     trials: tuple[int, ...] | None = None
@@ -49,6 +53,8 @@ class ExperimentConfig:
     seed: int = 0
     phase_settings: dict[str, float] | None = None
     progress: bool = True
+    video_dir: str | None = None
+    video_format: str = "mp4"
 
 
 def demonstration_log(transfer: KinodynamicTransfer, session: str = "") -> DemonstrationLog:
@@ -95,8 +101,10 @@ def simulate_reference(
     seed: int,
     phase_settings: dict[str, float] | None,
     progress: bool = False,
+    video: Any = None,
 ) -> dict[str, Any]:
-    """Simulate one reference; returns the compact traces of a TrialLog (picklable)."""
+    """Simulate one reference; returns the compact traces of a TrialLog (picklable).
+    ``video``: a file or ``VideoSpec`` to record the trial into (``kd.sim.simulate``)."""
     from kdtransfer.sim import PHASES, STATUSES, Scenario, simulate
 
     start = time.perf_counter()
@@ -105,6 +113,7 @@ def simulate_reference(
         _controller(phase_settings),
         seed=seed,
         progress=progress,
+        video=video,
     )
     return {
         "t": res.t,
@@ -124,6 +133,25 @@ def simulate_reference(
         "phase_names": [p.value for p in PHASES],
         "wall_time": time.perf_counter() - start,
     }
+
+
+def _video_specs(cfg: ExperimentConfig, keys: list[tuple[str, int]]) -> dict[tuple[str, int], Any]:
+    """The VideoSpec of every trial when ``cfg.video_dir`` is set."""
+    if cfg.video_dir is None:
+        return {}
+    from kdtransfer.sim.video import VideoSpec
+
+    if cfg.video_format not in ("mp4", "gif"):
+        raise ParameterError(f"video_format must be 'mp4' or 'gif', got {cfg.video_format!r}")
+    folder = Path(cfg.video_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    out = {}
+    for v, j in keys:
+        stem = folder / f"trial_{j + 1:02d}_{v}"
+        out[v, j] = VideoSpec(
+            stem.with_suffix(f".{cfg.video_format}"), poster=stem.with_suffix(".png")
+        )
+    return out
 
 
 def _warm_up() -> None:
@@ -191,20 +219,30 @@ def run_experiment(
         (key, ref, f"trial {key[1] + 1} ({transfer.labels_[key[1]]}, {key[0]})")
         for key, ref in refs.items()
     ]
+    videos = _video_specs(cfg, [key for key, _, _ in jobs])
     t0 = time.perf_counter()
     sims: dict[tuple[str, int], dict[str, Any]] = {}
     bar = tqdm(total=len(jobs), desc="simulating trials", unit="trial", disable=not cfg.progress)
     try:
         if cfg.jobs == 1:
             for key, ref, name in jobs:
-                sims[key] = simulate_reference(ref, name, cfg.seed, cfg.phase_settings)
+                sims[key] = simulate_reference(
+                    ref, name, cfg.seed, cfg.phase_settings, video=videos.get(key)
+                )
                 bar.update()
         else:
             ctx = multiprocessing.get_context("spawn")
             workers = min(cfg.jobs, len(jobs))
             with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_warm_up) as pool:
                 futures = {
-                    pool.submit(simulate_reference, ref, name, cfg.seed, cfg.phase_settings): key
+                    pool.submit(
+                        simulate_reference,
+                        ref,
+                        name,
+                        cfg.seed,
+                        cfg.phase_settings,
+                        video=videos.get(key),
+                    ): key
                     for key, ref, name in jobs
                 }
                 for fut in as_completed(futures):
@@ -230,4 +268,13 @@ def run_experiment(
         "simulated_trials": len(jobs),
         "trial_wall_s": {f"{v}/{j + 1}": sims[v, j]["wall_time"] for v, j in sims},
     }
+    if videos:
+        folder = Path(cfg.video_dir or "").name
+        meta["videos"] = {
+            f"{v}/{j + 1}": {
+                "video": f"{folder}/{spec.path.name}",
+                "poster": f"{folder}/{spec.poster.name}" if spec.poster else None,
+            }
+            for (v, j), spec in videos.items()
+        }
     return RunLog(demonstration_log(transfer, session), logs, meta)

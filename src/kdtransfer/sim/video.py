@@ -59,6 +59,7 @@ class VideoSpec:
         distance, azimuth, elevation: camera (m, degrees) looking at ``LOOK_OFFSET`` from the
             mat centre (between the arm and the mat: both in view).
         overlay: draw the F̂ / F_r / time / phase text.
+        poster: also save the first frame as this PNG (None: no poster).
     """
 
     path: Path
@@ -69,9 +70,12 @@ class VideoSpec:
     azimuth: float = 120.0
     elevation: float = -28.0
     overlay: bool = True
+    poster: Path | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "path", Path(self.path))
+        if self.poster is not None:
+            object.__setattr__(self, "poster", Path(self.poster))
         if self.path.suffix.lower() not in FORMATS:
             raise ParameterError(f"video file must end in {FORMATS}, got {self.path.name!r}")
         if not (isinstance(self.fps, (int, float)) and 1.0 <= self.fps <= 200.0):
@@ -221,7 +225,12 @@ class VideoRecorder:
                 "F_hat\nF_r\nt\nphase",
                 f"{_n(f_hat)} N\n{_n(f_r)} N\n{(i + 1) * self.dt:.2f} s\n{phase}",
             )
-        self._writer.append_data(r.render(text))
+        frame = r.render(text)
+        self._writer.append_data(frame)
+        if self.frames == 0 and self.spec.poster is not None:
+            import imageio.v2 as imageio
+
+            imageio.imwrite(self.spec.poster, frame)
         self.frames += 1
         self.seconds += time.perf_counter() - t0
         return i + self.every
