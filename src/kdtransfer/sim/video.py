@@ -4,8 +4,8 @@ Each frame shows the arm and pen (:mod:`kdtransfer.sim.render`, offscreen), the 
 (capsules through the pen-tip positions of every physics tick with contact force above
 ``CONTACT_EPS_N``, kept where the tip has moved at least ``INK_STEP_M`` since the last
 point, drawn just above the real surface), the mat's cells coloured by their force in the
-latest mat frame (viridis from 0 to ``max(1 N, the largest cell force so far)``; unloaded
-cells faint grey), and a text overlay: F̂ (the setpoint force the controller was given),
+latest mat frame (viridis from 0 to ``max(1 N, the largest cell force so far)``; the
+sensing area faint grey, unloaded cells not drawn), and a text overlay: F̂ (the setpoint force the controller was given),
 F_r (the mat's sum of cells), the time and the contact phase.
 
 Frames are taken every ``round(1 / (fps · dt))`` physics ticks (dt = 1 ms), so the video
@@ -169,6 +169,9 @@ class VideoRecorder:
         ]
         px, py = mat.spec.pitch
         self._cell_size = np.array([0.46 * px, 0.46 * py, CELL_THICKNESS_M])
+        sx, sy = mat.spec.size
+        self._area_size = np.array([0.5 * sx, 0.5 * sy, 0.5 * CELL_THICKNESS_M])
+        self._area_pos = scene.surface.origin + 0.5 * lift
         self._rot = rot.ravel().copy()
         self._lut = _viridis()
         self._peak = 1.0
@@ -205,9 +208,10 @@ class VideoRecorder:
             frame = mat.frames[mat.count - 1].ravel()
             f_r = float(mat.frame_sum[mat.count - 1])
             self._peak = max(self._peak, float(frame.max()))
-            for pos, f in zip(self._cell_pos, frame.tolist(), strict=True):
-                rgba = CELL_IDLE_RGBA if f <= 0 else self._lut[min(255, int(255 * f / self._peak))]
-                r.add_geom(box, self._cell_size, pos, self._rot, rgba)
+            for k in np.flatnonzero(frame > 0).tolist():
+                rgba = self._lut[min(255, int(255 * frame[k] / self._peak))]
+                r.add_geom(box, self._cell_size, self._cell_pos[k], self._rot, rgba)
+        r.add_geom(box, self._area_size, self._area_pos, self._rot, CELL_IDLE_RGBA)
         ink = self._ink
         for a, b in itertools.pairwise(ink):
             if not r.add_segment(a, b, INK_RADIUS_M, INK_RGBA):
