@@ -5,8 +5,8 @@ Each frame shows the arm and pen (:mod:`kdtransfer.sim.render`, offscreen), the 
 ``CONTACT_EPS_N``, kept where the tip has moved at least ``INK_STEP_M`` since the last
 point, drawn just above the real surface), the mat's cells coloured by their force in the
 latest mat frame (viridis from 0 to ``max(1 N, the largest cell force so far)``; the
-sensing area faint grey, unloaded cells not drawn), and a text overlay: F̂ (the setpoint force the controller was given),
-F_r (the mat's sum of cells), the time and the contact phase.
+sensing area faint grey, unloaded cells not drawn), and a text overlay: F̂ (the setpoint
+force the controller was given), F_r (the mat's sum of cells), the time and the contact phase.
 
 Frames are taken every ``round(1 / (fps · dt))`` physics ticks (dt = 1 ms), so the video
 plays in real time at ``fps``. Files ending in ``.mp4`` are H.264 through imageio with the
