@@ -31,6 +31,7 @@ INSTALL_HINT = (
     "MUJOCO_GL=osmesa"
 )
 MAX_GEOM = 4000
+_CONTEXTS: dict[tuple[str, int, int], Any] = {}  # one GL context per backend and size, per process
 
 
 def gl_backend() -> str:
@@ -44,8 +45,13 @@ def gl_backend() -> str:
 
 
 def gl_context(width: int, height: int) -> Any:
-    """A current OpenGL context of the :func:`gl_backend` (``RenderError`` if impossible)."""
+    """A current OpenGL context of the :func:`gl_backend` (``RenderError`` if impossible);
+    created once per process and size, then reused (creating one costs ~0.5 s in software)."""
     name = gl_backend()
+    ctx = _CONTEXTS.get((name, width, height))
+    if ctx is not None:
+        ctx.make_current()
+        return ctx
     try:
         if name == "egl":
             from mujoco.egl import GLContext
@@ -60,6 +66,7 @@ def gl_context(width: int, height: int) -> Any:
             f"no OpenGL context for offscreen rendering with MUJOCO_GL={name!r} "
             f"({type(exc).__name__}: {' '.join(str(exc).split())}); {INSTALL_HINT}"
         ) from None
+    _CONTEXTS[name, width, height] = ctx
     return ctx
 
 
@@ -173,9 +180,8 @@ class OffscreenRenderer:
         return self._rgb[::-1]
 
     def close(self) -> None:
-        """Free the GL resources."""
+        """Free this renderer's GL resources (the process keeps the GL context for the next)."""
         if self._ctx is not None:
             self._ctx.make_current()
             self.context.free()
-            self._ctx.free()
             self._ctx = None

@@ -6,9 +6,11 @@ order), so the table grows as work completes.
 * ``"inline"`` — one chunk after the other in this process (debugging, tiny sweeps).
 * ``"local"`` — a ``concurrent.futures.ProcessPoolExecutor`` of ``workers`` spawned processes
   (never forked: MuJoCo and BLAS threads of the parent stay out); each warms up once (robot
-  model, compiled kernels) in its initializer.
-* ``"ray"`` — one Ray task per chunk (``num_cpus=1``). ``address=None`` starts a local Ray with
-  ``workers`` CPUs (``ray.init(num_cpus=workers)``) unless Ray is already initialised;
+  model, compiled kernels) in its initializer and limits its BLAS/OpenMP thread pools to one
+  thread (``threadpoolctl``), as Ray does for a one-CPU task: w workers use w cores.
+* ``"ray"`` — one Ray task per chunk (``num_cpus=1``), at most ``workers`` in flight (None: all
+  submitted at once, Ray schedules them on the cluster's CPUs). ``address=None`` starts a local
+  Ray (``ray.init(num_cpus=workers)``) unless Ray is already initialised;
   ``address="auto"`` or ``"ray://host:10001"`` joins an existing cluster. The driver puts the
   controller factory and its compiled kernel libraries (:func:`~.episode.kernel_bundle`) into
   the object store once; a worker process installs the libraries into its own kernel cache
@@ -57,7 +59,7 @@ def run_local(chunks: Sequence[Sequence[Episode]], factory, deliver: Deliver, wo
     pool = ProcessPoolExecutor(
         max_workers=min(workers, len(chunks)),
         mp_context=ctx,
-        initializer=warm_up,
+        initializer=_pool_worker_init,
         initargs=(factory, first),
     )
     try:
@@ -80,6 +82,13 @@ def run_local(chunks: Sequence[Sequence[Episode]], factory, deliver: Deliver, wo
     pool.shutdown(wait=True)
 
 
+def _pool_worker_init(factory: ControllerFactory | None, first: Episode | None) -> None:
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)  # kept for the process's lifetime
+    warm_up(factory, first)
+
+
 def import_ray() -> Any:
     """The ``ray`` module, or a :class:`ParameterError` saying how to install it."""
     try:
@@ -95,7 +104,7 @@ def run_ray(
     chunks: Sequence[Sequence[Episode]],
     factory: ControllerFactory | None,
     deliver: Deliver,
-    workers: int,
+    workers: int | None,
     address: str | None,
     init_kwargs: Mapping[str, Any] | None = None,
 ) -> None:
@@ -103,7 +112,7 @@ def run_ray(
     started = False
     if not ray.is_initialized():
         kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
-        if address is None:
+        if address is None and workers is not None:
             kwargs["num_cpus"] = workers
         else:
             kwargs["address"] = address
@@ -116,9 +125,14 @@ def run_ray(
         bundle_ref = ray.put(kernel_bundle())
         factory_ref = ray.put(factory)
         task = ray.remote(num_cpus=1)(run_chunk)
-        pending = {task.remote(chunk, factory_ref, bundle_ref): chunk for chunk in chunks}
+        cap = len(chunks) if workers is None else workers
+        queue = list(chunks)
+        pending: dict[Any, Sequence[Episode]] = {}
         try:
-            while pending:
+            while queue or pending:
+                while queue and len(pending) < cap:
+                    chunk = queue.pop(0)
+                    pending[task.remote(chunk, factory_ref, bundle_ref)] = chunk
                 done, _ = ray.wait(list(pending), num_returns=1)
                 for ref in done:
                     chunk = pending.pop(ref)

@@ -71,8 +71,9 @@ def sweep(
             in it (resume after Ctrl-C or a crash). None: keep the table in memory only.
         executor: ``"local"`` (process pool, default), ``"ray"`` or ``"inline"`` (this
             process); see :mod:`kdtransfer.sweep.executors`.
-        workers: processes for ``"local"`` / CPUs of a Ray started here (default
-            ``os.cpu_count()``).
+        workers: processes for ``"local"`` (default ``os.cpu_count()``); for ``"ray"`` the
+            most tasks in flight and the CPUs of a Ray started here (default: no cap, and
+            ``os.cpu_count()`` CPUs for a local Ray).
         address: Ray cluster address (``"auto"``, ``"ray://host:10001"``); None starts a local
             Ray (``executor="ray"`` only).
         chunk_size: episodes per task (default :func:`default_chunk_size`).
@@ -88,9 +89,9 @@ def sweep(
         raise ParameterError(f"executor must be one of {EXECUTORS}, got {executor!r}")
     if address is not None and executor != "ray":
         raise ParameterError(f"address is only used with executor='ray', got {executor!r}")
-    workers = (os.cpu_count() or 1) if workers is None else workers
-    if not (isinstance(workers, int) and 1 <= workers <= 4096):
+    if workers is not None and not (isinstance(workers, int) and 1 <= workers <= 4096):
         raise ParameterError(f"workers must be an integer in [1, 4096], got {workers!r}")
+    n_workers = (os.cpu_count() or 1) if workers is None else workers
     if chunk_size is not None and not (isinstance(chunk_size, int) and chunk_size >= 1):
         raise ParameterError(f"chunk_size must be a positive integer, got {chunk_size!r}")
     episodes = expand(as_design(design, n, seed), base, seed, repeats)
@@ -105,7 +106,7 @@ def sweep(
     store = EpisodeStore(table_path(out)) if out is not None else None
     memory: dict[str, Row] = {}
     todo = [ep for ep in episodes if store is None or ep.episode_id not in store]
-    size = chunk_size or default_chunk_size(len(todo), workers)
+    size = chunk_size or default_chunk_size(len(todo), n_workers)
     chunks = [todo[i : i + size] for i in range(0, len(todo), size)]
     bar = None
     if progress and todo:
@@ -131,7 +132,7 @@ def sweep(
             if executor == "inline":
                 run_inline(chunks, controller_factory, deliver)
             elif executor == "local":
-                run_local(chunks, controller_factory, deliver, workers)
+                run_local(chunks, controller_factory, deliver, n_workers)
             else:
                 run_ray(chunks, controller_factory, deliver, workers, address, ray_init)
     finally:
