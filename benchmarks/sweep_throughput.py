@@ -23,6 +23,11 @@ load line):
 *Warm* throughput leaves out the start-up: with t_k the time of the k-th chunk delivered, it
 is (episodes after the first w chunks) / (t_last − t_w). Ray's per-episode overhead once warm
 is 1/warm rate of Ray minus that of the local pool at the same w, relative to the local pool's.
+On a shared machine with Linux's autogroup scheduling that also measures how much CPU each
+gets: Ray's workers run in their own sessions, the pool's in this one. So the *dispatch*
+overhead is also reported: w / warm rate − the episode's own wall time inside the worker
+(which contains the scheduling), i.e. what dispatch, pickling, result transfer and the table
+add per episode.
 """
 
 from __future__ import annotations
@@ -77,6 +82,16 @@ def timed_sweep(n: int, executor: str, workers: int, chunk: int | None) -> dict:
         "warm": warm,
         "episode_s": float(sum(r["wall_time"] for r in table.rows) / len(table)),
     }
+
+
+def workers_of(name: str) -> int:
+    return int(name.split("×")[1]) if "×" in name else 1
+
+
+def overhead_ms(r: dict, name: str) -> float:
+    """Warm time per episode per worker minus the episode's own time inside the worker, ms:
+    what dispatching, pickling, result transfer and writing the table add to each episode."""
+    return (workers_of(name) / r["warm"] - r["episode_s"]) * 1e3
 
 
 def frame_costs(frames: int) -> list[list[str]]:
@@ -175,6 +190,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"{r['warm']:.2f}",
                 f"{r['warm'] / runs['inline']['warm']:.2f}",
                 f"{r['episode_s'] * 1e3:.0f}",
+                f"{overhead_ms(r, name):+.1f}",
                 same,
             ]
         )
@@ -186,6 +202,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "warm episodes/s",
         "warm × inline",
         "ms / episode (in worker)",
+        "dispatch ms / episode",
         "table = inline",
     ]
     table = markdown_table(headers, rows)
@@ -196,10 +213,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         for w in (1, 2):
             loc, ray_r = runs[f"local × {w}"], runs[f"ray × {w}"]
             over = (1 / ray_r["warm"] - 1 / loc["warm"]) / (1 / loc["warm"])
-            verdict = "met" if over <= TARGET_OVERHEAD else "NOT met"
+            extra = (overhead_ms(ray_r, f"ray × {w}") - overhead_ms(loc, f"local × {w}")) / (
+                loc["episode_s"] * 1e3
+            )
+            verdict = "met" if max(over, extra) <= TARGET_OVERHEAD else "NOT met"
             line = (
-                f"Ray per-episode overhead once warm at {w} worker(s): {100 * over:+.1f} % of the "
-                f"local pool's time per episode"
+                f"Ray vs local pool once warm at {w} worker(s): time per episode {100 * over:+.1f} %;"
+                f" dispatch overhead beyond the episode's own time {100 * extra:+.1f} % of a "
+                "local episode"
                 + (f" (target ≤ {100 * TARGET_OVERHEAD:.0f} %: {verdict})" if w == 2 else "")
             )
             print(line)

@@ -97,3 +97,21 @@ def test_report_embeds_videos_with_their_first_frame():
     assert "[![trial 1 (paper)](videos/t.png)](videos/t.mp4)" in md
     page = to_html(blocks)
     assert '<video controls muted loop src="videos/t.mp4" poster="videos/t.png">' in page
+
+
+@pytest.mark.soak
+def test_demo_video_writes_a_playable_video_per_trial(tmp_path):
+    """Opt-in (``pytest -m soak``): `kdtransfer demo --quick --video`, every video read back."""
+    from kdtransfer.cli import main
+    from kdtransfer.report import RunLog
+
+    out = tmp_path / "demo"
+    assert main(["demo", "--quick", "--video", "--no-progress", "--out", str(out)]) == 0
+    run = RunLog.load(out)
+    for trial in run.trials["paper"]:
+        path = out / "videos" / f"trial_{trial.index + 1:02d}_paper.mp4"
+        reader = imageio.get_reader(path)
+        assert reader.get_meta_data()["size"] == (320, 240)
+        assert reader.count_frames() == math.ceil(trial.t.size / 40)
+    report = (out / "report.md").read_text()
+    assert report.count("](videos/trial_") == len(run.trials["paper"])
