@@ -219,8 +219,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             verdict = "met" if max(over, extra) <= TARGET_OVERHEAD else "NOT met"
             line = (
                 f"Ray vs local pool once warm at {w} worker(s): time per episode "
-                f"{100 * over:+.1f} %; dispatch overhead beyond the episode's own time {100 * extra:+.1f} % of a "
-                "local episode"
+                f"{100 * over:+.1f} %; dispatch overhead beyond the episode's own time "
+                f"{100 * extra:+.1f} % of a local episode"
                 + (f" (target ≤ {100 * TARGET_OVERHEAD:.0f} %: {verdict})" if w == 2 else "")
             )
             print(line)
