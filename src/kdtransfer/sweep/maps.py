@@ -119,10 +119,10 @@ class RobustnessMap:
                     start = i if start is None else start
                 elif start is not None:
                     lo, hi = self.ys[start], self.ys[i - 1]
-                    runs.append(f"{lo:g}" if start == i - 1 else f"[{lo:g}, {hi:g}]")
+                    runs.append(f"{lo:.3g}" if start == i - 1 else f"[{lo:.3g}, {hi:.3g}]")
                     start = None
             where = ", ".join(runs) if runs else "nowhere"
-            lines.append(f"{self.x} = {xv:g}: passes for {self.y} in {where}")
+            lines.append(f"{self.x} = {xv:.3g}: passes for {self.y} in {where}")
         return lines
 
     def summary(self) -> str:
