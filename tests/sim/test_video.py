@@ -114,4 +114,5 @@ def test_demo_video_writes_a_playable_video_per_trial(tmp_path):
         assert reader.get_meta_data()["size"] == (320, 240)
         assert reader.count_frames() == math.ceil(trial.t.size / 40)
     report = (out / "report.md").read_text()
-    assert report.count("](videos/trial_") == len(run.trials["paper"])
+    assert report.count("_paper.mp4)") == len(run.trials["paper"])  # linked, with its poster
+    assert report.count("_paper.png)") == len(run.trials["paper"])
