@@ -138,3 +138,25 @@ def test_sweep_command_writes_table_maps_and_report_and_report_remakes_them(tmp_
     other = [a if a != "friction=0.2:0.8:2" else "friction=0.3:0.8:2" for a in args]
     assert main(other) == 1
     assert "holds another sweep" in capsys.readouterr().err
+
+
+def test_an_interrupted_sweep_command_says_how_to_resume(tmp_path, capsys, monkeypatch):
+    from kdtransfer.sweep import cli_support
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli_support, "_run", interrupted)
+    out = tmp_path / "sw"
+    code = main(["sweep", "--grid", "friction=0.2,0.4", "--no-progress", "--out", str(out)])
+    assert code == 130
+    err = capsys.readouterr().err
+    assert "interrupted; 0 episodes kept" in err and "same command again to resume" in err
+
+
+def test_a_one_axis_sweep_writes_its_table_and_no_maps(tmp_path, capsys):
+    out = tmp_path / "one"
+    args = ["sweep", "--grid", "friction=0.2,0.4", *SET, "--executor", "inline", "--out", str(out)]
+    assert main([*args, "--no-progress"]) == 0
+    assert "no robustness maps" in capsys.readouterr().out
+    assert len(SweepTable.read(out / "episodes.csv")) == 2 and not (out / "maps").exists()

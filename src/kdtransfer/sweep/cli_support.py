@@ -168,9 +168,9 @@ def _check_folder(out: Path, meta: dict[str, Any]) -> None:
 
 
 def run_sweep_command(args: argparse.Namespace) -> int:
-    from kdtransfer.sweep import sweep
     from kdtransfer.sweep.report import META_NAME, write_report
     from kdtransfer.sweep.run import TABLE_NAME
+    from kdtransfer.sweep.store import EpisodeStore
 
     executor = args.executor or args.backend or "local"
     if args.backend and not args.executor:
@@ -179,9 +179,11 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     base = dict(_split(s, "--set") for s in args.set or ())
     base = {k: parse_value(v) for k, v in base.items()}
     thresholds = parse_thresholds(args.threshold)
-    fields = args.maps.split(",") if args.maps else [k for k in design][:2]
-    if len(fields) != 2:
+    fields: list[str] | None = args.maps.split(",") if args.maps else list(design)[:2]
+    if args.maps and len(fields or ()) != 2:
         raise ParameterError(f"--maps needs two fields X,Y, got {args.maps!r}")
+    if fields is not None and len(fields) != 2:
+        fields = None  # a one-axis sweep: a table, no maps
     out = Path(args.out)
     meta = {
         "design": {k: (list(v) if isinstance(v, list) else repr(v)) for k, v in design.items()},
@@ -197,7 +199,32 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     meta["executor"] = executor
     (out / META_NAME).write_text(json.dumps(meta, indent=2))
     start = time.perf_counter()
-    table = sweep(
+    try:
+        table = _run(args, design, n, base, out, executor)
+    except KeyboardInterrupt:
+        done = len(EpisodeStore(out / TABLE_NAME))
+        print(
+            f"kdtransfer sweep: interrupted; {done} episodes kept in {out / TABLE_NAME}, run the "
+            "same command again to resume",
+            file=sys.stderr,
+        )
+        raise
+    wall = time.perf_counter() - start
+    print(
+        f"sweep: {len(table)} episodes in {out / TABLE_NAME} ({len(table.errors)} raised); "
+        f"this run {wall:.1f} s on executor {executor}"
+    )
+    report = write_report(out, thresholds=thresholds)
+    print("\n".join(report.lines))
+    print(f"\nmaps: {', '.join(str(p) for p in report.figures.values())}")
+    print(f"report: {report.markdown}")
+    return 0
+
+
+def _run(args: argparse.Namespace, design, n, base, out: Path, executor: str):
+    from kdtransfer.sweep import sweep
+
+    return sweep(
         design,
         n=n,
         base=base,
@@ -210,16 +237,6 @@ def run_sweep_command(args: argparse.Namespace) -> int:
         chunk_size=args.chunk_size,
         progress=not args.no_progress,
     )
-    wall = time.perf_counter() - start
-    print(
-        f"sweep: {len(table)} episodes in {out / TABLE_NAME} ({len(table.errors)} raised); "
-        f"this run {wall:.1f} s on executor {executor}"
-    )
-    report = write_report(out, thresholds=thresholds)
-    print("\n".join(report.lines))
-    print(f"\nmaps: {', '.join(str(p) for p in report.figures.values())}")
-    print(f"report: {report.markdown}")
-    return 0
 
 
 def print_sweep_report(folder: Path, threshold_specs: Sequence[str] | None) -> int:

@@ -16,7 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from kdtransfer.sweep.maps import RobustnessMap, Threshold, plot_map, robustness_maps
+from kdtransfer.sweep.maps import (
+    RobustnessMap,
+    Threshold,
+    plot_map,
+    robustness_maps,
+    swept_fields,
+)
 from kdtransfer.sweep.run import TABLE_NAME
 from kdtransfer.sweep.table import SweepTable
 
@@ -62,9 +68,14 @@ def write_report(
     if (folder / META_NAME).is_file():
         meta = json.loads((folder / META_NAME).read_text())
     axes = meta.get("map_fields") or [None, None]
-    maps = robustness_maps(table, x or axes[0], y or axes[1], thresholds=thresholds)
-    figures = {m.metric: plot_map(m, folder / "maps" / f"{m.metric}.png") for m in maps}
+    x, y = x or axes[0], y or axes[1]
     lines = _stats(table)
+    if (x is None or y is None) and len(swept_fields(table)) < 2:
+        maps = []
+        lines.append("fewer than two swept numeric fields: no robustness maps")
+    else:
+        maps = robustness_maps(table, x, y, thresholds=thresholds)
+    figures = {m.metric: plot_map(m, folder / "maps" / f"{m.metric}.png") for m in maps}
     md = ["# Robustness sweep", ""]
     if meta.get("command"):
         md += ["```", meta["command"], "```", ""]
