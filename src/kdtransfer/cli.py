@@ -1,4 +1,4 @@
-"""The ``kdtransfer`` command: demo, fit, simulate, report, bench, live.
+"""The ``kdtransfer`` command: demo, fit, simulate, sweep, report, bench, live.
 
 Every subcommand has ``--help``. Errors the library raises on purpose (``KdTransferError``) and
 file-system errors (``OSError``) are printed as one line, ``kdtransfer: error: ...``, on stderr
@@ -97,6 +97,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
         jobs=jobs,
         seed=args.seed,
         progress=not args.no_progress,
+        video_dir=str(out / "videos") if args.video else None,
+        video_format=args.video or "mp4",
     )
     run = run_experiment(transfer, config, session=desc)
     out.mkdir(parents=True, exist_ok=True)
@@ -113,6 +115,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     figs = sorted(p.name for k, p in paths.items() if str(p).endswith(".png"))
     print(f"\nfigures: {', '.join(figs)}")
     print(f"report: {paths['markdown']}" + (f", {paths['html']}" if "html" in paths else ""))
+    if run.meta.get("videos"):
+        print(f"videos: {len(run.meta['videos'])} in {out / 'videos'}")
     print(
         f"wall time: {run.meta['total_wall_s']:.1f} s (fit {fit_s:.1f} s, retime "
         f"{run.meta['retime_wall_s']:.1f} s, simulate {run.meta['simulate_wall_s']:.1f} s "
@@ -172,8 +176,20 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from kdtransfer.sweep.cli_support import run_sweep_command
+
+    return run_sweep_command(args)
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     from kdtransfer.report import rebuild
+    from kdtransfer.sweep.report import is_sweep_folder
+
+    if is_sweep_folder(args.run_dir):
+        from kdtransfer.sweep.cli_support import print_sweep_report
+
+        return print_sweep_report(Path(args.run_dir), args.threshold)
 
     paths = rebuild(Path(args.run_dir), html=not args.no_html)
     n_fig = sum(str(p).endswith(".png") for p in paths.values())
@@ -288,6 +304,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="simulation noise seed")
     p.add_argument("--no-html", action="store_true", help="Markdown report only")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.add_argument(
+        "--video",
+        nargs="?",
+        const="mp4",
+        choices=("mp4", "gif"),
+        default=None,
+        help="also render every trial to OUT/videos/ (mp4 default, or gif; needs the video extra)",
+    )
     _add_fit_options(p)
     p.set_defaults(func=cmd_demo)
 
@@ -321,9 +345,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("report", help="re-make figures and report of a demo run from its logs")
-    p.add_argument("run_dir", metavar="RUN_DIR", help="a folder written by kdtransfer demo")
+    from kdtransfer.sweep.cli_support import add_sweep_parser, add_threshold_option
+
+    add_sweep_parser(sub, cmd_sweep)
+
+    p = sub.add_parser(
+        "report", help="re-make figures and report of a demo run (or maps of a sweep folder)"
+    )
+    p.add_argument(
+        "run_dir", metavar="RUN_DIR", help="a folder written by kdtransfer demo or sweep"
+    )
     p.add_argument("--no-html", action="store_true", help="Markdown report only")
+    add_threshold_option(p)
     p.set_defaults(func=cmd_report)
 
     p = sub.add_parser(

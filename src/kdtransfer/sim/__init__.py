@@ -4,7 +4,8 @@
 pressing a pen on a 16 × 10-cell pressure mat and returns a :class:`TrialResult` with per-tick
 logs and the metrics of DESIGN.md §4. ``Scenario.line_drawing(robot=..., surface=...)`` runs
 another :class:`~kdtransfer.robot.RobotModel` (its generated MuJoCo model) on a surface placed
-by a :class:`~kdtransfer.control.SurfaceFrame`.
+by a :class:`~kdtransfer.control.SurfaceFrame`. ``sweep(...)`` runs many episodes over a design
+(:mod:`kdtransfer.sweep`).
 """
 
 from kdtransfer.sim.command import COMMAND_MODES, TorqueCommand
@@ -52,5 +53,8 @@ __all__ = [
     "line_reference",
     "min_jerk",
     "simulate",
+    "sweep",
     "true_surface",
 ]
+
+from kdtransfer.sweep.run import sweep
