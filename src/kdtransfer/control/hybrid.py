@@ -90,6 +90,7 @@ REGULARISATION = 1e-8  # ε on the whole decision vector
 # before the final clip: ProxSuite's summation order depends on where its internal buffers
 # happen to be allocated, so two controllers can differ by ~1e-17 N·m on the same QP; rounding
 # makes closed-loop runs bit-reproducible across instances and processes.
+assert ACTIVE_LIMITS == ("joint", "torque", "torque_rate", "force_cap")  # info's literal
 _STATE_AT = TICK_OUTPUT.index(STATE[0])  # where the laws' next state starts in the output
 _OVERSPEED = TICK_OUTPUT.index("overspeed")
 _SOFT, _TIMEOUT = int(ControlFlag.JOINT_LIMIT_SOFT), int(ControlFlag.APPROACH_TIMEOUT)
@@ -545,7 +546,12 @@ class HybridForcePositionController:
             "qp_status": sol.status,
             "relaxed": relaxed,
             "joint_slack": slack,
-            "active_limits": dict(zip(ACTIVE_LIMITS, active, strict=True)),
+            "active_limits": {
+                "joint": active[0],
+                "torque": active[1],
+                "torque_rate": active[2],
+                "force_cap": active[3],
+            },
             "dynamics_us": (t_dyn - t_start) * 1e6,
             "build_us": (t_build - t_dyn) * 1e6,
             "tick_us": (t_end - t_start) * 1e6,

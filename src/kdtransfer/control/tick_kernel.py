@@ -34,6 +34,8 @@ from kdtransfer.control.types import RobotState, Setpoint
 from kdtransfer.robot.model import RobotModel
 
 _F64 = np.dtype(np.float64)
+_ND = np.ndarray
+_SHAPE2 = (2,)
 TASK_ROLES = ("plane", "normal", "axis", "posture", "force", "force_limit")
 
 Loaded = tuple[Any, Any, float, float, str | None]
@@ -132,15 +134,20 @@ class TickKernel:
         *values* are checked by the tick kernel); anything else goes through
         :class:`~.safety.InputChecker`, which converts or says why not."""
         shape = self._shape
-        if (
+        q, v = getattr(state, "q", None), getattr(state, "v", None)
+        if (  # the fast path, checks inlined (a call each costs ~0.1 µs in the tick)
             type(state) is RobotState
-            and _plain(state.q, shape)
-            and _plain(state.v, shape)
+            and type(q) is _ND
+            and type(v) is _ND
+            and q.shape == shape
+            and v.shape == shape
+            and q.dtype == _F64
+            and v.dtype == _F64
             and type(state.force) is float
             and (state.tangential is None or _plain(state.tangential, (2,)))
             and state.wrench is None
         ):
-            q, v, f, tan = state.q, state.v, state.force, state.tangential
+            f, tan = state.force, state.tangential
         else:
             parsed = self.checker.state(state)
             if isinstance(parsed, str):
@@ -156,14 +163,21 @@ class TickKernel:
             self._tan_in[:] = tan
             P[self._i_has_tan] = 1.0
 
+        p, vr, ar = getattr(sp, "p", None), getattr(sp, "v", None), getattr(sp, "a", None)
         if (
             type(sp) is Setpoint
-            and _plain(sp.p, (2,))
-            and _plain(sp.v, (2,))
-            and _plain(sp.a, (2,))
+            and type(p) is _ND
+            and type(vr) is _ND
+            and type(ar) is _ND
+            and p.shape == _SHAPE2
+            and vr.shape == _SHAPE2
+            and ar.shape == _SHAPE2
+            and p.dtype == _F64
+            and vr.dtype == _F64
+            and ar.dtype == _F64
             and type(sp.force) is float
         ):
-            p, vr, ar, f_des = sp.p, sp.v, sp.a, sp.force
+            f_des = sp.force
         else:
             parsed_sp = self.checker.setpoint(sp)
             if isinstance(parsed_sp, str):
