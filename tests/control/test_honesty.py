@@ -133,6 +133,13 @@ def test_tare_removes_a_free_space_offset_and_caps_it():
         m.tare(0.8, APPROACH, 0.05)
     assert m.bias == pytest.approx(0.8, abs=1e-6)
     assert m.tare(8.8, DRAW, -0.001) == pytest.approx(8.0, abs=1e-6)
+    small = TickMonitor(DT, CAP, 10.0)  # the pen's inertia and noise: below the dead band
+    for _ in range(500):
+        small.tare(hn.TARE_DEADBAND_N * 0.9, APPROACH, 0.05)
+    assert small.bias == 0.0
+    for _ in range(500):
+        small.tare(hn.TARE_DEADBAND_N * 1.1, APPROACH, 0.05)
+    assert small.bias == pytest.approx(hn.TARE_DEADBAND_N * 1.1, rel=1e-4)
     low = TickMonitor(DT, CAP, 10.0)
     for _ in range(500):
         low.tare(0.8, APPROACH, hn.TARE_HEIGHT_M * 0.99)  # too close to the surface: no tare

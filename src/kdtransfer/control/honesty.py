@@ -34,8 +34,11 @@ tol(x, y) = offset + tan(tilt) · ‖(x, y)‖ + ``SINK_TOL_M`` (the contact's o
 
 The force-sensor tare: in APPROACH, while the tip is more than ``TARE_HEIGHT_M`` above the
 believed plane (no contact possible within the tolerances above), the reading is averaged with
-time constant ``TARE_TIME_S`` (readings within ±``MAX_TARE_N`` of the bias only); the bias,
-limited to ±``MAX_TARE_N``, is subtracted from every later reading until ``reset()``.
+time constant ``TARE_TIME_S`` (readings within ±``MAX_TARE_N`` of the bias only); the average,
+limited to ±``MAX_TARE_N``, is the bias subtracted from every later reading until ``reset()``
+— once it exceeds ``TARE_DEADBAND_N``: below that a free-space reading is the pen's own
+inertia and sensor noise (under the contact floor), and subtracting it would only add that
+transient as a constant offset to the force loop.
 """
 
 from __future__ import annotations
@@ -65,9 +68,10 @@ CHATTER_HOLD_S = 0.5
 SURFACE_OFFSET_TOL_M = 0.01
 SURFACE_TILT_TOL_DEG = 15.0
 SINK_TOL_M = 0.005
-TARE_HEIGHT_M = 0.03
+TARE_HEIGHT_M = 0.012  # above the believed plane + the 1 cm untold-offset tolerance
 TARE_TIME_S = 0.05
 MAX_TARE_N = 1.5
+TARE_DEADBAND_N = 0.05
 _APPROACH, _RAMP_UP, _DRAW = ContactPhase.APPROACH, ContactPhase.RAMP_UP, ContactPhase.DRAW
 # the flags as plain ints: IntFlag arithmetic costs µs per operation in the tick
 _CAPPED = int(ControlFlag.FORCE_CAPPED)
@@ -114,6 +118,7 @@ class TickMonitor:
 
     def reset(self) -> None:
         self.bias = 0.0  # N, the tared force-sensor offset
+        self._bias_mean = 0.0  # N, the free-space average it comes from
         self._tare_ticks = 0
         self._approach_s = 0.0
         self._degraded_s = 0.0
@@ -131,11 +136,12 @@ class TickMonitor:
         """Update the bias in free space (module docstring); returns the tared reading, N."""
         self.tare_outlier = False
         if phase is ContactPhase.APPROACH and height > TARE_HEIGHT_M:
-            if abs(f_raw - self.bias) <= MAX_TARE_N:
+            if abs(f_raw - self._bias_mean) <= MAX_TARE_N:
                 self._tare_ticks += 1
                 gain = max(self._tare_gain, 1.0 / self._tare_ticks)
-                bias = self.bias + gain * (f_raw - self.bias)
-                self.bias = min(MAX_TARE_N, max(-MAX_TARE_N, bias))
+                mean = self._bias_mean + gain * (f_raw - self._bias_mean)
+                self._bias_mean = mean = min(MAX_TARE_N, max(-MAX_TARE_N, mean))
+                self.bias = mean if abs(mean) > TARE_DEADBAND_N else 0.0
             else:
                 self.tare_outlier = True
         return f_raw - self.bias
