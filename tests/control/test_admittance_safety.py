@@ -534,3 +534,38 @@ def test_frozen_reading_in_contact_is_flagged_and_the_pen_unloads(robot):
     assert not any(flagged[: FROZEN_TICKS - 1]) and all(flagged[FROZEN_TICKS + 2 :])
     assert not any(o.flags & ControlFlag.FORCE_SENSOR_IMPLAUSIBLE for o in loop.outs[:n0])
     assert loop.forces[-1] == 0.0  # unloaded and lifted open loop
+
+
+class BlockedLoop(Loop):
+    """The pen stops on a rigid surface at height 0 (it cannot go lower) while the sensor
+    reads ``reading`` (a frozen or disconnected sensor)."""
+
+    def __init__(self, robot, ctrl, q0, reading: float = 0.0) -> None:
+        super().__init__(robot, ctrl, q0, k=0.0, sense=lambda f, h: reading)
+
+    def run(self, n: int, setpoint) -> None:
+        for _ in range(n):
+            q_before = self.q.copy()
+            super().run(1, setpoint)
+            if self.height() < 0.0:
+                self.q = q_before  # blocked by the surface
+
+
+def test_a_pen_stopped_by_something_the_sensor_does_not_see_is_implausible(robot):
+    """Approaching with 0 N read while the tip no longer descends (stall rule): flagged within
+    a stall window of stopping, then the pen retreats."""
+    from kdtransfer.control.admittance_monitor import STALL_TICKS
+
+    ctrl = AdmittanceController(robot, dt=DT)
+    loop = BlockedLoop(robot, ctrl, start(robot, height=0.004))
+    loop.run(300, hold())
+    bad = [i for i, o in enumerate(loop.outs) if o.flags & ControlFlag.FORCE_SENSOR_IMPLAUSIBLE]
+    assert bad
+    stopped = next(i for i, t in enumerate(loop.tips) if t[2] < 1e-4)
+    assert stopped < bad[0] <= stopped + 2 * STALL_TICKS + 2
+    assert loop.height() > 0.005  # retreated
+
+
+def test_a_descending_pen_is_not_taken_for_a_stall(robot, nominal):
+    """The clean approach (the nominal fixture) descends as commanded: no stall flag."""
+    assert not flags_of(nominal.outs) & ControlFlag.FORCE_SENSOR_IMPLAUSIBLE

@@ -97,6 +97,8 @@ from kdtransfer.control.admittance_monitor import (
     LIMIT_ACTIVE_TIME,
     NEGATIVE_FORCE_TOL,
     PATH_ERROR_LIMIT,
+    STALL_FRACTION,
+    STALL_TICKS,
     TARE_MIN_HEIGHT,
     TARGET_DISTANCE_LIMIT,
     ForceTare,
@@ -239,6 +241,7 @@ class AdmittanceController:
         self._implausible_ticks = 0
         self._frozen_ticks = 0
         self._f_last = math.nan
+        self._stall = (0, 0.0, math.nan)  # ticks, commanded descent (m), height at the start
         self._v_prev = np.zeros(3)
         self._qdot_prev = np.zeros(self.nv)
         self._omega = 0.0
@@ -467,7 +470,27 @@ class AdmittanceController:
         frozen = self.machine.in_contact and moving and f_meas == self._f_last
         self._frozen_ticks = self._frozen_ticks + 1 if frozen else 0
         self._f_last = f_meas
-        if self._implausible_ticks >= IMPLAUSIBLE_TICKS or self._frozen_ticks >= FROZEN_TICKS:
+        stalled = False
+        if (
+            self._stage == "approach"
+            and not self.machine.in_contact
+            and f_meas < s.contact_threshold
+        ):
+            n, commanded, h0 = self._stall
+            if n == 0:
+                h0 = h
+            n, commanded = n + 1, commanded + self.approach_speed * self.dt
+            if n > STALL_TICKS:
+                stalled = (h0 - h) < STALL_FRACTION * commanded
+                n, commanded, h0 = 0, 0.0, h
+            self._stall = (n, commanded, h0)
+        else:
+            self._stall = (0, 0.0, math.nan)
+        if (
+            self._implausible_ticks >= IMPLAUSIBLE_TICKS
+            or self._frozen_ticks >= FROZEN_TICKS
+            or stalled
+        ):
             self._implausible = True
 
     def _monitor(

@@ -28,7 +28,10 @@ but a contact or a fault). The controller uses f = f_meas − b from then on; b 
   the tared force is below −``NEGATIVE_FORCE_TOL`` (the wrong sign) for ``IMPLAUSIBLE_TICKS``
   ticks in a row; or, in contact while the commanded tip speed is above ``FROZEN_MIN_SPEED``,
   the reading is bit-for-bit the same for ``FROZEN_TICKS`` ticks in a row (a live sensor's
-  noise never repeats exactly: a frozen bus or driver). Latched until ``reset()``: the
+  noise never repeats exactly: a frozen bus or driver); or, approaching with no contact
+  force, the tip descends less than ``STALL_FRACTION`` of the commanded descent over
+  ``STALL_TICKS`` ticks (something the force sensor does not see stops the pen: a frozen or
+  disconnected sensor reading zero on the surface). Latched until ``reset()``: the
   controller retreats (open loop, to the pre-contact height) and holds.
 """
 
@@ -53,6 +56,8 @@ NEGATIVE_FORCE_TOL = 0.5  # N, ≈ 15σ of the wrist sensor's noise
 IMPLAUSIBLE_TICKS = 3
 FROZEN_TICKS = 10
 FROZEN_MIN_SPEED = 1e-3  # m/s
+STALL_TICKS = 4  # controller ticks of the stall window
+STALL_FRACTION = 0.25  # of the commanded descent
 TARE_MIN_HEIGHT = SURFACE_OFFSET_TOL + 0.002  # m
 TARE_MAX_BIAS = 2.0  # N
 
