@@ -2,7 +2,9 @@
 
 Prints the Markdown table that README's "The simulation" section shows: for each scenario,
 ``kd.sim.simulate(kd.sim.Scenario.line_drawing(**kwargs), seed=0)`` and its metrics. The
-metrics are deterministic for a seed (no wall-clock quantity in the table).
+metrics are deterministic for a seed (no wall-clock quantity in the table). "drawn" is
+``draw_completion``; force and path errors are over the whole planned stroke (an undrawn tick
+counts, see ``kdtransfer.sim.metrics``); the DRAW-only column keeps the older scores.
 
     python benchmarks/scenario_table.py            # every row
     python benchmarks/scenario_table.py --quick    # one short nominal row (smoke test)
@@ -39,9 +41,10 @@ SCENARIOS: list[tuple[str, dict[str, Any]]] = [
     ("arm 20 % heavier than the model", {"force": 8.0, "arm_mass_scale": 1.2}),
 ]
 HEADER = (
-    "| scenario | force RMSE (N) | rel. | onset overshoot | path RMSE / max (mm) "
+    "| scenario | drawn | force RMSE (N) | rel. | onset overshoot | path RMSE / max (mm) "
+    "| DRAW-only force rel. / path RMSE (mm) "
     "| contact losses | peak (N) | τ violations | MuJoCo warnings |\n"
-    "|---|---|---|---|---|---|---|---|---|"
+    "|---|---|---|---|---|---|---|---|---|---|---|"
 )
 COMPARED = ("force_rmse", "overshoot", "path_rmse", "path_max", "peak_force")
 SOLVERS = {"Newton": mujoco.mjtSolver.mjSOL_NEWTON, "PGS": mujoco.mjtSolver.mjSOL_PGS}
@@ -55,8 +58,10 @@ def simulate(kwargs: dict[str, Any], seed: int = 0) -> kd.sim.TrialResult:
 def row(name: str, kwargs: dict[str, Any], seed: int = 0) -> str:
     m = simulate(kwargs, seed).metrics
     return (
-        f"| {name} | {m['force_rmse']:.3f} | {100 * m['force_rel_rmse']:.1f} % "
+        f"| {name} | {100 * m['draw_completion']:.1f} % | {m['force_rmse']:.3f} "
+        f"| {100 * m['force_rel_rmse']:.1f} % "
         f"| {100 * m['overshoot']:.1f} % | {1e3 * m['path_rmse']:.2f} / {1e3 * m['path_max']:.2f} "
+        f"| {100 * m['draw_force_rel_rmse']:.1f} % / {1e3 * m['draw_path_rmse']:.2f} "
         f"| {m['contact_losses']} | {m['peak_force']:.2f} | {m['torque_violations']} "
         f"| {m['mujoco_warnings']} |"
     )

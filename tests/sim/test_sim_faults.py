@@ -11,6 +11,7 @@ from sim_standin import PressStandin
 from kdtransfer.control.types import ContactPhase
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.sim import Scenario, SensorSpec, simulate
+from kdtransfer.sim.metrics import StrokeNotStartedWarning
 
 T_DRAW = 0.1  # s, the stand-in reports DRAW from here on: the stroke clock starts
 SCRIPT = [(0.0, ContactPhase.APPROACH), (T_DRAW, ContactPhase.DRAW)]
@@ -123,10 +124,16 @@ def test_faults_wait_for_the_stroke_to_start(robot):
         force_step=(0.0, 1.0),
     )
     ctrl = PressStandin(robot, force=6.0, phase_script=[(0.0, ContactPhase.APPROACH)])
-    res = simulate(scn, controller=ctrl)
+    with pytest.warns(StrokeNotStartedWarning, match="contact at .* but no DRAW"):
+        res = simulate(scn, controller=ctrl)
     assert math.isnan(res.stroke_start) and res.events == {}
     assert res.t[-1] == pytest.approx(0.25)
-    assert res.metrics["stroke_started"] == 0.0 and math.isnan(res.metrics["force_rmse"])
+    m = res.metrics
+    assert m["stroke_started"] == 0.0 and m["stroke_failure"] == 2.0
+    assert "approach_timeout = 0.25 s" in res.stroke_failure
+    # nothing drawn: every planned tick's force error is the reference's 8 N
+    assert m["draw_completion"] == 0.0 and m["force_rmse"] == pytest.approx(8.0)
+    assert m["force_rel_rmse"] == pytest.approx(1.0) and math.isnan(m["draw_force_rmse"])
     assert np.all(res.ref_clock == 0.0)
 
 

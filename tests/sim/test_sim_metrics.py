@@ -92,8 +92,11 @@ def test_torque_violations_count_ticks_and_nan():
     assert torque_violations(tau, lim, ticks) == 3
 
 
-def synthetic(n=3000, draw=(500, 2500)):
-    """A 3 s trial: DRAW between two ticks, 8 N ± 0.2 N sine, tip 1 mm off the path in y."""
+def synthetic(n=3000, draw=(500, 2500), stroke_end=None):
+    """A 3 s trial: DRAW between two ticks, 8 N ± 0.2 N sine, tip 1 mm off the path in y; the
+    reference runs from the first DRAW tick to ``stroke_end`` (default: the last DRAW tick + 1).
+    """
+    stroke_end = draw[1] if stroke_end is None else stroke_end
     log = TickLog(n, 6)
     t = np.arange(n) * DT
     log.t[:] = t
@@ -102,7 +105,7 @@ def synthetic(n=3000, draw=(500, 2500)):
     log.phase[:] = PHASE_CODE[ContactPhase.APPROACH]
     log.phase[draw[0] : draw[1]] = PHASE_CODE[ContactPhase.DRAW]
     log.phase[draw[1] :] = PHASE_CODE[ContactPhase.LIFT]
-    log.setpoint_force[: draw[1] + 10] = 8.0
+    log.setpoint_force[: stroke_end + 10] = 8.0
     log.setpoint_p[:, 0] = np.linspace(-0.06, 0.06, n)
     surface = SurfaceFrame()
     tip = surface.to_world(np.zeros(3)) + np.c_[log.setpoint_p, np.zeros(n)]
@@ -124,7 +127,7 @@ def synthetic(n=3000, draw=(500, 2500)):
         mat_frames=np.zeros((0, 16, 10)),
         mat_sum=np.zeros(0),
         stroke_start=t[draw[0]],
-        stroke_end=t[draw[1]],
+        stroke_end=t[stroke_end],
         **arrays,
     )
 
@@ -132,10 +135,19 @@ def synthetic(n=3000, draw=(500, 2500)):
 def test_compute_metrics_on_a_synthetic_trial():
     res = synthetic()
     m = compute_metrics(res, LIMITS, loop_time=0.3, warning_count=0)
-    assert m["force_rmse"] == pytest.approx(0.2 / np.sqrt(2), rel=1e-3)
-    assert m["force_rel_rmse"] == pytest.approx(0.2 / np.sqrt(2) / 8.0, rel=1e-3)
-    assert m["path_rmse"] == pytest.approx(0.001, rel=1e-9)
+    assert m["draw_force_rmse"] == pytest.approx(0.2 / np.sqrt(2), rel=1e-3)
+    assert m["draw_force_rel_rmse"] == pytest.approx(0.2 / np.sqrt(2) / 8.0, rel=1e-3)
+    assert m["draw_path_rmse"] == pytest.approx(0.001, rel=1e-9)
+    assert m["draw_path_max"] == pytest.approx(0.001, rel=1e-9)
+    # whole stroke: ticks 500 … 2500 are planned; 2500 is LIFT (undrawn): its error is F_ref
+    e = res.contact_force[500:2500] - 8.0
+    whole = np.sqrt((np.sum(e**2) + 8.0**2) / 2001)
+    assert m["draw_completion"] == pytest.approx(2000 / 2001)
+    assert m["force_rmse"] == pytest.approx(whole, rel=1e-9)
+    assert m["force_rel_rmse"] == pytest.approx(whole / 8.0, rel=1e-9)
+    assert m["path_rmse"] == pytest.approx(0.001, rel=1e-9)  # on the path, on the surface
     assert m["path_max"] == pytest.approx(0.001, rel=1e-9)
+    assert m["stroke_started"] == 1.0 and m["stroke_failure"] == 0.0
     assert m["overshoot"] == pytest.approx(0.2 / 8.0, rel=1e-3)
     assert m["settling_time"] == 0.0  # 0.2 N is inside the ±0.4 N band from the first touch
     assert m["contact_losses"] == 0 and math.isnan(m["contact_loss_time"])
@@ -163,3 +175,28 @@ def test_compute_metrics_counts_a_contact_loss_and_its_report_delay():
     assert m["velocity_violations"] == 10
     assert m["removal_report_delay"] == pytest.approx(0.03)
     assert m["overtravel"] == pytest.approx(0.012) and m["max_depth"] == pytest.approx(0.012)
+
+
+def test_a_stroke_aborted_halfway_scores_half_completion_and_a_large_error():
+    # planned 500 … 2500; the controller gives up at 1500 and lifts 5 mm off the surface
+    res = synthetic(draw=(500, 1500), stroke_end=2500)
+    res.contact_world[1500:, 2] = 0.0
+    res.height[1500:] = 0.005
+    m = compute_metrics(res, LIMITS, loop_time=0.3, warning_count=0)
+    assert m["draw_completion"] == pytest.approx(1000 / 2001)
+    # half the planned ticks have error 8 N: RMSE ≈ 8/√2 N, relative ≈ 0.71
+    assert m["force_rmse"] == pytest.approx(8.0 * np.sqrt(1001 / 2001), rel=1e-3)
+    assert m["force_rel_rmse"] > 0.7
+    # undrawn: √(1 mm² + 5 mm²) from the planned point
+    assert m["path_max"] == pytest.approx(np.hypot(0.001, 0.005), rel=1e-9)
+    assert m["path_rmse"] == pytest.approx(np.sqrt((1000 * 1e-6 + 1001 * 26e-6) / 2001), rel=1e-9)
+    # the DRAW-only numbers do not see it
+    assert m["draw_force_rmse"] < 0.2 and m["draw_path_rmse"] == pytest.approx(0.001)
+    assert m["draw_time"] == pytest.approx(1.0)
+
+
+def test_a_stroke_in_the_air_is_not_drawn():
+    res = synthetic()
+    res.contact_world[:, 2] = 0.0  # DRAW reported, but the pen never touches
+    m = compute_metrics(res, LIMITS, loop_time=0.3, warning_count=0)
+    assert m["draw_completion"] == 0.0 and m["force_rel_rmse"] == pytest.approx(1.0)

@@ -4,9 +4,12 @@ Per trial (all from its :class:`~kdtransfer.report.logs.TrialLog`):
 
 * F_h, F̂: over the trial's aligned samples (the demonstration clock), N.
 * F_r: the simulated mat's summed cells over its frames during the stroke, N.
+* ``drawn``: the fraction of the planned stroke drawn (``draw_completion``).
 * ``rmse_fr`` = √mean((F_r − F̂)²) over the mat frames while drawing (``mat_force_rmse``);
-  ``rmse_f`` the same with MuJoCo's true contact force at every tick (``force_rmse``).
-* ``path_ref``: RMS in-plane distance pen tip ↔ setpoint while drawing, mm (``path_rmse``);
+  ``rmse_f`` with MuJoCo's true contact force over the whole planned stroke, an undrawn tick
+  counting F̂ as its error (``force_rmse``, see :mod:`kdtransfer.sim.metrics`).
+* ``path_ref``: RMS distance pen tip ↔ setpoint over the whole planned stroke, mm
+  (``path_rmse``);
   ``path_human``: RMS distance of the pen tip, while touching during the stroke, to the human
   fingertip path (calibrated, densified to 0.1 mm, nearest vertex by a k-d tree, then the
   exact distance to its two segments), mm.
@@ -89,6 +92,7 @@ def trial_row(tr: TrialLog) -> dict[str, Any]:
         "fr_mean": fr[0],
         "fr_min": fr[1],
         "fr_max": fr[2],
+        "drawn": m.get("draw_completion", math.nan),
         "rmse_fr": m.get("mat_force_rmse", math.nan),
         "rmse_f": m.get("force_rmse", math.nan),
         "path_ref_mm": 1e3 * m.get("path_rmse", math.nan),
@@ -118,6 +122,7 @@ HEADER = (
     "F_h mean [min, max] N",
     "F̂ mean [min, max] N",
     "F_r mean [min, max] N",
+    "drawn",
     "RMSE F_r−F̂ N",
     "RMSE F−F̂ N",
     "path vs ref mm",
@@ -136,6 +141,7 @@ def table_cells(rs: list[dict[str, Any]]) -> list[list[str]]:
             _rng(r, "fh"),
             _rng(r, "fhat"),
             _rng(r, "fr"),
+            f"{100 * r['drawn']:.1f} %",
             f"{r['rmse_fr']:.3f}",
             f"{r['rmse_f']:.3f}",
             f"{r['path_ref_mm']:.2f}",

@@ -7,7 +7,7 @@ logs and the metrics of DESIGN.md §4.
 
 from kdtransfer.sim.command import COMMAND_MODES, TorqueCommand
 from kdtransfer.sim.mat import MatSpec, SimulatedMat, cell_forces
-from kdtransfer.sim.metrics import compute_metrics
+from kdtransfer.sim.metrics import StrokeNotStartedWarning, compute_metrics
 from kdtransfer.sim.result import PHASES, STATUSES, TickLog, TrialResult
 from kdtransfer.sim.runner import default_controller, default_robot, simulate
 from kdtransfer.sim.scenario import Scenario, line_reference, min_jerk
@@ -37,6 +37,7 @@ __all__ = [
     "Scene",
     "SensorSpec",
     "SimulatedMat",
+    "StrokeNotStartedWarning",
     "TickLog",
     "TorqueCommand",
     "TrialResult",

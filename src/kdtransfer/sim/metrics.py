@@ -1,15 +1,37 @@
 """Metrics of a simulated trial, as pure functions of its logs.
 
-Sliding metrics use the ticks where the controller is in DRAW while the reference runs
-(``stroke_start <= t <= stroke_end``); forces are MuJoCo's true normal contact force (the mat's
-F_r is scored separately as ``mat_force_rmse``), references are the setpoints sent.
+**The planned stroke.** The reference's drawing part is the *planned stroke*: the ticks
+k = 0 … K of the stroke clock (K = round((t1 − t_hold)/dt), t_hold the first sample with a
+positive force, t1 the reference's end) at which the reference asks for a positive force. When
+the stroke started, planned tick k is the logged tick at ``stroke_start + k·dt``; planned ticks
+the run never reached (the stroke never started, or the run stopped early) are *missing*. A
+planned tick is **drawn** when the controller reports DRAW and the pen touches the surface
+(true normal force > ``CONTACT_EPS_N``).
 
-* ``force_rmse`` = √mean((F − F_ref)²), N; ``force_rel_rmse`` = force_rmse / √mean(F_ref²).
+* ``draw_completion`` = drawn planned ticks / planned ticks (the fraction of the planned stroke
+  time actually drawn; 1 = everything, 0 = nothing or the stroke never started).
+* Whole-stroke errors, over every planned tick: the force error is F − F_ref on a drawn tick and
+  F_ref on an undrawn or missing one (the force the paper should have received and did not);
+  the path error is the in-plane distance ‖(x, y) − p_ref‖ on a drawn tick and the pen's
+  distance from the planned point on the surface, √(‖(x, y) − p_ref‖² + max(h, 0)²) (h the
+  height above the true surface), on an undrawn one; a missing tick uses the pen's last logged
+  position. ``force_rmse`` = √mean(e_F²), N; ``force_rel_rmse`` = force_rmse / √mean(F_ref²)
+  over the planned ticks; ``path_rmse`` / ``path_max`` = RMS / max of e_p, m.
+* DRAW-only errors (the definitions before the whole-stroke ones), over the ticks where the
+  controller is in DRAW while the reference runs (``stroke_start <= t <= stroke_end``):
+  ``draw_force_rmse``, ``draw_force_rel_rmse``, ``draw_path_rmse``, ``draw_path_max``
+  (NaN when there is no such tick).
+* (x, y, h) are the pen tip in the *true* surface's coordinates
+  (:attr:`TrialResult.tip_true_surface`); forces are MuJoCo's true normal contact force (the
+  mat's F_r is scored separately as ``mat_force_rmse``, DRAW ticks), references are the
+  setpoints sent.
+* ``stroke_started`` 1/0; ``stroke_failure`` why the stroke never started, a code of
+  :data:`STROKE_FAILURES` (0 when it started); :func:`stroke_failure` gives the sentence that
+  ``simulate`` stores in ``TrialResult.stroke_failure`` and issues as a
+  :class:`StrokeNotStartedWarning`.
 * ``overshoot`` = max(0, max(F − F_ref)) / F_ref(stroke start) from first contact to
   ``ONSET_WINDOW_S`` after the stroke started; ``settling_time`` = time from first contact until F
   stays within ±max(5 %, 0.15 N) of F_ref for the rest of that window (NaN if it never does).
-* ``path_rmse`` / ``path_max``: in-plane distance between the pen tip and the setpoint p in the
-  controller's surface frame, m.
 * ``contact_losses``: times the pen leaves the surface (F <= ``CONTACT_EPS_N`` for at least
   ``LOSS_MIN_S``) while a positive force is wanted during the stroke, whatever the controller's
   phase; ``contact_loss_time`` the first one, s; ``contact_loss_report_delay`` the time until the
@@ -46,6 +68,12 @@ ONSET_WINDOW_S = 0.3  # s after the stroke starts, end of the onset window (pen 
 SETTLE_BAND_REL = 0.05
 SETTLE_BAND_ABS_N = 0.15
 TORQUE_TOL = 1e-9  # N·m
+# ``stroke_failure`` codes: why a stroke never started
+STROKE_FAILURES = {0: "started", 1: "no contact", 2: "contact but no DRAW"}
+
+
+class StrokeNotStartedWarning(UserWarning):
+    """A simulated stroke never reached DRAW; the message says why."""
 
 
 def force_errors(force: FloatArray, ref: FloatArray, mask: BoolArray) -> tuple[float, float]:
@@ -133,6 +161,120 @@ def first_time_after(t: FloatArray, t0: float, flag: BoolArray) -> float:
     return float(t[idx[0]]) if idx.size else math.nan
 
 
+def planned_stroke(res: TrialResult) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
+    """The planned stroke's ticks (see the module docstring).
+
+    Returns ``(f_ref, p_ref, idx)``: the planned force (N) and point (m, surface frame) of every
+    planned tick with a positive force, and the logged tick it fell on (−1: missing). The plan
+    is the scenario's reference on the stroke clock, overridden by the setpoints actually sent
+    where they are logged and finite (faults such as ``force_step`` change the plan). Without a
+    scenario (synthetic logs) the plan is the logged window ``stroke_start <= t <= stroke_end``.
+    """
+    from kdtransfer.sim.scenario import Scenario
+
+    t, dt, n = res.t, res.dt, res.n_ticks
+    started = math.isfinite(res.stroke_start)
+    i0 = round(res.stroke_start / dt) if started else n
+    if isinstance(res.scenario, Scenario):
+        from kdtransfer.sim.runner import reference_grid
+
+        ref = res.scenario.resolved_reference()
+        positive = np.flatnonzero(ref.force > 0.0)
+        t_hold = float(ref.t[int(positive[0])]) if positive.size else float(ref.t[0])
+        p_tab, _, _, f_tab, k_end = reference_grid(ref, t_hold, dt)
+        f_ref = np.asarray(f_tab[:k_end], dtype=float)
+        p_ref = np.array(p_tab[:k_end])
+    else:
+        t_end = res.stroke_end if math.isfinite(res.stroke_end) else (t[-1] if n else 0.0)
+        k_end = int(np.count_nonzero((t >= res.stroke_start) & (t <= t_end))) if started else 0
+        f_ref = np.zeros(k_end)
+        p_ref = np.zeros((k_end, 2))
+    idx = i0 + np.arange(len(f_ref))
+    idx[idx >= n] = -1
+    logged = idx >= 0
+    li = idx[logged]
+    f_log = res.setpoint_force[li]
+    p_log = res.setpoint_p[li]
+    f_ok = np.isfinite(f_log)
+    p_ok = np.isfinite(p_log).all(axis=1)
+    f_sel = f_ref[logged]
+    f_sel[f_ok] = f_log[f_ok]
+    f_ref[logged] = f_sel
+    p_sel = p_ref[logged]
+    p_sel[p_ok] = p_log[p_ok]
+    p_ref[logged] = p_sel
+    keep = f_ref > 0.0
+    return f_ref[keep], p_ref[keep], idx[keep]
+
+
+def whole_stroke_errors(
+    res: TrialResult, drawn: BoolArray
+) -> tuple[float, float, float, float, float]:
+    """(draw_completion, force RMSE N, relative force RMSE, path RMSE m, path max m) over the
+    planned stroke (module docstring); ``drawn`` (ticks,) marks the drawn logged ticks.
+
+    An empty plan (a reference with no positive force) gives NaN for every number.
+    """
+    f_ref, p_ref, idx = planned_stroke(res)
+    if not f_ref.size:
+        return (math.nan,) * 5
+    n = res.n_ticks
+    logged = idx >= 0
+    li = np.where(logged, idx, max(n - 1, 0))  # missing ticks: the last logged state
+    ok = logged & drawn[li] if n else np.zeros(len(idx), bool)
+    force = res.contact_force[li] if n else np.zeros(len(idx))
+    e_f = np.where(ok, force - f_ref, f_ref)
+    tip = res.tip_true_surface[li] if n else np.zeros((len(idx), 3))
+    planar = np.linalg.norm(tip[:, :2] - p_ref, axis=1)
+    above = np.maximum(res.height[li], 0.0) if n else np.zeros(len(idx))
+    e_p = np.where(ok, planar, np.hypot(planar, above))
+    rmse_f = float(np.sqrt(np.mean(e_f**2)))
+    rms_ref = float(np.sqrt(np.mean(f_ref**2)))
+    return (
+        float(ok.mean()),
+        rmse_f,
+        rmse_f / rms_ref,
+        float(np.sqrt(np.mean(e_p**2))),
+        float(e_p.max()),
+    )
+
+
+def stroke_failure(res: TrialResult) -> tuple[int, str]:
+    """Why the stroke never started: (code of :data:`STROKE_FAILURES`, sentence); (0, "") when
+    it started."""
+    from kdtransfer.sim.result import PHASES, STATUSES
+
+    if math.isfinite(res.stroke_start):
+        return 0, ""
+    n = res.n_ticks
+    name = getattr(res.scenario, "name", "scenario")
+    timeout = getattr(res.scenario, "approach_timeout", math.nan)
+    t_last = float(res.t[-1]) if n else 0.0
+    end = ""
+    if n:
+        st = STATUSES[int(res.status[-1])]
+        ph = int(res.phase[-1])
+        end = f"; at the end the controller was in {PHASES[ph].name if ph >= 0 else 'no phase'}"
+        end += f" with status {st.name}"
+    force = res.contact_force
+    touching = force > CONTACT_EPS_N
+    wanted = float(np.nanmax(res.setpoint_force)) if n else math.nan
+    if not touching.any():
+        gap = float(res.height.min()) if n else math.nan
+        return 1, (
+            f"{name}: the stroke never started: no contact within approach_timeout = "
+            f"{timeout:g} s (run ended at {t_last:.3f} s, the pen came within "
+            f"{1e3 * gap:.1f} mm of the true surface){end}"
+        )
+    first = float(res.t[np.flatnonzero(touching)[0]])
+    return 2, (
+        f"{name}: the stroke never started: contact at {first:.3f} s but no DRAW by "
+        f"approach_timeout = {timeout:g} s; the force reached {float(force.max()):.2f} N of the "
+        f"{wanted:.2f} N asked (a force ramp too slow for this force, or a force the arm "
+        f"cannot hold){end}"
+    )
+
+
 def compute_metrics(
     res: TrialResult, limits: JointLimits, loop_time: float, warning_count: int
 ) -> dict[str, float]:
@@ -170,7 +312,7 @@ def compute_metrics(
         res.stroke_start,
         min(res.stroke_start + ONSET_WINDOW_S, t_end) if started else math.nan,
     )
-    xy = res.tip_surface[:, :2]
+    xy = res.tip_true_surface[:, :2]
     sp_ok = np.asarray(np.isfinite(res.setpoint_p).all(axis=1))
     path_rmse, path_max = path_errors(
         xy, np.where(sp_ok[:, None], res.setpoint_p, 0.0), draw & sp_ok
@@ -192,14 +334,21 @@ def compute_metrics(
     removal_delay = first_time_after(t, removed, reported) - removed if after.any() else math.nan
     ticks = res.ctrl_tick
     sim_time = float(len(t) * dt)
+    drawn = (res.phase == PHASE_CODE[ContactPhase.DRAW]) & in_contact
+    completion, w_force, w_force_rel, w_path, w_path_max = whole_stroke_errors(res, drawn)
     return {
-        "force_rmse": force_rmse,
-        "force_rel_rmse": force_rel,
+        "draw_completion": completion,
+        "force_rmse": w_force,
+        "force_rel_rmse": w_force_rel,
+        "path_rmse": w_path,
+        "path_max": w_path_max,
+        "draw_force_rmse": force_rmse,
+        "draw_force_rel_rmse": force_rel,
+        "draw_path_rmse": path_rmse,
+        "draw_path_max": path_max,
         "mat_force_rmse": mat_rmse,
         "overshoot": overshoot,
         "settling_time": settling,
-        "path_rmse": path_rmse,
-        "path_max": path_max,
         "contact_losses": int(losses.size),
         "contact_loss_time": loss_time,
         "contact_loss_report_delay": report_delay,
@@ -216,6 +365,7 @@ def compute_metrics(
         "non_ok_ticks": int((res.status[ticks] != STATUS_CODE[ControllerStatus.OK]).sum()),
         "mujoco_warnings": int(warning_count),
         "stroke_started": float(started),
+        "stroke_failure": float(stroke_failure(res)[0]),
         "stroke_start": res.stroke_start,
         "draw_time": float(draw.sum() * dt),
         "sim_time": sim_time,

@@ -107,6 +107,8 @@ class TrialResult:
         warnings: MuJoCo warnings seen (name and count).
         wall_time: s spent in the simulation loop; ``metrics`` the numbers of
             :func:`kdtransfer.sim.metrics.compute_metrics`.
+        stroke_failure: why the stroke never started ("" when it did), see
+            :func:`kdtransfer.sim.metrics.stroke_failure`.
     """
 
     scenario: Any
@@ -143,6 +145,7 @@ class TrialResult:
     warnings: list[str] = field(default_factory=list)
     wall_time: float = 0.0
     metrics: dict[str, float] = field(default_factory=dict)
+    stroke_failure: str = ""
 
     @property
     def n_ticks(self) -> int:
@@ -157,6 +160,13 @@ class TrialResult:
     def tip_surface(self) -> FloatArray:
         """(ticks, 3) m, pen tip in the nominal surface frame (x, y, height above it)."""
         s = self.surface
+        return (self.tip_pos - s.origin) @ s.rotation
+
+    @property
+    def tip_true_surface(self) -> FloatArray:
+        """(ticks, 3) m, pen tip in the true surface's frame (x, y, height above its plane);
+        the coordinates the path metrics are scored in."""
+        s = self.true_surface
         return (self.tip_pos - s.origin) @ s.rotation
 
     @property

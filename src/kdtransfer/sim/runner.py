@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from functools import cache
 from typing import Any
 
@@ -42,7 +43,7 @@ from kdtransfer.robot.model import RobotModel
 from kdtransfer.sim.command import make_command
 from kdtransfer.sim.loop import ClosedLoop
 from kdtransfer.sim.mat import SimulatedMat
-from kdtransfer.sim.metrics import compute_metrics
+from kdtransfer.sim.metrics import StrokeNotStartedWarning, compute_metrics, stroke_failure
 from kdtransfer.sim.result import TickLog, TrialResult
 from kdtransfer.sim.scenario import Scenario
 from kdtransfer.sim.scene import build_scene
@@ -273,4 +274,7 @@ def _result(scn, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, lo
         **arrays,
     )
     res.metrics = compute_metrics(res, robot.limits, loop_time, loop.warning_count)
+    _, res.stroke_failure = stroke_failure(res)
+    if res.stroke_failure:
+        warnings.warn(res.stroke_failure, StrokeNotStartedWarning, stacklevel=3)
     return res
