@@ -85,7 +85,10 @@ def test_reference_follows_the_true_path_and_carries_f_hat(session) -> None:
     assert ref.dt == pytest.approx(1e-3)
     sl = model.aligned_.trial_slice(j)
     f_trial = model.force_hat_[sl]
-    assert ref.force.mean() == pytest.approx(f_trial.mean(), rel=0.05)
+    # F̂ at each sample's human time (the retiming slows some parts, so the plain mean over
+    # robot time weights them more): the mean over the human clock is the trial's
+    t_trial = model.aligned_.t[sl]
+    np.testing.assert_allclose(ref.force, np.interp(rep.human_t, t_trial, f_trial), atol=1e-12)
     assert ref.force.max() == pytest.approx(f_trial.max(), rel=0.05)
     # another α scales the force, not the path
     ref2 = model.reference(j, alpha=40.0)

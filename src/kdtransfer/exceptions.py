@@ -44,3 +44,7 @@ class WorkspaceError(KdTransferError, ValueError):
 
 class SimulationError(KdTransferError, RuntimeError):
     """The MuJoCo simulation reported a warning or diverged."""
+
+
+class RetimingError(KdTransferError, RuntimeError):
+    """A path could not be retimed within its limits (the message names the limit)."""

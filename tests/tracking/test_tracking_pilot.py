@@ -105,7 +105,7 @@ def test_retime_pilot_trials() -> None:
         track = FingertipFilter().filter_trial(trial)
         xy = cal.to_drawing(track.position[:, track.valid])
         ref, rep = retime(track.t[track.valid], xy, force=trial.force, force_t=trial.force_t)
-        assert rep.within_limits and rep.max_deviation <= 1e-3
+        assert rep.within_limits and rep.max_deviation <= 1e-3 and rep.max_path_distance <= 1e-3
         assert np.linalg.norm(ref.v, axis=1).max() <= lim.max_speed
         assert np.linalg.norm(ref.a, axis=1).max() <= lim.max_acceleration
         jerk = np.linalg.norm(np.diff(ref.a, axis=0), axis=1) / np.diff(ref.t)

@@ -1,57 +1,75 @@
-"""Retiming: the filtered human path → a smooth reference within the arm's Cartesian limits.
+"""Retiming: a drawn path (a filtered human track, a letter, a polyline) → a reference within
+the arm's Cartesian limits, by a time-optimal parameterisation along arc length.
 
-**Trajectory.** The robot path is a clamped cubic B-spline ``p(t) = Σ_i c_i B_i(t)`` in robot
-time with uniform knot spacing ``1 / knot_rate``. Its derivatives are B-splines whose control
-points are fixed linear maps of the ``c_i`` (``D_1 c``, ``D_2 c``, ``D_3 c``; taken from scipy's
-:class:`~scipy.interpolate.BSpline`), and a B-spline lies in the convex hull of its control
-points. So the norm bounds ``‖(D_1 c)_i‖ <= v̄``, ``‖(D_2 c)_i‖ <= ā``, ``‖(D_3 c)_i‖ <= j̄``
-make ``‖v(t)‖ <= v̄``, ``‖a(t)‖ <= ā``, ``‖j(t)‖ <= j̄`` hold at *every* instant, in particular at
-the controller samples. ``c_0 = c_1 = c_2 = p_h(0)`` starts the motion at rest on the first
-point; ``c_{M-3} = c_{M-2} = c_{M-1}`` ends it at rest.
+**Geometry** (:mod:`kdtransfer.tracking.path_geometry`): the path comes to rest at its ends, at
+every *corner* (an input vertex turning by more than ``corner_angle``) and at every *pause* of
+the input (samples that do not move); in between it is resampled every ``ds`` of arc length and
+rounded by a Gaussian along arc length that stays within ``tolerance`` of the input polyline.
+Corners are drawn exactly (the pen stops there); smaller turns are rounded within ``tolerance``.
 
-**Tracking problem** (convex QCQP, casadi ``nlpsol`` with IPOPT from casadi's wheel):
+**Time law** (:mod:`kdtransfer.tracking.path_timing`): a speed limit curve from the speed
+limit, the curvature (centripetal acceleration and jerk), an optional ``speed_cap`` (e.g.
+:func:`kdtransfer.tracking.joint_speed.joint_speed_cap`, the joint-speed limits for a surface
+pose) and, with ``timing="human"``, the human's own speed at that point of the path (so a
+feasible demonstration keeps its pace and is only slowed where it must be); forward/backward
+passes under a tangential acceleration bound; then a moving average over T_w that bounds the
+jerk. The limits' shares: tangential and normal acceleration ``ACC_SHARE`` · ā each
+(√2 · 0.7 < 1), jerk ``JERK_T_SHARE`` · j̄ from s⃛ and ``JERK_N_SHARE`` · j̄ from the
+curvature terms, speed ``SPEED_SHARE`` · v̄.
 
-    min_c  Σ_s ‖p(t_s) - p_h(τ(t_s))‖² / tol²  +  JERK_WEIGHT · Σ_i ‖(D_3 c)_i‖² / j̄²
+**Check and repair.** The limits (and ``speed_cap``) are checked on the sampled arrays (jerk by
+finite differences of the sampled acceleration). The jerk filter averages over T_w, so next to
+a point where the limit curve dips (high curvature, a low cap) the pen can be slightly too fast:
+where a sample exceeds a limit by a factor r, the limit curve is lowered by
+max(r_v, √r_a, ∛r_j) · ``REPAIR_MARGIN`` over the arc length that sample's window covered, and
+the path planned again (at most ``MAX_ATTEMPTS`` times). A result outside the limits is never
+returned: :class:`~kdtransfer.exceptions.RetimingError` is raised.
 
-over tracking samples ``t_s`` at ``4 × knot_rate``, where ``τ(t)`` maps robot time to human time.
-
-**Time stretch.** ``τ(t)`` is the inverse of ``t(τ) = ∫ σ(τ') dτ'`` with a local slow-down
-``σ(τ) >= 1``. It starts from the human path's own demand, ``σ = max(1, ‖ṗ_h‖/v̄,
-(‖p̈_h‖/ā)^½, (‖p⃛_h‖/j̄)^⅓)`` (``STRETCH_SAFETY`` margin; a uniform slow-down by σ divides
-speed, acceleration and jerk by σ, σ², σ³), smoothed over ``STRETCH_WINDOW``; wherever the
-solution still deviates by more than ``tol`` from the warped path, σ is raised there by
-``STRETCH_STEP`` and the problem re-solved (at most ``max_passes`` times).
-
-The reference is the B-spline evaluated exactly at the controller rate (default 1 kHz); the
-limits are re-checked on those sampled arrays (``RetimingReport.max_violation``; the solver
-works with limits tightened by ``SOLVER_MARGIN``). After the end the reference holds the
-final point at rest.
+**Human time.** Every reference sample carries the human time τ of the input at the same point
+of the path (``RetimingReport.human_t``, averaged by the same window), through which the force
+is carried. With ``timing="fastest"`` the path is drawn as fast as the limits allow and τ still
+maps the force along the path.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import BSpline, CubicSpline
-from scipy.ndimage import maximum_filter1d, uniform_filter1d
 
-from kdtransfer.exceptions import NonFiniteError, ParameterError, ShapeError
+from kdtransfer.exceptions import NonFiniteError, ParameterError, RetimingError, ShapeError
 from kdtransfer.tracking.limits import CartesianLimits
+from kdtransfer.tracking.path_geometry import (
+    PathPiece,
+    moving,
+    path_pieces,
+    polyline_distance,
+    stop_vertices,
+)
+from kdtransfer.tracking.path_timing import (
+    V_FLOOR,
+    Budget,
+    TimeLaw,
+    filtered,
+    passes,
+    speed_limit,
+)
 from kdtransfer.tracking.reference import Reference
 
 FloatArray = NDArray[np.float64]
-DEGREE = 3  # cubic: piecewise-constant jerk
-SOLVER_MARGIN = 2e-3  # relative tightening of every limit inside the solver
-JERK_WEIGHT = 1.0  # weight of the normalised jerk: a span at the jerk limit costs one tol² error
-STRETCH_SAFETY = 1.15  # margin on the initial slow-down estimate
-STRETCH_STEP = 1.3  # factor applied to σ where the tracking error stays above tol
-STRETCH_WINDOW = 0.2  # s of human time over which σ is smoothed
-GRID_RATE = 200.0  # Hz, human-time grid on which σ(τ) is represented
+SpeedCap = Callable[[FloatArray, FloatArray], FloatArray]
+SPEED_SHARE = 0.995
+ACC_SHARE = 0.7
+JERK_T_SHARE = 0.5
+JERK_N_SHARE = 0.45
+MAX_ATTEMPTS = 8
+REPAIR_MARGIN = 1.05  # the curve is lowered 5 % more than the violation asks
+CAP_SPACING_M = 2e-3  # m, the speed cap is evaluated every 2 mm of path (minimum of neighbours)
+TIMINGS = ("human", "fastest")
 
 
 @dataclass(frozen=True)
@@ -62,22 +80,26 @@ class RetimingReport:
         human_duration: duration of the input path, s.
         robot_duration: duration of the retimed motion (to rest), s.
         stretch_factor: ``robot_duration / human_duration`` (1 = real time).
-        max_local_stretch: largest local slow-down σ.
-        stretched_intervals: human-time intervals (s, input clock) where σ > 1.01.
-        max_deviation: max over samples of ‖p(t) - p_h(τ(t))‖, m (error against the warped
-            human path).
+        max_local_stretch: largest ratio human speed / planned speed where the plan is slower
+            than the human (``timing="human"``; 1 when never slowed).
+        stretched_intervals: human-time intervals (s, input clock) where the plan is more than
+            1 % slower than the human.
+        max_deviation: max over samples of ‖p(t) − p_h(τ(t))‖, m (against the input path at
+            the sample's human time).
         rms_deviation: RMS of the same, m.
         max_path_distance: max distance of the samples to the input polyline, m.
         peak_speed, peak_acceleration, peak_jerk: maxima on the sampled arrays (m/s, m/s², m/s³;
             jerk by finite differences of the sampled acceleration).
         max_violation: per limit (``"speed"``, ``"acceleration"``, ``"jerk"``) the largest
-            ``value - limit`` on the samples; <= 0 means the limit holds.
+            ``value - limit`` on the samples; <= 0 (always, else :func:`retime` raises).
         limits: the limits used.
-        solve_time_s: wall time of all solver passes, s.
-        iterations: IPOPT iterations, summed over passes.
-        passes: number of stretch-and-solve passes.
-        solver_status: IPOPT's return status of the last pass.
-        n_control_points: number of B-spline control points of the final pass.
+        solve_time_s: wall time of the planning, s.
+        attempts: plannings done (1 unless the sampled check lowered the shares).
+        stops: points where the pen comes to rest (ends, corners, pauses).
+        corners: input vertices treated as corners (turn > ``corner_angle``).
+        window_s: the jerk filter's window T_w, s.
+        cap_limited_length: m of path where ``speed_cap`` is the binding speed limit.
+        status: ``"ok"``, or ``"slowed by speed_cap"`` when the cap lowered the plan.
         human_t: human time τ (input clock) of every reference sample, s, (k,).
     """
 
@@ -95,10 +117,12 @@ class RetimingReport:
     max_violation: dict[str, float]
     limits: CartesianLimits
     solve_time_s: float
-    iterations: int
-    passes: int
-    solver_status: str
-    n_control_points: int
+    attempts: int
+    stops: int
+    corners: int
+    window_s: float
+    cap_limited_length: float
+    status: str
     human_t: FloatArray = field(repr=False)
 
     @property
@@ -137,107 +161,240 @@ def _positive(name: str, val: float) -> float:
     return float(val)
 
 
-# ---------------------------------------------------------------------- B-spline pieces
-def _knots(duration: float, knot_rate: float) -> FloatArray:
-    n_spans = max(4, math.ceil(duration * knot_rate))  # >= 1 free control point
-    inner = np.linspace(0.0, duration, n_spans + 1)
-    return np.concatenate([np.zeros(DEGREE), inner, np.full(DEGREE, duration)])
+# ---------------------------------------------------------------------- the human clock
+@dataclass
+class HumanClock:
+    """When the input was where: its moving vertices with arrival/departure times (a pause is
+    departure > arrival) and cumulative arc length."""
+
+    v: FloatArray
+    arrive: FloatArray
+    depart: FloatArray
+    cum: FloatArray
+
+    @classmethod
+    def of(cls, t: FloatArray, p: FloatArray) -> HumanClock:
+        keep = moving(p)
+        idx = np.flatnonzero(keep)
+        arrive = t[idx]
+        depart = np.concatenate([t[idx[1:] - 1], [t[-1]]])
+        v = p[idx]
+        cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(v, axis=0), axis=1))])
+        return cls(v, arrive, depart, cum)
+
+    def time_at(self, s: FloatArray) -> FloatArray:
+        """τ at arc length ``s`` of the input polyline (linear on each segment, moving part)."""
+        j = np.clip(np.searchsorted(self.cum, s, side="right") - 1, 0, self.cum.size - 2)
+        seg = np.maximum(self.cum[j + 1] - self.cum[j], 1e-300)
+        u = np.clip((s - self.cum[j]) / seg, 0.0, 1.0)
+        return self.depart[j] + u * (self.arrive[j + 1] - self.depart[j])
+
+    def window_at(self, s: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(arrival, departure) τ of the human at arc length ``s``: equal except at a pause
+        vertex (within 1e-9 m), where the human stayed from arrival to departure."""
+        hi = self.time_at(s)
+        j = np.clip(np.searchsorted(self.cum, s), 1, self.cum.size - 1)
+        j = np.where(np.abs(self.cum[j - 1] - s) < np.abs(self.cum[j] - s), j - 1, j)
+        at = np.abs(self.cum[j] - s) <= 1e-9
+        return np.where(at, self.arrive[j], hi), np.where(at, self.depart[j], hi)
+
+    def speed_at(self, s: FloatArray) -> FloatArray:
+        """The human's speed on the segment holding arc length ``s``, m/s."""
+        j = np.clip(np.searchsorted(self.cum, s, side="right") - 1, 0, self.cum.size - 2)
+        return (self.cum[j + 1] - self.cum[j]) / (self.arrive[j + 1] - self.depart[j])
 
 
-def _derivative_map(knots: FloatArray, nu: int) -> FloatArray:
-    """Matrix D with (D c) = control points of the nu-th derivative of the spline with c."""
-    M = knots.size - DEGREE - 1
-    # Column k: derivative control points of the k-th basis function (coefficients = I).
-    return np.asarray(BSpline(knots, np.eye(M), DEGREE).derivative(nu).c[: M - nu])
-
-
-def _sparse_dm(A: FloatArray) -> ca.DM:
-    c, r = np.nonzero(np.abs(A.T) > 1e-14)  # column-major order, as casadi stores entries
-    sp = ca.Sparsity.triplet(A.shape[0], A.shape[1], r.tolist(), c.tolist())
-    return ca.DM(sp, A[r, c].tolist())
-
-
-def _solve_spline(
-    knots: FloatArray,
-    ts: FloatArray,
-    target: FloatArray,
-    p0: FloatArray,
-    lim: CartesianLimits,
-    tol: float,
-) -> tuple[FloatArray, dict]:
-    """Control points (M, 2) of the tracking QCQP (units: mm internally)."""
-    M = knots.size - DEGREE - 1
-    s = 1.0 - SOLVER_MARGIN
-    bounds = (lim.max_speed * s * 1e3, lim.max_acceleration * s * 1e3, lim.max_jerk * s * 1e3)
-    B = BSpline.design_matrix(ts, knots, DEGREE).toarray()
-    Ds = [_derivative_map(knots, nu) for nu in (1, 2, 3)]
-
-    # Free control points 3 .. M-4; c_0..c_2 = p0 (rest start), c_{M-3}..c_{M-1} = c_end.
-    n_free = M - 6
-    Z = ca.SX.sym("c", 2, n_free + 1)  # free points and the common end point (mm)
-    start = ca.repmat(ca.DM(p0 * 1e3), 1, 3)
-    end = ca.repmat(Z[:, -1], 1, 3)
-    C = ca.horzcat(start, Z[:, :-1], end).T  # (M, 2)
-    err = _sparse_dm(B) @ C - target * 1e3
-    D3C = _sparse_dm(Ds[2]) @ C
-    f = ca.sumsqr(err) / (tol * 1e3) ** 2 + JERK_WEIGHT * ca.sumsqr(D3C) / bounds[2] ** 2
-    g_rows: list[ca.SX] = []
-    for D, bnd in zip(Ds, bounds, strict=True):
-        DC = (_sparse_dm(D) @ C) / bnd
-        g_rows.append(ca.sum2(DC * DC))
-    g = ca.vertcat(*g_rows)
-    # Initial guess: least-squares fit of the target (limits ignored).
-    c_ls, *_ = np.linalg.lstsq(B, target * 1e3, rcond=None)
-    z0 = np.vstack([c_ls[3 : M - 3], c_ls[M - 1 : M]]).T
-    opts: dict[str, bool | dict[str, int | float | str]] = {
-        "print_time": False,
-        "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-8, "max_iter": 300},
-    }
-    solver = ca.nlpsol("retime", "ipopt", {"x": ca.vec(Z), "f": f, "g": g}, opts)
-    sol = solver(x0=z0.ravel(order="F"), lbg=-np.inf, ubg=1.0)
-    z = np.asarray(sol["x"]).reshape((2, n_free + 1), order="F")
-    c = np.vstack([np.tile(p0 * 1e3, (3, 1)), z[:, :-1].T, np.tile(z[:, -1], (3, 1))])
-    return c * 1e-3, solver.stats()
-
-
-# ---------------------------------------------------------------------- time warp
-def _initial_stretch(spline: CubicSpline, tau: FloatArray, lim: CartesianLimits) -> FloatArray:
-    v = np.linalg.norm(spline(tau, 1), axis=1)
-    a = np.linalg.norm(spline(tau, 2), axis=1)
-    j = np.linalg.norm(spline(tau, 3), axis=1)
-    need = np.maximum.reduce(
-        [
-            v / lim.max_speed,
-            np.sqrt(a / lim.max_acceleration),
-            np.cbrt(j / lim.max_jerk),
-        ]
+# ---------------------------------------------------------------------- planning
+def _budget(lim: CartesianLimits) -> Budget:
+    return Budget(
+        v_max=SPEED_SHARE * lim.max_speed,
+        a_t=ACC_SHARE * lim.max_acceleration,
+        a_n=ACC_SHARE * lim.max_acceleration,
+        j_t=JERK_T_SHARE * lim.max_jerk,
+        j_n=JERK_N_SHARE * lim.max_jerk,
     )
-    sigma = np.maximum(1.0, STRETCH_SAFETY * need)
-    return sigma
 
 
-def _smooth(sigma: FloatArray, window: int, cap: float) -> FloatArray:
-    w = max(1, window)
-    out = uniform_filter1d(maximum_filter1d(sigma, w, mode="nearest"), w, mode="nearest")
-    return np.clip(out, 1.0, cap)
+def _cap_values(piece: PathPiece, cap: SpeedCap) -> FloatArray:
+    """``cap`` at the piece's samples: evaluated every CAP_SPACING_M, the minimum of the two
+    neighbouring evaluations in between."""
+    n = max(2, math.ceil(piece.length / CAP_SPACING_M) + 1)
+    s = np.linspace(0.0, piece.length, n)
+    k = np.clip(np.searchsorted(piece.s, s), 0, piece.s.size - 1)
+    c = np.asarray(cap(piece.p[k], piece.tangent[k]), dtype=float).reshape(-1)
+    if c.shape != (n,) or not np.all(c >= 0):
+        raise ParameterError(f"retime: speed_cap must return ({n},) speeds >= 0 m/s")
+    lo = np.minimum(c[:-1], c[1:])
+    j = np.clip(np.searchsorted(s, piece.s, side="right") - 1, 0, n - 2)
+    return lo[j]
 
 
-def _robot_time(tau: FloatArray, sigma: FloatArray) -> FloatArray:
-    """t(τ) = ∫ σ dτ on the grid (trapezoid)."""
-    return np.concatenate([[0.0], np.cumsum(0.5 * (sigma[1:] + sigma[:-1]) * np.diff(tau))])
+class _Planner:
+    """The speed limit curves of all pieces on one global arc-length grid, the time law they
+    give, and its local repair (module docstring)."""
+
+    def __init__(self, pieces, clock, budget, cap, timing):
+        self.pieces, self.clock, self.budget = pieces, clock, budget
+        self.offsets = np.concatenate([[0.0], np.cumsum([pc.length for pc in pieces])])
+        self.sizes = [pc.s.size for pc in pieces]
+        self.s_glob = np.concatenate(
+            [o + pc.s for o, pc in zip(self.offsets, pieces, strict=False)]
+        )
+        caps, lims, hs = [], [], []
+        for pc in pieces:
+            c_ext = _cap_values(pc, cap) if cap is not None else None
+            caps.append(np.full(pc.s.size, np.inf) if c_ext is None else c_ext)
+            lims.append(speed_limit(pc.kappa, pc.dkappa, budget, c_ext))
+            hs.append(pc.source_arc(pc.p))
+        self.cap = np.concatenate(caps)
+        self.hard = np.concatenate(lims)
+        if np.min(self.hard) < V_FLOOR:
+            raise RetimingError(
+                f"retime: the speed limit falls to {np.min(self.hard):.2e} m/s somewhere on the "
+                f"path (speed_cap or curvature; at least {V_FLOOR} m/s is needed)"
+            )
+        self.human_s = np.concatenate(hs)
+        self.human_v = (
+            clock.speed_at(np.minimum(self.human_s, clock.cum[-1] - 1e-12))
+            if timing == "human"
+            else np.full(self.hard.size, np.inf)
+        )
+        self.lim = np.minimum(self.hard, self.human_v)
+
+    def law(self, dwells) -> TimeLaw:
+        profiles, k = [], 0
+        for pc, n in zip(self.pieces, self.sizes, strict=True):
+            h = float(pc.s[1] - pc.s[0])
+            v = passes(self.lim[k : k + n], h, self.budget.a_t)
+            profiles.append((pc.s, v, self.clock.time_at(self.human_s[k : k + n])))
+            k += n
+        return TimeLaw.build(profiles, dwells)
+
+    def human_arc(self, s: FloatArray) -> FloatArray:
+        """Input-polyline arc length at global (planned) arc lengths ``s`` (non-decreasing in
+        ``s``, which the time law is)."""
+        k = np.clip(np.searchsorted(self.offsets, s, side="right") - 1, 0, len(self.pieces) - 1)
+        out = np.zeros(s.size)
+        for i, pc in enumerate(self.pieces):
+            m = k == i
+            if m.any():
+                out[m] = pc.source_arc(pc.evaluate(s[m] - self.offsets[i])[0])
+        return np.minimum(out, self.clock.cum[-1])
+
+    def cap_at(self, s: FloatArray) -> FloatArray:
+        """``speed_cap`` at global arc lengths ``s`` (the grid's value to the left)."""
+        k = np.clip(np.searchsorted(self.s_glob, s, side="right") - 1, 0, self.s_glob.size - 1)
+        return np.minimum(self.cap[k], self.cap[np.minimum(k + 1, self.cap.size - 1)])
+
+    def repair(self, law: TimeLaw, ts: FloatArray, window: float, need: FloatArray) -> None:
+        """Lower the curve by ``need`` (> 1) over the arc length each violating sample's window
+        covered, [s_u(t − T_w), s_u(t)]."""
+        bad = np.flatnonzero(need > 1.0)
+        edges = np.flatnonzero(np.diff(bad) > 1)
+        for run in np.split(bad, edges + 1):
+            lo = float(law.position(np.array([ts[run[0]] - window]))[0])
+            hi = float(law.position(np.array([ts[run[-1]]]))[0])
+            m = (self.s_glob >= lo - 1e-12) & (self.s_glob <= hi + 1e-12)
+            self.lim[m] = np.maximum(self.lim[m] / (need[run].max() * REPAIR_MARGIN), V_FLOOR)
+
+    def cap_limited_length(self) -> float:
+        """m of path where the cap is the binding hard limit (below the speed limit)."""
+        h = np.diff(self.s_glob, append=self.s_glob[-1])
+        binding = (self.cap <= 1.0001 * self.hard) & (self.cap < self.budget.v_max)
+        return float(np.sum(h[binding]))
 
 
-def _polyline_distance(q: FloatArray, poly: FloatArray) -> FloatArray:
-    """Distance of each point q (m, 2) to the polyline poly (k, 2)."""
-    a, b = poly[:-1], poly[1:]
-    ab = b - a
-    L2 = np.maximum(np.sum(ab * ab, axis=1), 1e-30)
-    best = np.full(q.shape[0], np.inf)
-    for s in range(0, q.shape[0], 1024):  # chunks keep the (m, k) temporaries small
-        qq = q[s : s + 1024, None, :]
-        u = np.clip(np.sum((qq - a) * ab, axis=2) / L2, 0.0, 1.0)
-        best[s : s + 1024] = np.linalg.norm(qq - (a + u[..., None] * ab), axis=2).min(axis=1)
-    return best
+def _evaluate(pieces: list[PathPiece], s: FloatArray, sd: FloatArray, sdd: FloatArray):
+    """p, v = p' ṡ, a = p'' ṡ² + p' s̈ at global arc lengths ``s`` (pieces end to end)."""
+    offs = np.concatenate([[0.0], np.cumsum([pc.length for pc in pieces])])
+    k = np.clip(np.searchsorted(offs, s, side="right") - 1, 0, len(pieces) - 1)
+    p = np.zeros((s.size, 2))
+    d1 = np.zeros((s.size, 2))
+    d2 = np.zeros((s.size, 2))
+    for i, pc in enumerate(pieces):
+        m = k == i
+        if m.any():
+            p[m], d1[m], d2[m] = pc.evaluate(s[m] - offs[i])
+    v = d1 * sd[:, None]
+    a = d2 * (sd**2)[:, None] + d1 * sdd[:, None]
+    return p, v, a
+
+
+def _force(force, force_t, tt: FloatArray, tau: FloatArray) -> FloatArray:
+    if force is None:
+        return np.zeros(tau.size)
+    if np.ndim(force) == 0:
+        return np.full(tau.size, max(0.0, float(force)))  # type: ignore[arg-type]
+    fv = np.asarray(force, dtype=float)
+    ft = tt if force_t is None else np.asarray(force_t, dtype=float)
+    if fv.ndim != 1 or ft.shape != fv.shape:
+        raise ShapeError(f"retime: force {fv.shape} and its time stamps {ft.shape} must match")
+    if not (np.all(np.isfinite(fv)) and np.all(np.isfinite(ft))):
+        raise NonFiniteError("retime: force and force_t must be finite")
+    return np.clip(np.interp(tau, ft, fv), 0.0, None)
+
+
+STRETCH_WINDOW_S = 0.1  # s of human time over which the local stretch is measured
+
+
+def _stretch(law: TimeLaw, t0: float, t1: float) -> tuple[list[tuple[float, float]], float]:
+    """Human-time intervals where the plan spends > 1 % more time than the human over
+    STRETCH_WINDOW_S, and the largest such ratio (robot time / human time per window)."""
+    tau = law.tau + 1e-12 * np.arange(law.tau.size)  # strictly increasing for interp
+    grid = np.arange(t0, max(t1 - STRETCH_WINDOW_S, t0) + 1e-12, STRETCH_WINDOW_S / 4)
+    if grid.size == 0:
+        return [], 1.0
+    rt = np.interp(grid + STRETCH_WINDOW_S, tau, law.T) - np.interp(grid, tau, law.T)
+    ratio = rt / STRETCH_WINDOW_S
+    bad = ratio > 1.01
+    out: list[tuple[float, float]] = []
+    for i in np.flatnonzero(bad):
+        a, b = float(grid[i]), float(grid[i] + STRETCH_WINDOW_S)
+        if out and a <= out[-1][1]:
+            out[-1] = (out[-1][0], b)
+        else:
+            out.append((a, b))
+    return out, float(max(1.0, ratio.max()))
+
+
+def _dot(tt, pp, force, force_t, lim, rate, start):
+    """A path that never moves: the point held for the input's duration."""
+    n = math.ceil((tt[-1] - tt[0]) * rate - 1e-9) + 1
+    ts = tt[0] + np.arange(n) / rate
+    tau = np.minimum(ts, tt[-1])
+    ref = Reference(
+        ts,
+        np.tile(pp[0], (n, 1)),
+        np.zeros((n, 2)),
+        np.zeros((n, 2)),
+        _force(force, force_t, tt, tau),
+    )
+    T = float(ts[-1] - ts[0])
+    T_h = float(tt[-1] - tt[0])
+    zero = {"speed": -lim.max_speed, "acceleration": -lim.max_acceleration, "jerk": -lim.max_jerk}
+    return ref, RetimingReport(
+        human_duration=T_h,
+        robot_duration=T,
+        stretch_factor=T / T_h,
+        max_local_stretch=1.0,
+        stretched_intervals=[],
+        max_deviation=0.0,
+        rms_deviation=0.0,
+        max_path_distance=0.0,
+        peak_speed=0.0,
+        peak_acceleration=0.0,
+        peak_jerk=0.0,
+        max_violation=zero,
+        limits=lim,
+        solve_time_s=time.perf_counter() - start,
+        attempts=1,
+        stops=1,
+        corners=0,
+        window_s=0.0,
+        cap_limited_length=0.0,
+        status="ok",
+        human_t=tau,
+    )
 
 
 # ---------------------------------------------------------------------- public entry point
@@ -249,115 +406,128 @@ def retime(
     force_t: ArrayLike | None = None,
     limits: CartesianLimits | None = None,
     rate: float = 1000.0,
-    knot_rate: float = 30.0,
     tolerance: float = 1e-3,
-    max_stretch: float = 5.0,
-    max_passes: int = 4,
+    corner_angle_deg: float = 30.0,
+    timing: str = "human",
+    speed_cap: SpeedCap | None = None,
+    ds: float = 2.5e-4,
 ) -> tuple[Reference, RetimingReport]:
-    """Retime a filtered human path into a :class:`Reference` that respects ``limits``.
+    """Retime a drawn path into a :class:`Reference` that respects ``limits``.
 
     Args:
-        t: human time stamps, s, (k,), strictly increasing, k >= 2.
+        t: time stamps of the input, s, (k,), strictly increasing, k >= 2.
         p: path in the surface frame, m, (k, 2) (e.g. :meth:`SurfaceCalibration.to_drawing`).
         force: normal force, N: None (zero), a scalar, or samples at ``force_t`` (default
-            ``t``); carried through the same time warp and clipped at 0.
-        force_t: time stamps of ``force``, s (human clock).
+            ``t``); carried through the human time τ of each sample and clipped at 0.
+        force_t: time stamps of ``force``, s (input clock).
         limits: Cartesian limits (default ``CartesianLimits()``, the drawing limits).
         rate: sample rate of the reference, Hz (the controller rate).
-        knot_rate: B-spline knots per second of robot time (<= rate).
-        tolerance: allowed deviation from the (warped) human path, m; σ is raised where the
-            solution deviates more.
-        max_stretch: largest local slow-down σ, >= 1.
-        max_passes: stretch-and-solve passes, >= 1.
+        tolerance: largest distance of the rounded path from the input polyline, m.
+        corner_angle_deg: an input vertex turning by more than this is a corner (a stop).
+        timing: ``"human"`` — never faster than the input at the same point of the path;
+            ``"fastest"`` — as fast as the limits allow.
+        speed_cap: optional ``cap(points (n, 2), unit tangents (n, 2)) -> (n,)`` m/s, a speed
+            bound along the path (e.g. :func:`~kdtransfer.tracking.joint_speed.joint_speed_cap`).
+        ds: arc-length step of the planning grid, m.
 
     Returns:
-        ``(reference, report)``; the reference starts at ``t[0]`` at rest and ends at rest.
+        ``(reference, report)``; the reference starts at ``t[0]`` at rest on ``p[0]`` and ends
+        at rest on ``p[-1]``.
+
+    Raises:
+        RetimingError: the sampled result would break a limit, or a cap is ~0 somewhere.
     """
     tt, pp = _validate(t, p)
     lim = limits if limits is not None else CartesianLimits()
     rate = _positive("rate", rate)
-    knot_rate = _positive("knot_rate", knot_rate)
-    if knot_rate > rate:
-        raise ParameterError(f"retime: knot_rate ({knot_rate} Hz) must be <= rate ({rate} Hz)")
     tolerance = _positive("tolerance", tolerance)
-    max_stretch = _positive("max_stretch", max_stretch)
-    if max_stretch < 1.0:
-        raise ParameterError(f"retime: max_stretch must be >= 1, got {max_stretch}")
-    if not (isinstance(max_passes, int) and max_passes >= 1):
-        raise ParameterError(f"retime: max_passes must be an integer >= 1, got {max_passes!r}")
-
+    ds = _positive("ds", ds)
+    if not (isinstance(corner_angle_deg, int | float) and 0.0 < corner_angle_deg < 180.0):
+        raise ParameterError(
+            f"retime: corner_angle_deg must be in (0, 180), got {corner_angle_deg!r}"
+        )
+    if timing not in TIMINGS:
+        raise ParameterError(f"retime: timing must be one of {TIMINGS}, got {timing!r}")
+    if ds > tolerance:
+        raise ParameterError(f"retime: ds ({ds} m) must be <= tolerance ({tolerance} m)")
     t0h = float(tt[0])
-    T_h = float(tt[-1] - t0h)
-    spline = CubicSpline(tt - t0h, pp, axis=0)
-    tau = np.linspace(0.0, T_h, max(2, math.ceil(T_h * GRID_RATE)) + 1)
-    window = round(STRETCH_WINDOW * GRID_RATE)
-    sigma = _smooth(_initial_stretch(spline, tau, lim), window, max_stretch)
-
-    t_start = time.perf_counter()
-    iters, passes = 0, 0
-    while True:
-        passes += 1
-        t_of_tau = _robot_time(tau, sigma)
-        T_r = float(t_of_tau[-1])
-        knots = _knots(T_r, knot_rate)
-        ts = np.linspace(0.0, T_r, max(8, math.ceil(T_r * knot_rate * 4)) + 1)
-        target = spline(np.interp(ts, t_of_tau, tau))
-        c, stats = _solve_spline(knots, ts, target, pp[0], lim, tolerance)
-        iters += int(stats.get("iter_count", 0))
-        dev = np.linalg.norm(BSpline(knots, c, DEGREE)(ts) - target, axis=1)
-        bad = dev > tolerance
-        if not bad.any() or passes >= max_passes or np.all(sigma >= max_stretch):
-            break
-        # Raise σ around the human times where the error stayed above tolerance.
-        bad_tau = np.interp(ts[bad], t_of_tau, tau)
-        hit = np.zeros(tau.size, dtype=bool)
-        hit[np.clip(np.searchsorted(tau, bad_tau), 0, tau.size - 1)] = True
-        hit = maximum_filter1d(hit.astype(float), window, mode="nearest") > 0
-        sigma = _smooth(np.where(hit, sigma * STRETCH_STEP, sigma), window, max_stretch)
-    solve_time = time.perf_counter() - t_start
-
-    spl = BSpline(knots, c, DEGREE)
+    start = time.perf_counter()
+    clock = HumanClock.of(tt, pp)
     dt = 1.0 / rate
-    n_s = math.ceil(T_r * rate - 1e-9) + 1
-    ts_out = np.arange(n_s) * dt
-    inside = np.minimum(ts_out, T_r)
-    ps, vs, as_ = spl(inside), spl.derivative(1)(inside), spl.derivative(2)(inside)
-    after = ts_out >= T_r  # hold the end point at rest
-    vs[after], as_[after] = 0.0, 0.0
-    tau_s = np.interp(inside, t_of_tau, tau)
-
-    if force is None:
-        fs = np.zeros(n_s)
-    elif np.ndim(force) == 0:
-        fs = np.full(n_s, max(0.0, float(force)))  # type: ignore[arg-type]
-    else:
-        fv = np.asarray(force, dtype=float)
-        ft = tt if force_t is None else np.asarray(force_t, dtype=float)
-        if fv.ndim != 1 or ft.shape != fv.shape:
-            raise ShapeError(f"retime: force {fv.shape} and its time stamps {ft.shape} must match")
-        if not (np.all(np.isfinite(fv)) and np.all(np.isfinite(ft))):
-            raise NonFiniteError("retime: force and force_t must be finite")
-        fs = np.clip(np.interp(tau_s + t0h, ft, fv), 0.0, None)
-    ref = Reference(ts_out + t0h, ps, vs, as_, fs)
-
-    speed = np.linalg.norm(vs, axis=1)
-    acc = np.linalg.norm(as_, axis=1)
-    jerk = np.linalg.norm(np.diff(as_, axis=0), axis=1) / dt if n_s > 1 else np.zeros(1)
-    dev = np.linalg.norm(ps - spline(tau_s), axis=1)
-    mask = sigma > 1.01
-    stretched: list[tuple[float, float]] = []
-    if mask.any():
-        e = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(int), [0]])))
-        stretched = [(t0h + tau[a], t0h + tau[b - 1]) for a, b in zip(e[::2], e[1::2], strict=True)]
-    report = RetimingReport(
+    if clock.v.shape[0] < 2:  # a dot: hold the point for the input's duration
+        return _dot(tt, pp, force, force_t, lim, rate, start)
+    stops = stop_vertices(clock.v, math.radians(corner_angle_deg), tolerance)
+    corners = int(stops.size - 2)
+    stop_set = set(stops.tolist())
+    paused = [i for i in range(clock.v.shape[0]) if clock.depart[i] > clock.arrive[i]]
+    stops = np.array(sorted(stop_set | set(paused)), dtype=np.int64)
+    pieces = path_pieces(clock.v, stops, ds, tolerance)
+    budget = _budget(lim)
+    w = budget.window
+    planner = _Planner(pieces, clock, budget, speed_cap, timing)
+    dwells = [
+        (
+            clock.depart[stops[0]] - clock.arrive[stops[0]],
+            clock.arrive[stops[0]],
+            clock.depart[stops[0]],
+        )
+    ]
+    for i in stops[1:]:
+        d = float(clock.depart[i] - clock.arrive[i])
+        dwells.append((max(w, d) if i != stops[-1] else d, clock.arrive[i], clock.depart[i]))
+    attempts = 0
+    while True:
+        attempts += 1
+        law = planner.law(dwells)
+        n_s = math.ceil((law.duration + w) * rate - 1e-9) + 1
+        ts = np.arange(n_s, dtype=float) * dt
+        s, sd, sdd, tau = filtered(law, ts, w)
+        ps, vs, as_ = _evaluate(pieces, s, sd, sdd)
+        speed = np.linalg.norm(vs, axis=1)
+        acc = np.linalg.norm(as_, axis=1)
+        jerk = np.zeros(n_s)
+        jerk[1:] = np.linalg.norm(np.diff(as_, axis=0), axis=1) / dt
+        jerk[:-1] = np.maximum(jerk[:-1], jerk[1:])  # a difference blames both its samples
+        ratios = (
+            speed / np.minimum(lim.max_speed, planner.cap_at(s)),
+            acc / lim.max_acceleration,
+            jerk / lim.max_jerk,
+        )
+        worst = [float(r.max()) for r in ratios]
+        if max(worst) <= 1.0:
+            break
+        if attempts >= MAX_ATTEMPTS:
+            names = ("speed (or speed_cap)", "acceleration", "jerk")
+            k = int(np.argmax(worst))
+            raise RetimingError(
+                f"retime: the sampled {names[k]} stays {worst[k]:.3f}x its limit after "
+                f"{MAX_ATTEMPTS} plannings (expected <= 1); lower ds or raise rate"
+            )
+        # speed ∝ ṡ, acceleration ∝ ṡ² and jerk ∝ ṡ³ where the curvature terms dominate
+        need = np.maximum.reduce([ratios[0], np.sqrt(ratios[1]), np.cbrt(ratios[2])])
+        planner.repair(law, ts, w, need)
+    # the human time at the pen's point of the path; inside a pause, the window's average
+    lo, hi = clock.window_at(planner.human_arc(s))
+    tau = np.clip(tau, lo, hi)
+    solve = time.perf_counter() - start
+    cap_len = planner.cap_limited_length() if speed_cap is not None else 0.0
+    ps[-1], vs[-1], as_[-1] = pp[-1], 0.0, 0.0
+    fs = _force(force, force_t, tt, tau)
+    ref = Reference(ts + t0h, ps, vs, as_, fs)
+    human = np.stack([np.interp(tau, tt, pp[:, c]) for c in range(2)], axis=1)
+    dev = np.linalg.norm(ps - human, axis=1)
+    stretched, max_stretch = _stretch(law, float(tt[0]), float(tt[-1]))
+    T_r = float(ts[-1])
+    T_h = float(tt[-1] - tt[0])
+    return ref, RetimingReport(
         human_duration=T_h,
         robot_duration=T_r,
         stretch_factor=T_r / T_h,
-        max_local_stretch=float(sigma.max()),
+        max_local_stretch=max_stretch,
         stretched_intervals=stretched,
         max_deviation=float(dev.max()),
         rms_deviation=float(np.sqrt(np.mean(dev**2))),
-        max_path_distance=float(_polyline_distance(ps, pp).max()),
+        max_path_distance=float(polyline_distance(ps, clock.v).max()),
         peak_speed=float(speed.max()),
         peak_acceleration=float(acc.max()),
         peak_jerk=float(jerk.max()),
@@ -367,11 +537,12 @@ def retime(
             "jerk": float(jerk.max() - lim.max_jerk),
         },
         limits=lim,
-        solve_time_s=solve_time,
-        iterations=iters,
-        passes=passes,
-        solver_status=str(stats.get("return_status", "unknown")),
-        n_control_points=int(c.shape[0]),
-        human_t=tau_s + t0h,
+        solve_time_s=solve,
+        attempts=attempts,
+        stops=int(stops.size),
+        corners=corners,
+        window_s=w,
+        cap_limited_length=cap_len,
+        status="slowed by speed_cap" if cap_len > 0 else "ok",
+        human_t=tau,
     )
-    return ref, report
