@@ -10,8 +10,9 @@ The paper's procedure (Sec. II-III), built from the library's stages:
    fitted to F_h by least squares with ``calibrate_alpha=True``, the paper's future work).
 2. **Kinematic part.** ``kd.tracking.FingertipFilter`` per trial (Kalman + RTS, outliers gated)
    → ``kd.tracking.SurfaceCalibration`` (camera → surface frame, fitted on all trials, or the
-   session's known transform) → ``kd.tracking.retime`` (time-optimal along arc length within the drawing limits,
-   sampled at ``reference_rate``), which also carries F̂ through the same time warp.
+   session's known transform) → ``kd.tracking.retime`` (time-optimal along arc length within
+   the drawing limits, sampled at ``reference_rate``), which also carries F̂ through the same
+   time warp.
 
 **Activation scale.** NMF fixes W C but not the split of scale between W and C. With
 ``activation_scaling="unit_norm"`` (default) W keeps unit-norm columns and each activation
