@@ -19,6 +19,7 @@ def short(**fields):
     fields.setdefault("duration", 0.3)
     fields.setdefault("start_height", 0.002)
     fields.setdefault("settle_time", 0.0)
+    fields.setdefault("plan_joint_speed", False)  # runner mechanics: the stroke as asked
     return Scenario.line_drawing(**fields)
 
 

@@ -228,13 +228,21 @@ class Scenario:
         length: float = 0.12,
         duration: float = 3.0,
         centre: tuple[float, float] = (0.0, 0.0),
+        plan_joint_speed: bool = True,
         **fields: Any,
     ) -> Scenario:
         """A line along surface x centred on the mat (see :func:`line_reference`).
 
         ``force`` is a constant (N) or a profile ``f(t)`` of the stroke time; ``fields`` are any
-        other Scenario fields (perturbations, faults, rate, force source ...).
+        other Scenario fields (perturbations, faults, rate, force source ...). With
+        ``plan_joint_speed`` a line too fast for the joint speed limits is slowed
+        (:func:`kdtransfer.sim.feasibility.feasible_line_duration`, with a
+        ``JointSpeedWarning``); False draws it as asked (e.g. to test the controller's limits).
         """
+        from kdtransfer.sim.feasibility import feasible_line_duration
+
+        if plan_joint_speed:
+            duration, _ = feasible_line_duration(length, duration, centre)
         ref = line_reference(force, length, duration, centre)
         fields.setdefault(
             "name",
