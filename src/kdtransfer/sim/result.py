@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.control.types import ContactPhase, ControllerStatus
+from kdtransfer.sim.surfaces import SurfaceShape
 
 FloatArray = NDArray[np.float64]
 STATUSES: tuple[ControllerStatus, ...] = tuple(ControllerStatus)
@@ -109,6 +110,7 @@ class TrialResult:
             :func:`kdtransfer.sim.metrics.compute_metrics`.
         stroke_failure: why the stroke never started ("" when it did), see
             :func:`kdtransfer.sim.metrics.stroke_failure`.
+        surface_shape: the true surface's pose and shape (None: the plane ``true_surface``).
     """
 
     scenario: Any
@@ -146,6 +148,7 @@ class TrialResult:
     wall_time: float = 0.0
     metrics: dict[str, float] = field(default_factory=dict)
     stroke_failure: str = ""
+    surface_shape: SurfaceShape | None = None
 
     @property
     def n_ticks(self) -> int:
@@ -153,8 +156,12 @@ class TrialResult:
 
     @property
     def contact_force(self) -> FloatArray:
-        """(ticks,) N, true normal force of the surface on the pen, along the real normal."""
-        return self.contact_world @ self.true_surface.normal
+        """(ticks,) N, true normal force of the surface on the pen, along the real normal (at
+        the pen tip's point of a curved surface)."""
+        if self.surface_shape is None or self.surface_shape.shape == "plane":
+            return self.contact_world @ self.true_surface.normal
+        n = self.surface_shape.normal_at(self.tip_pos)
+        return np.einsum("ij,ij->i", self.contact_world, n)
 
     @property
     def tip_surface(self) -> FloatArray:
@@ -164,8 +171,11 @@ class TrialResult:
 
     @property
     def tip_true_surface(self) -> FloatArray:
-        """(ticks, 3) m, pen tip in the true surface's frame (x, y, height above its plane);
-        the coordinates the path metrics are scored in."""
+        """(ticks, 3) m, pen tip in the true surface's coordinates (x, y on its tangent plane at
+        the apex, height above the surface; :meth:`SurfaceShape.coordinates`); the coordinates
+        the path metrics are scored in."""
+        if self.surface_shape is not None:
+            return self.surface_shape.coordinates(self.tip_pos)
         s = self.true_surface
         return (self.tip_pos - s.origin) @ s.rotation
 

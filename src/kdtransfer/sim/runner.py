@@ -104,6 +104,7 @@ def simulate(
         raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
     robot = default_robot() if robot is None else robot
     nominal = SurfaceFrame()
+    shape = scenario.true_shape()
     scene = build_scene(
         scenario.surface_offset,
         scenario.surface_tilt_deg,
@@ -112,6 +113,7 @@ def simulate(
         scenario.surface_stiffness,
         scenario.arm_mass_scale,
         scenario.surface_solimp,
+        shape=shape,
     )
     m = scene.model
     dt = float(m.opt.timestep)
@@ -180,7 +182,9 @@ def simulate(
         if bar is not None:
             bar.close()
     loop_time = time.perf_counter() - start
-    return _result(scenario, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time)
+    return _result(
+        scenario, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time, shape
+    )
 
 
 def reference_grid(
@@ -246,10 +250,9 @@ def _command_mode(controller: Any, mode: str, robot: RobotModel, dt: float) -> A
     return make_command(mode, robot, dt)
 
 
-def _result(scn, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time):
+def _result(scn, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time, shape):
     arrays = log.finish(n)
-    n_real, o_real = scene.surface.normal, scene.surface.origin
-    height = (arrays["tip_pos"] - o_real) @ n_real
+    height = shape.distance(arrays["tip_pos"])
     if "surface_step" in loop.events:
         height = height - np.where(
             arrays["t"] >= loop.events["surface_step"], loop.surface_shift, 0.0
@@ -262,6 +265,7 @@ def _result(scn, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, lo
         controller_dt=ctrl_dt,
         surface=nominal,
         true_surface=scene.surface,
+        surface_shape=shape,
         height=height,
         mat_t=mat_t,
         mat_frames=frames,

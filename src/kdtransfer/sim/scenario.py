@@ -38,6 +38,7 @@ from kdtransfer.exceptions import ParameterError
 from kdtransfer.robot.mjcf import PEN_FRICTION
 from kdtransfer.sim.mat import MatSpec
 from kdtransfer.sim.sensors import FORCE_SOURCES, SensorSpec
+from kdtransfer.sim.surfaces import SurfaceShape, true_frame
 from kdtransfer.tracking.reference import Reference
 
 FloatArray = NDArray[np.float64]
@@ -117,7 +118,15 @@ class Scenario:
         reference: the stroke (surface frame); None = ``line_reference()`` (12 cm, 8 N, 3 s).
         name: label used in reports.
         surface_offset: m along the normal, + = towards the pen (surface higher than believed).
-        surface_tilt_deg: tilt of the surface about the world y axis, degrees.
+        surface_tilt_deg: tilt of the surface about the in-plane axis at
+            ``surface_tilt_axis_deg``, degrees.
+        surface_tilt_axis_deg: direction of the tilt axis from surface x, degrees (90 = the
+            world y axis, the default; 0 = the x axis, i.e. across a stroke along x).
+        surface_shape: ``"plane"``, ``"cylinder"`` or ``"sphere"`` (tangent to the tilted,
+            offset plane at the mat centre; see :mod:`kdtransfer.sim.surfaces`).
+        surface_radius: m, radius of the cylinder or sphere (>= 0.1).
+        surface_axis_deg: in-plane direction of the cylinder's axis from surface x, degrees
+            (90: along y, a stroke along x goes over its crown).
         friction: pen-on-surface sliding friction coefficient.
         tool_mass: simulated pen mass, kg (None = the model's 0.05 kg).
         surface_stiffness: MuJoCo solref (time constant s, damping ratio) of the contact
@@ -140,6 +149,10 @@ class Scenario:
     name: str = "scenario"
     surface_offset: float = 0.0
     surface_tilt_deg: float = 0.0
+    surface_tilt_axis_deg: float = 90.0
+    surface_shape: str = "plane"
+    surface_radius: float | None = None
+    surface_axis_deg: float = 90.0
     friction: float = PEN_FRICTION
     tool_mass: float | None = None
     surface_stiffness: tuple[float, float] | None = None
@@ -166,6 +179,11 @@ class Scenario:
             raise ParameterError("Scenario.reference must be a kdtransfer Reference or None")
         _range("surface_offset", self.surface_offset, -0.05, 0.05)
         _range("surface_tilt_deg", self.surface_tilt_deg, -30.0, 30.0)
+        _range("surface_tilt_axis_deg", self.surface_tilt_axis_deg, -360.0, 360.0)
+        _range("surface_axis_deg", self.surface_axis_deg, -360.0, 360.0)
+        if self.surface_shape != "plane" and self.surface_radius is None:
+            raise ParameterError(f"surface_shape {self.surface_shape!r} needs surface_radius (m)")
+        self.true_shape()  # validates surface_shape and surface_radius
         _range("friction", self.friction, 0.0, 2.0)
         if self.tool_mass is not None:
             _range("tool_mass", self.tool_mass, 1e-3, 2.0)
@@ -301,12 +319,19 @@ class Scenario:
         """Physics steps per controller tick (1 at 1 kHz, 10 at 100 Hz)."""
         return round(PHYSICS_RATE_HZ / self.controller_rate)
 
+    def true_shape(self) -> SurfaceShape:
+        """The true surface's pose and shape (:class:`kdtransfer.sim.surfaces.SurfaceShape`)."""
+        frame = true_frame(self.surface_offset, self.surface_tilt_deg, self.surface_tilt_axis_deg)
+        radius = math.inf if self.surface_radius is None else float(self.surface_radius)
+        return SurfaceShape(frame, self.surface_shape, radius, float(self.surface_axis_deg))
+
     @property
     def perturbed(self) -> bool:
         """Whether the simulated world differs from the controller's model."""
         return (
             self.surface_offset != 0.0
             or self.surface_tilt_deg != 0.0
+            or self.surface_shape != "plane"
             or self.friction != PEN_FRICTION
             or self.tool_mass is not None
             or self.surface_stiffness is not None

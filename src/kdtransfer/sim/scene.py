@@ -41,10 +41,12 @@ from kdtransfer.robot.mjcf import (
     PEN_CONTACT_SENSOR,
     PEN_FRICTION,
     ROBOT_FILE,
+    SURFACE_BOX_DEPTH,
     SURFACE_CENTRE,
     robot_xml,
     scene_xml,
 )
+from kdtransfer.sim.surfaces import SurfaceShape
 
 FloatArray = NDArray[np.float64]
 
@@ -123,6 +125,7 @@ def build_scene(
     surface_stiffness: tuple[float, float] | None = None,
     arm_mass_scale: float = 1.0,
     surface_solimp: tuple[float, ...] | None = None,
+    shape: SurfaceShape | None = None,
 ) -> Scene:
     """Compile the drawing scene with the given perturbations (see the module docstring).
 
@@ -135,8 +138,10 @@ def build_scene(
             (None: MuJoCo's default (0.02, 1)).
         arm_mass_scale: factor on every link's mass and inertia (the pen excluded).
         surface_solimp: MuJoCo solimp of the pen contact, 3 or 5 numbers (None: the MJCF's).
+        shape: the true surface's pose and shape (:mod:`kdtransfer.sim.surfaces`); when given
+            it replaces ``surface_offset`` / ``surface_tilt_deg``.
     """
-    surf = true_surface(surface_offset, surface_tilt_deg)
+    surf = true_surface(surface_offset, surface_tilt_deg) if shape is None else shape.frame
     o = surf.origin
     xml = scene_xml(
         surface_centre=(float(o[0]), float(o[1]), float(o[2])),
@@ -145,6 +150,8 @@ def build_scene(
     )
     spec = mujoco.MjSpec.from_string(xml, include={ROBOT_FILE: robot_xml().encode()})
     spec.add_exclude(bodyname1=PEN_BODY, bodyname2="world")
+    if shape is not None:
+        shape.place(spec, SURFACE_BODY, SURFACE_GEOM, SURFACE_BOX_DEPTH)
     m = spec.compile()
 
     def gid(kind: mujoco.mjtObj, name: str) -> int:
