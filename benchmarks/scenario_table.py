@@ -8,6 +8,7 @@ counts, see ``kdtransfer.sim.metrics``); the DRAW-only column keeps the older sc
 
     python benchmarks/scenario_table.py            # every row
     python benchmarks/scenario_table.py --quick    # one short nominal row (smoke test)
+    python benchmarks/scenario_table.py --surfaces # untold tilts, offsets, cylinder, sphere
     python benchmarks/scenario_table.py --compare-solver Newton
 
 ``--compare-solver`` runs every scenario twice, with the scene's constraint solver (CG, see
@@ -39,6 +40,16 @@ SCENARIOS: list[tuple[str, dict[str, Any]]] = [
     ("friction 0.6", {"force": 8.0, "friction": 0.6}),
     ("surface tilt 5°", {"force": 8.0, "surface_tilt_deg": 5.0}),
     ("arm 20 % heavier than the model", {"force": 8.0, "arm_mass_scale": 1.2}),
+]
+# surfaces the controller is not told about (issue 16's "done when" set)
+SURFACES: list[tuple[str, dict[str, Any]]] = [
+    ("tilt +15° about y", {"force": 8.0, "surface_tilt_deg": 15.0}),
+    ("tilt −15° about y", {"force": 8.0, "surface_tilt_deg": -15.0}),
+    ("tilt +15° about x", {"force": 8.0, "surface_tilt_deg": 15.0, "surface_tilt_axis_deg": 0.0}),
+    ("offset +1 cm", {"force": 8.0, "surface_offset": 0.01}),
+    ("offset −1 cm", {"force": 8.0, "surface_offset": -0.01}),
+    ("cylinder r = 0.3 m", {"force": 8.0, "surface_shape": "cylinder", "surface_radius": 0.3}),
+    ("sphere r = 0.3 m", {"force": 8.0, "surface_shape": "sphere", "surface_radius": 0.3}),
 ]
 HEADER = (
     "| scenario | drawn | force RMSE (N) | rel. | onset overshoot | path RMSE / max (mm) "
@@ -101,6 +112,9 @@ def main(argv: list[str] | None = None) -> str:
     parser.add_argument("--quick", action="store_true", help="one short nominal scenario")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
+        "--surfaces", action="store_true", help="the untold tilts, offsets and curved surfaces"
+    )
+    parser.add_argument(
         "--compare-solver",
         choices=sorted(SOLVERS),
         help="differences between the scene's CG solver and this one, per scenario",
@@ -108,7 +122,7 @@ def main(argv: list[str] | None = None) -> str:
     args = parser.parse_args(argv)
     rows = [("nominal 8 N, 0.6 s line", {"force": 8.0, "duration": 0.6, "length": 0.03})]
     if not args.quick:
-        rows = SCENARIOS
+        rows = SURFACES if args.surfaces else SCENARIOS
     if args.compare_solver:
         header = (
             f"| scenario (CG vs {args.compare_solver}) | max ΔF (N) | max Δq (rad) "

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import math
+import warnings
+
 import pytest
 
-from kdtransfer.sim import Scenario, simulate
+from kdtransfer.sim import Scenario, StrokeNotStartedWarning, simulate
+from kdtransfer.sim.scenario import OffMatWarning
 
 
 def test_a_stroke_aborted_halfway_in_simulation_scores_half_completion():
@@ -24,3 +28,23 @@ def test_a_full_stroke_scores_full_completion():
     assert m["draw_completion"] == pytest.approx(1.0), m
     assert m["force_rmse"] == pytest.approx(m["draw_force_rmse"], rel=1e-6), m
     assert m["path_rmse"] == pytest.approx(m["draw_path_rmse"], rel=1e-6), m
+
+
+def test_a_stroke_leaving_the_mat_with_mat_feedback_warns():
+    with pytest.warns(OffMatWarning, match="leaves the 16 × 10 cm mat"):
+        Scenario.line_drawing(length=0.2, force_source="mat")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        Scenario.line_drawing(length=0.12, force_source="mat")  # on the mat: no warning
+        Scenario.line_drawing(length=0.2)  # the wrist sensor does not need the mat
+
+
+def test_a_stroke_that_never_starts_warns_and_says_why():
+    # 40 N at 20 N/s cannot reach DRAW within a 0.5 s approach: the run says why
+    scn = Scenario.line_drawing(force=40.0, length=0.03, duration=0.6, approach_timeout=0.5)
+    with pytest.warns(StrokeNotStartedWarning, match="no contact within approach_timeout"):
+        res = simulate(scn, seed=0)
+    m = res.metrics
+    assert m["stroke_started"] == 0.0 and m["stroke_failure"] == 1.0
+    assert m["draw_completion"] == 0.0 and m["force_rel_rmse"] == pytest.approx(1.0)
+    assert all(math.isfinite(m[k]) for k in ("force_rmse", "path_rmse", "path_max"))

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -102,6 +103,27 @@ def _window(name: str, w: Any) -> None:
     if len(w) != 2 or not all(math.isfinite(x) for x in w) or not (0.0 <= w[0] < w[1]):
         raise ParameterError(
             f"{name} must be None or (start, end) s with 0 <= start < end, got {w}"
+        )
+
+
+class OffMatWarning(UserWarning):
+    """A stroke fed back by the mat leaves the mat's sensing area."""
+
+
+def _warn_off_mat(ref: Reference, mat: MatSpec) -> None:
+    """Warn when the pen, with ``force_source="mat"``, would leave the mat's cells (it then
+    reads no force there and the controller loses contact)."""
+    hx, hy = mat.rows * mat.pitch[0] / 2, mat.cols * mat.pitch[1] / 2
+    drawn = ref.force > 0.0
+    off = drawn & ((np.abs(ref.p[:, 0]) > hx) | (np.abs(ref.p[:, 1]) > hy))
+    if off.any():
+        i = int(np.flatnonzero(off)[0])
+        warnings.warn(
+            f"force_source='mat' but the stroke leaves the {2 * hx * 100:g} × {2 * hy * 100:g} cm "
+            f"mat at t = {ref.t[i]:.3f} s (p = {ref.p[i].round(4).tolist()} m): no force is "
+            "measured there and the stroke will abort",
+            OffMatWarning,
+            stacklevel=4,
         )
 
 
@@ -210,6 +232,8 @@ class Scenario:
             raise ParameterError(
                 f"force_source must be one of {FORCE_SOURCES}, got {self.force_source!r}"
             )
+        if self.force_source == "mat" and self.reference is not None:
+            _warn_off_mat(self.reference, self.mat)
         if self.sensor is not None and not isinstance(self.sensor, SensorSpec):
             raise ParameterError("Scenario.sensor must be a SensorSpec or None")
         if not isinstance(self.mat, MatSpec):
