@@ -4,10 +4,13 @@ Prints the Markdown table that README's "The simulation" section shows: for each
 ``kd.sim.simulate(kd.sim.Scenario.line_drawing(**kwargs), seed=0)`` and its metrics (the last
 rows on other arms, ``robot=kd.robot.ur5()`` / ``panda()``, and other surfaces the controller is
 told about, ``surface=`` a whiteboard or a plane tilted 20° about world y). The
-metrics are deterministic for a seed (no wall-clock quantity in the table).
+metrics are deterministic for a seed (no wall-clock quantity in the table). "drawn" is
+``draw_completion``; force and path errors are over the whole planned stroke (an undrawn tick
+counts, see ``kdtransfer.sim.metrics``); the DRAW-only column keeps the older scores.
 
     python benchmarks/scenario_table.py            # every row
     python benchmarks/scenario_table.py --quick    # one short nominal row (smoke test)
+    python benchmarks/scenario_table.py --surfaces # untold tilts, offsets, cylinder, sphere
     python benchmarks/scenario_table.py --compare-solver Newton
 
 ``--compare-solver`` runs every scenario twice, with the scene's constraint solver (CG, see
@@ -47,16 +50,28 @@ SCENARIOS: list[tuple[str, dict[str, Any]]] = [
     ("plane tilted 20° (told), 5 N", {"force": 5.0, "surface": "tilt_20"}),
 ]
 #: Surfaces the controller is told about, by name (``"surface"`` in a row's kwargs).
-SURFACES = {
+TOLD_SURFACES = {
     "whiteboard": lambda: kd.control.SurfaceFrame.from_normal((0.5, 0.0, 0.3), (-1.0, 0.0, 0.0)),
     "tilt_20": lambda: kd.control.SurfaceFrame.from_normal(
         (0.45, 0.0, 0.0), (math.sin(math.radians(20.0)), 0.0, math.cos(math.radians(20.0)))
     ),
 }
+# surfaces the controller is not told about (issue 16's "done when" set), relative to the
+# nominal surface (the Gen2's mat unless a row names another)
+UNTOLD_SURFACES: list[tuple[str, dict[str, Any]]] = [
+    ("tilt +15° about y", {"force": 8.0, "surface_tilt_deg": 15.0}),
+    ("tilt −15° about y", {"force": 8.0, "surface_tilt_deg": -15.0}),
+    ("tilt +15° about x", {"force": 8.0, "surface_tilt_deg": 15.0, "surface_tilt_axis_deg": 0.0}),
+    ("offset +1 cm", {"force": 8.0, "surface_offset": 0.01}),
+    ("offset −1 cm", {"force": 8.0, "surface_offset": -0.01}),
+    ("cylinder r = 0.3 m", {"force": 8.0, "surface_shape": "cylinder", "surface_radius": 0.3}),
+    ("sphere r = 0.3 m", {"force": 8.0, "surface_shape": "sphere", "surface_radius": 0.3}),
+]
 HEADER = (
-    "| scenario | force RMSE (N) | rel. | onset overshoot | path RMSE / max (mm) "
+    "| scenario | drawn | force RMSE (N) | rel. | onset overshoot | path RMSE / max (mm) "
+    "| DRAW-only force rel. / path RMSE (mm) "
     "| contact losses | peak (N) | τ violations | MuJoCo warnings |\n"
-    "|---|---|---|---|---|---|---|---|---|"
+    "|---|---|---|---|---|---|---|---|---|---|---|"
 )
 COMPARED = ("force_rmse", "overshoot", "path_rmse", "path_max", "peak_force")
 SOLVERS = {"Newton": mujoco.mjtSolver.mjSOL_NEWTON, "PGS": mujoco.mjtSolver.mjSOL_PGS}
@@ -66,8 +81,8 @@ def simulate(kwargs: dict[str, Any], seed: int = 0) -> kd.sim.TrialResult:
     kwargs = dict(kwargs)
     if "robot" in kwargs:  # a kd.robot constructor's name
         kwargs["robot"] = getattr(kd.robot, kwargs["robot"])()
-    if "surface" in kwargs:  # a name of SURFACES
-        kwargs["surface"] = SURFACES[kwargs["surface"]]()
+    if "surface" in kwargs:  # a name of TOLD_SURFACES
+        kwargs["surface"] = TOLD_SURFACES[kwargs["surface"]]()
     scn = kd.sim.Scenario.line_drawing(**kwargs)
     return kd.sim.simulate(scn, seed=seed, raise_on_warning=False)
 
@@ -75,8 +90,10 @@ def simulate(kwargs: dict[str, Any], seed: int = 0) -> kd.sim.TrialResult:
 def row(name: str, kwargs: dict[str, Any], seed: int = 0) -> str:
     m = simulate(kwargs, seed).metrics
     return (
-        f"| {name} | {m['force_rmse']:.3f} | {100 * m['force_rel_rmse']:.1f} % "
+        f"| {name} | {100 * m['draw_completion']:.1f} % | {m['force_rmse']:.3f} "
+        f"| {100 * m['force_rel_rmse']:.1f} % "
         f"| {100 * m['overshoot']:.1f} % | {1e3 * m['path_rmse']:.2f} / {1e3 * m['path_max']:.2f} "
+        f"| {100 * m['draw_force_rel_rmse']:.1f} % / {1e3 * m['draw_path_rmse']:.2f} "
         f"| {m['contact_losses']} | {m['peak_force']:.2f} | {m['torque_violations']} "
         f"| {m['mujoco_warnings']} |"
     )
@@ -116,6 +133,9 @@ def main(argv: list[str] | None = None) -> str:
     parser.add_argument("--quick", action="store_true", help="one short nominal scenario")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
+        "--surfaces", action="store_true", help="the untold tilts, offsets and curved surfaces"
+    )
+    parser.add_argument(
         "--compare-solver",
         choices=sorted(SOLVERS),
         help="differences between the scene's CG solver and this one, per scenario",
@@ -123,7 +143,7 @@ def main(argv: list[str] | None = None) -> str:
     args = parser.parse_args(argv)
     rows = [("nominal 8 N, 0.6 s line", {"force": 8.0, "duration": 0.6, "length": 0.03})]
     if not args.quick:
-        rows = SCENARIOS
+        rows = UNTOLD_SURFACES if args.surfaces else SCENARIOS
     if args.compare_solver:
         header = (
             f"| scenario (CG vs {args.compare_solver}) | max ΔF (N) | max Δq (rad) "

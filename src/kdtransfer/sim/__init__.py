@@ -9,7 +9,7 @@ by a :class:`~kdtransfer.control.SurfaceFrame`.
 
 from kdtransfer.sim.command import COMMAND_MODES, TorqueCommand
 from kdtransfer.sim.mat import MatSpec, SimulatedMat, cell_forces
-from kdtransfer.sim.metrics import compute_metrics
+from kdtransfer.sim.metrics import StrokeNotStartedWarning, compute_metrics
 from kdtransfer.sim.result import PHASES, STATUSES, TickLog, TrialResult
 from kdtransfer.sim.runner import default_controller, default_robot, simulate
 from kdtransfer.sim.scenario import Scenario, line_reference, min_jerk
@@ -39,6 +39,7 @@ __all__ = [
     "Scene",
     "SensorSpec",
     "SimulatedMat",
+    "StrokeNotStartedWarning",
     "TickLog",
     "TorqueCommand",
     "TrialResult",

@@ -12,8 +12,10 @@ compiled model:
   refused. The perturbations the controller is not told about then tilt it by ``tilt_deg``
   about the nominal surface's own y axis through its centre (for the default frame: the world
   y axis) and move it by ``surface_offset`` along its normal (+ = towards the pen, i.e. higher
-  than the controller believes). The table top lies ``SURFACE_THICKNESS`` under the lower of
-  the surface centre and the robot base (its mounting plane, z = 0);
+  than the controller believes) — or, given a ``shape`` (:mod:`kdtransfer.sim.surfaces`, what
+  ``simulate`` uses), tilt it about any in-plane axis of the nominal surface and make it a
+  cylinder or a sphere tangent there. The table top lies ``SURFACE_THICKNESS`` under the lower
+  of the surface centre and the robot base (its mounting plane, z = 0);
 * **friction** — sliding coefficient μ on both the pen tip and the surface geoms. The surface
   has the higher ``priority`` in the MJCF, so MuJoCo uses *its* friction, solref and solimp for
   the contact; setting both keeps the value whichever geom wins;
@@ -49,6 +51,7 @@ from kdtransfer.robot.mjcf import (
     PEN_CONTACT_SENSOR,
     PEN_FRICTION,
     ROBOT_FILE,
+    SURFACE_BOX_DEPTH,
     SURFACE_CENTRE,
     SURFACE_CONTACT_SLOTS,
     SURFACE_THICKNESS,
@@ -57,6 +60,7 @@ from kdtransfer.robot.mjcf import (
 )
 from kdtransfer.robot.model import RobotModel
 from kdtransfer.robot.mujoco_model import robot_xml_of, surface_contact_slots
+from kdtransfer.sim.surfaces import SurfaceShape
 
 FloatArray = NDArray[np.float64]
 
@@ -163,12 +167,14 @@ def build_scene(
     surface_solimp: tuple[float, ...] | None = None,
     robot: RobotModel | None = None,
     surface: SurfaceFrame | None = None,
+    shape: SurfaceShape | None = None,
 ) -> Scene:
     """Compile the drawing scene with the given perturbations (see the module docstring).
 
     Args:
         surface_offset: m along the surface normal, + = towards the pen.
-        surface_tilt_deg: tilt about the world y axis, degrees.
+        surface_tilt_deg: tilt about the nominal surface's own y axis (the default mat's: the
+            world y axis), degrees.
         friction: sliding friction μ of pen on surface (None: the MJCF's value).
         tool_mass: pen mass, kg (None: the MJCF's value).
         surface_stiffness: MuJoCo solref (time constant s, damping ratio) of the pen contact
@@ -177,16 +183,22 @@ def build_scene(
         surface_solimp: MuJoCo solimp of the pen contact, 3 or 5 numbers (None: the MJCF's).
         robot: the arm (None: the Gen2 of ``models/kinova_gen2``).
         surface: the nominal surface (None: ``robot.default_surface()``, the Gen2's mat).
+        shape: the true surface's pose (world) and shape (:mod:`kdtransfer.sim.surfaces`); when
+            given it replaces ``surface_offset`` / ``surface_tilt_deg``. Build it relative to
+            the nominal ``surface``: ``Scenario.true_shape(surface)`` or
+            ``SurfaceShape(true_frame(offset, tilt, axis, nominal=surface), ...)``.
     """
     if robot is not None and not isinstance(robot, RobotModel):
         raise ParameterError(f"robot must be a kdtransfer RobotModel, got {type(robot).__name__}")
     if surface is not None and not isinstance(surface, SurfaceFrame):
         raise ParameterError(f"surface must be a SurfaceFrame, got {type(surface).__name__}")
+    if shape is not None and not isinstance(shape, SurfaceShape):
+        raise ParameterError(f"shape must be a SurfaceShape, got {type(shape).__name__}")
     if surface is None and robot is not None:
         surface = robot.default_surface()
     if surface is not None:
         check_facing_up(surface, "nominal surface")
-    surf = true_surface(surface_offset, surface_tilt_deg, surface)
+    surf = true_surface(surface_offset, surface_tilt_deg, surface) if shape is None else shape.frame
     check_facing_up(surf, "tilted surface")
     o = surf.origin
     if robot is None:
@@ -205,6 +217,8 @@ def build_scene(
     )
     spec = mujoco.MjSpec.from_string(xml, include={ROBOT_FILE: arm_xml.encode()})
     spec.add_exclude(bodyname1=PEN_BODY, bodyname2="world")
+    if shape is not None:
+        shape.place(spec, SURFACE_BODY, SURFACE_GEOM, SURFACE_BOX_DEPTH)
     m = spec.compile()
 
     def gid(kind: mujoco.mjtObj, name: str) -> int:
