@@ -172,3 +172,28 @@ def test_bad_input_is_rejected():
         est.update(np.array([np.nan, 0.0, 0.0]), True)
     with pytest.raises(ShapeError, match="f_dir"):
         est.update(NOMINAL.origin, True, f_dir=np.zeros(2))
+
+
+def test_on_a_simulated_stroke_over_an_untold_tilt():
+    # MuJoCo contact points and contact-force directions of a stroke along x on a surface
+    # tilted 8° about x (across the stroke): the force direction reveals the tilt
+    from kdtransfer.sim import Scenario, simulate
+
+    scn = Scenario.line_drawing(
+        force=6.0, length=0.06, duration=1.5, surface_tilt_deg=8.0, surface_tilt_axis_deg=0.0
+    )
+    res = simulate(scn, seed=0)
+    touching = res.contact_force > 1.0
+    est = SurfaceEstimator(NOMINAL, dt=DT, max_turn_rate=10.0)
+    without = SurfaceEstimator(NOMINAL, dt=DT, max_turn_rate=10.0)
+    for p, f, c in zip(res.tip_pos, res.contact_world, touching, strict=True):
+        est.update(p, bool(c), f_dir=f)
+        without.update(p, bool(c))
+    g = math.tan(math.radians(8.0))
+    assert est.estimate.gradient[1] == pytest.approx(g, abs=0.01)
+    assert abs(est.estimate.gradient[0]) < 0.01
+    # contact points alone hardly observe it: the pen's ≈ 1 mm sideways wander is all the
+    # spread across the stroke there is, and the estimate says it is uncertain
+    assert without.estimate.gradient_std[1] > 5 * est.estimate.gradient_std[1]
+    # the height of the pen-tip plane: the tip is ≈ its radius above the material (pressed in)
+    assert abs(est.estimate.height_above(res.tip_pos[touching][-1])) < 5e-4

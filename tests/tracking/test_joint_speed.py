@@ -66,3 +66,14 @@ def test_retime_with_the_joint_speed_cap_keeps_every_joint_within_its_limit(robo
     assert np.max(np.abs(qd) / robot.limits.velocity) <= 0.9 * 1.01
     _, free = retime(t, p, limits=lim, timing="fastest")
     assert free.peak_speed > 0.19  # without the cap the same stroke would break the limits
+
+
+def test_the_pipeline_keeps_its_joint_speed_margin():
+    from kdtransfer.exceptions import ParameterError
+    from kdtransfer.pipeline import KinodynamicTransfer
+
+    model = KinodynamicTransfer(joint_speed_margin=0.8)
+    assert KinodynamicTransfer.from_params(model.get_params()).joint_speed_margin == 0.8
+    assert KinodynamicTransfer.from_params({}).joint_speed_margin == 0.9  # older model files
+    with pytest.raises(ParameterError, match="joint_speed_margin"):
+        KinodynamicTransfer(joint_speed_margin=1.5)._check_params()

@@ -24,12 +24,14 @@ covariance grow without bound (no wind-up on a straight line). I_k⁻¹ is the c
 **Force direction** (optional ``f_dir``: the direction of the surface's force on the pen, world
 frame, e.g. from the wrist F/T sensor). Without friction it is the surface normal; sliding
 friction adds a component along −(stroke direction). So the component along the stroke is
-removed: with u the unit 3-D stroke direction (nominal coordinates, from the last two contact
-points; tangent to the surface), f⊥ = f − (f·u) u is along the normal, and with w the in-plane
+removed: with u the unit 3-D stroke direction (nominal coordinates, the chord over the last
+``DIRECTION_BASELINE`` of contact points; tangent to the surface), f⊥ = f − (f·u) u is along
+the normal, and with w the in-plane
 unit vector across the stroke (⊥ (u_x, u_y)) the slope across the stroke is
 g·w = −(f⊥·w)/(f⊥·ẑ), added as the measurement (0, w_x, w_y)·θ = −(f⊥·w)/(f⊥·ẑ) with
-variance r_f (rad²). While the pen does not slide (slower than ``SLIDE_SPEED``) both in-plane
-components are used (no sliding friction).
+variance r_f (rad²). While the pen does not slide (slower than ``SLIDE_SPEED``) the force
+direction is not used: static friction may then point anywhere in its cone (it holds the pen
+against the slope, and while the force ramps down it dominates the direction).
 
 **Observability.** From contact points alone the gradient is observed along the directions the
 points spread in: a straight stroke along u observes h and g·u but not g·w, the tilt *about*
@@ -69,8 +71,8 @@ from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import NonFiniteError, ParameterError, ShapeError
 
 FloatArray = NDArray[np.float64]
-SLIDE_SPEED = 1e-3  # m/s, slower than this the pen counts as not sliding
-DIRECTION_MIN_STEP = 1e-5  # m, contact points closer than this do not update the direction
+SLIDE_SPEED = 5e-3  # m/s, slower than this the pen counts as not sliding
+DIRECTION_BASELINE = 1e-3  # m, chord length over which the stroke direction is measured
 
 
 @dataclass(frozen=True)
@@ -204,9 +206,10 @@ class SurfaceEstimator:
         self.theta: FloatArray = np.zeros(3)
         self._normal_nom = np.array([0.0, 0.0, 1.0])  # handed-out normal, nominal coordinates
         self._height = 0.0
-        self._last_xy: FloatArray | None = None
+        self._anchor: FloatArray | None = None
+        self._anchor_ticks = 0
         self._direction: FloatArray | None = None
-        self._slide_speed = 0.0
+        self._sliding = False
         self.n_points = 0
         self._estimate = self._make_estimate()
 
@@ -236,7 +239,7 @@ class SurfaceEstimator:
         if not np.all(np.isfinite(p)):
             raise NonFiniteError("SurfaceEstimator.update: p_tip_world must be finite")
         if not in_contact:
-            self._last_xy = None
+            self._anchor = None
             return self._estimate
         x, y, z = self.nominal.to_surface(p)
         lam = self.forgetting
@@ -254,14 +257,25 @@ class SurfaceEstimator:
         return self._estimate
 
     def _track_direction(self, p: FloatArray) -> None:
-        """The 3-D stroke direction (nominal coordinates) from the last two contact points."""
-        if self._last_xy is not None:
-            step = p - self._last_xy
-            d = float(np.linalg.norm(step))
-            self._slide_speed = d / self.dt
-            if d >= DIRECTION_MIN_STEP:
-                self._direction = step / d
-        self._last_xy = p
+        """The 3-D stroke direction (nominal coordinates): the chord from an anchor point to
+        the first contact point ``DIRECTION_BASELINE`` m away (then the anchor moves there).
+        The pen slides while the last chord took at most BASELINE / SLIDE_SPEED and less than
+        that has passed since."""
+        if self._anchor is None:
+            self._anchor, self._anchor_ticks = p, 0
+            self._sliding = False
+            return
+        self._anchor_ticks += 1
+        step = p - self._anchor
+        d = math.sqrt(float(step @ step))
+        elapsed = self._anchor_ticks * self.dt
+        window = DIRECTION_BASELINE / SLIDE_SPEED
+        if d >= DIRECTION_BASELINE:
+            self._direction = step / d
+            self._sliding = elapsed <= window
+            self._anchor, self._anchor_ticks = p, 0
+        elif elapsed > window:
+            self._sliding = False
 
     def _add_force_direction(self, f_dir: ArrayLike) -> None:
         f = np.asarray(f_dir, dtype=float)
@@ -272,18 +286,16 @@ class SurfaceEstimator:
         fn = self.nominal.rotation.T @ f
         if fn[2] <= 0.1 * float(np.linalg.norm(fn)):  # not a pushing contact force
             return
-        if self._direction is not None and self._slide_speed >= SLIDE_SPEED:
-            u = self._direction
-            fn = fn - float(fn @ u) * u  # friction acts along the (3-D) stroke direction
-            w = np.array([-u[1], u[0]])
-            across = [w / max(float(np.linalg.norm(w)), 1e-12)]
-        else:
-            across = [np.array([1.0, 0.0]), np.array([0.0, 1.0])]
-        for w in across:
-            phi = np.array([0.0, w[0], w[1]])
-            slope = -float(fn[:2] @ w) / float(fn[2])
-            self.info += np.outer(phi, phi) / self.r_f
-            self.b += phi * slope / self.r_f
+        if self._direction is None or not self._sliding:
+            return  # static friction may point anywhere in its cone: no information
+        u = self._direction
+        fn = fn - float(fn @ u) * u  # kinetic friction acts along the (3-D) stroke direction
+        w = np.array([-u[1], u[0]])
+        w /= max(math.sqrt(float(w @ w)), 1e-12)
+        phi = np.array([0.0, w[0], w[1]])
+        slope = -float(fn[:2] @ w) / float(fn[2])
+        self.info += np.outer(phi, phi) / self.r_f
+        self.b += phi * slope / self.r_f
 
     def _advance_output(self) -> None:
         """Move the handed-out normal and height towards θ within the rate bounds."""

@@ -57,6 +57,9 @@ from kdtransfer.tracking import (
     SurfaceCalibration,
     retime,
 )
+from kdtransfer.tracking.joint_speed import (
+    joint_speed_cap,
+)
 
 FloatArray = NDArray[np.float64]
 SCALINGS = ("unit_norm", "max", "none")
@@ -90,6 +93,10 @@ class KinodynamicTransfer:
         limits: Cartesian limits of the retimed path (None: ``CartesianLimits()``).
         reference_rate: sample rate of the references, Hz (the controller's 1 kHz).
         retime_tolerance: allowed deviation of the retimed path from the human one, m.
+        joint_speed_margin: the retimed path is slowed where the Kinova Gen2 would need more
+            than this fraction of a joint speed limit (pen perpendicular to the default mat;
+            ``kd.tracking.joint_speed.joint_speed_cap``; the retiming report's ``status`` says
+            when it did); None: no joint-speed check.
 
     Fitted attributes: ``aligned_`` (AlignedSession), ``extractor_``, ``components_`` (W, 16 × n,
     unit-norm columns), ``synergy_scale_`` (n,), ``activations_`` (Ĉ, n × K), ``n_synergies_``,
@@ -124,6 +131,7 @@ class KinodynamicTransfer:
         limits: CartesianLimits | None = None,
         reference_rate: float = 1000.0,
         retime_tolerance: float = 1e-3,
+        joint_speed_margin: float | None = 0.9,
     ) -> None:
         self.n_synergies = n_synergies
         self.vaf_threshold = vaf_threshold
@@ -145,6 +153,7 @@ class KinodynamicTransfer:
         self.limits = limits
         self.reference_rate = reference_rate
         self.retime_tolerance = retime_tolerance
+        self.joint_speed_margin = joint_speed_margin
 
     # ------------------------------------------------------------------ parameters
     def get_params(self) -> dict[str, Any]:
@@ -173,6 +182,9 @@ class KinodynamicTransfer:
             else {k: float(getattr(lim, k)) for k in ("max_speed", "max_acceleration", "max_jerk")},
             "reference_rate": float(self.reference_rate),
             "retime_tolerance": float(self.retime_tolerance),
+            "joint_speed_margin": None
+            if self.joint_speed_margin is None
+            else float(self.joint_speed_margin),
         }
 
     @classmethod
@@ -189,6 +201,9 @@ class KinodynamicTransfer:
             raise ParameterError(f"KinodynamicTransfer: {exc}") from None
 
     def _check_params(self) -> None:
+        m = self.joint_speed_margin
+        if m is not None and not (isinstance(m, int | float) and 0.0 < m <= 1.0):
+            raise ParameterError(f"joint_speed_margin must be None or in (0, 1], got {m!r}")
         if self.activation_scaling not in SCALINGS:
             raise ParameterError(
                 f"activation_scaling must be one of {SCALINGS}, got {self.activation_scaling!r}"
@@ -294,12 +309,18 @@ class KinodynamicTransfer:
         if track.valid.sum() < 2:
             raise ParameterError(f"trial {j}: fewer than 2 valid fingertip frames")
         xy = self.calibration_.to_drawing(track.position[:, track.valid])
+        cap = None
+        if self.joint_speed_margin is not None:
+            from kdtransfer.sim.runner import default_robot
+
+            cap = joint_speed_cap(default_robot(), margin=self.joint_speed_margin)
         return retime(
             track.t[track.valid],
             xy,
             limits=self.limits,
             rate=self.reference_rate,
             tolerance=self.retime_tolerance,
+            speed_cap=cap,
         )
 
     @staticmethod
