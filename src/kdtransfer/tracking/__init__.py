@@ -12,6 +12,7 @@ Typical offline use (one trial)::
 
 from kdtransfer.tracking.calibration import SurfaceCalibration
 from kdtransfer.tracking.filter import FingertipFilter
+from kdtransfer.tracking.joint_speed import joint_speed_cap, max_feasible_speed
 from kdtransfer.tracking.limits import (
     DRAWING_MAX_ACCELERATION,
     DRAWING_MAX_JERK,
@@ -38,5 +39,7 @@ __all__ = [
     "Reference",
     "RetimingReport",
     "SurfaceCalibration",
+    "joint_speed_cap",
+    "max_feasible_speed",
     "retime",
 ]
