@@ -66,6 +66,14 @@ UNTOLD_SURFACES: list[tuple[str, dict[str, Any]]] = [
     ("offset −1 cm", {"force": 8.0, "surface_offset": -0.01}),
     ("cylinder r = 0.3 m", {"force": 8.0, "surface_shape": "cylinder", "surface_radius": 0.3}),
     ("sphere r = 0.3 m", {"force": 8.0, "surface_shape": "sphere", "surface_radius": 0.3}),
+    (
+        "whiteboard (told), offset +1 cm, 5 N",
+        {"force": 5.0, "surface": "whiteboard", "surface_offset": 0.01},
+    ),
+    (
+        "UR5 (its default surface), sphere r = 0.3 m, 5 N",
+        {"force": 5.0, "robot": "ur5", "surface_shape": "sphere", "surface_radius": 0.3},
+    ),
 ]
 HEADER = (
     "| scenario | drawn | force RMSE (N) | rel. | onset overshoot | path RMSE / max (mm) "
