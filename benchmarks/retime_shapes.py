@@ -22,7 +22,7 @@ from kdtransfer.tracking import retime
 
 def letter_s(n: int = 200) -> np.ndarray:
     a = np.linspace(0.0, 1.5 * np.pi, n)
-    top = np.stack([0.015 * np.cos(a + 0.5 * np.pi), 0.015 + 0.015 * np.sin(a + 0.5 * np.pi)], 1)
+    top = np.stack([0.015 * np.cos(a), 0.015 + 0.015 * np.sin(a)], 1)
     b = np.linspace(0.5 * np.pi, -np.pi, n)[1:]
     bottom = np.stack([0.015 * np.cos(b), -0.015 + 0.015 * np.sin(b)], 1)
     return np.vstack([top, bottom])

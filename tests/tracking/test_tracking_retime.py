@@ -23,7 +23,7 @@ def letter_z() -> np.ndarray:
 def letter_s(n: int = 200) -> np.ndarray:
     """Two half circles of 1.5 cm radius joined smoothly (no corner)."""
     a = np.linspace(0.0, 1.5 * np.pi, n)
-    top = np.stack([0.015 * np.cos(a + 0.5 * np.pi), 0.015 + 0.015 * np.sin(a + 0.5 * np.pi)], 1)
+    top = np.stack([0.015 * np.cos(a), 0.015 + 0.015 * np.sin(a)], 1)
     b = np.linspace(0.5 * np.pi, -np.pi, n)[1:]
     bottom = np.stack([0.015 * np.cos(b), -0.015 + 0.015 * np.sin(b)], 1)
     return np.vstack([top, bottom])
@@ -146,8 +146,9 @@ def test_letters_and_polylines_are_retimed_within_limits(name: str, timing: str)
     assert polyline_distance(ref.p, p).max() <= 1e-3  # measured independently of the report
     # the whole path is drawn: every input vertex is passed within the tolerance
     assert polyline_distance(p, ref.p).max() <= 1e-3
-    if timing == "fastest":
-        assert rep.peak_speed > 0.9 * lim.max_speed or rep.corners > 0
+    if timing == "fastest":  # never slower than with the human's pace
+        _, paced = retime(t, p, force=4.0, timing="human")
+        assert rep.robot_duration <= paced.robot_duration + 1e-9
 
 
 @pytest.mark.parametrize("name", ["M", "polyline", "Z"])

@@ -12,7 +12,7 @@ its tangent, curvature and curvature derivative.
 * **Rounding.** Between stops the path is resampled every ``ds`` m of arc length and smoothed
   by a Gaussian filter along arc length whose standard deviation is the largest of
   ``ROUND_WIDTHS_M`` that keeps every smoothed point within ``tolerance`` of the input polyline
-  (end points fixed); vertices that turn by less than ``corner_angle`` are so rounded within
+  (end points fixed; jitter loops smaller than the width are smoothed away); vertices that turn by less than ``corner_angle`` are so rounded within
   ``tolerance``. If even the narrowest width does not stay within ``tolerance`` the piece is not
   smoothed (its curvature is then that of the polyline, and the speed limits slow it there).
 * **Curve.** Each piece is a natural cubic spline p(s) through its resampled points in its own
@@ -129,7 +129,8 @@ def stop_vertices(v: FloatArray, corner_angle: float, scale: float) -> NDArray[n
     length before it to i and from i to the vertex ``scale`` m after it (so jitter over less
     than ``scale`` is no corner); a vertex is a corner when its turn exceeds ``corner_angle``
     rad and is the largest within ``scale`` on either side; vertices within ``scale`` of an end
-    are not corners (the ends stop anyway).
+    are not corners (the ends stop anyway). The corner is then placed at the vertex within
+    ``scale`` of it whose own turn (between its two segments) is the largest.
     """
     n = v.shape[0]
     stops = [0, n - 1]
@@ -144,11 +145,16 @@ def stop_vertices(v: FloatArray, corner_angle: float, scale: float) -> NDArray[n
         cos = np.ones(n)
         cos[ok] = np.sum(d_in[ok] * d_out[ok], axis=1) / norm[ok]
         turn = np.arccos(np.clip(cos, -1.0, 1.0))
+        # the turn at each vertex between its own two segments, to place a corner exactly
+        d = np.diff(v, axis=0)
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        local = np.zeros(n)
+        local[1:-1] = np.arccos(np.clip(np.sum(d[:-1] * d[1:], axis=1), -1.0, 1.0))
         inner = (cum >= scale) & (cum <= cum[-1] - scale)
         for i in np.flatnonzero(inner & (turn > corner_angle)):
-            near = (cum >= cum[i] - scale) & (cum <= cum[i] + scale)
+            near = np.flatnonzero((cum >= cum[i] - scale) & (cum <= cum[i] + scale))
             if turn[i] >= turn[near].max():
-                stops.append(int(i))
+                stops.append(int(near[np.argmax(local[near])]))
     return np.unique(np.array(stops, dtype=np.int64))
 
 

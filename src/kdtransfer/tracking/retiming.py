@@ -2,7 +2,8 @@
 the arm's Cartesian limits, by a time-optimal parameterisation along arc length.
 
 **Geometry** (:mod:`kdtransfer.tracking.path_geometry`): the path comes to rest at its ends, at
-every *corner* (an input vertex turning by more than ``corner_angle``) and at every *pause* of
+every *corner* (an input vertex turning by more than ``corner_angle_deg``, measured between
+chords of ``corner_scale``) and at every *pause* of
 the input (samples that do not move); in between it is resampled every ``ds`` of arc length and
 rounded by a Gaussian along arc length that stays within ``tolerance`` of the input polyline.
 Corners are drawn exactly (the pen stops there); smaller turns are rounded within ``tolerance``.
@@ -96,7 +97,7 @@ class RetimingReport:
         solve_time_s: wall time of the planning, s.
         attempts: plannings done (1 unless the sampled check lowered the shares).
         stops: points where the pen comes to rest (ends, corners, pauses).
-        corners: input vertices treated as corners (turn > ``corner_angle``).
+        corners: input vertices treated as corners (turn > ``corner_angle_deg``).
         window_s: the jerk filter's window T_w, s.
         cap_limited_length: m of path where ``speed_cap`` is the binding speed limit.
         status: ``"ok"``, or ``"slowed by speed_cap"`` when the cap lowered the plan.
@@ -408,6 +409,7 @@ def retime(
     rate: float = 1000.0,
     tolerance: float = 1e-3,
     corner_angle_deg: float = 30.0,
+    corner_scale: float = 1e-3,
     timing: str = "human",
     speed_cap: SpeedCap | None = None,
     ds: float = 2.5e-4,
@@ -423,7 +425,10 @@ def retime(
         limits: Cartesian limits (default ``CartesianLimits()``, the drawing limits).
         rate: sample rate of the reference, Hz (the controller rate).
         tolerance: largest distance of the rounded path from the input polyline, m.
-        corner_angle_deg: an input vertex turning by more than this is a corner (a stop).
+        corner_angle_deg: an input vertex turning by more than this is a corner (a stop),
+            the turn measured between chords of ``corner_scale`` m on either side (so a
+            tracking hook or jitter shorter than that is rounded or slowed, not stopped at).
+        corner_scale: m, see ``corner_angle_deg``; no corner lies closer than this to an end.
         timing: ``"human"`` — never faster than the input at the same point of the path;
             ``"fastest"`` — as fast as the limits allow.
         speed_cap: optional ``cap(points (n, 2), unit tangents (n, 2)) -> (n,)`` m/s, a speed
@@ -442,6 +447,7 @@ def retime(
     rate = _positive("rate", rate)
     tolerance = _positive("tolerance", tolerance)
     ds = _positive("ds", ds)
+    corner_scale = _positive("corner_scale", corner_scale)
     if not (isinstance(corner_angle_deg, int | float) and 0.0 < corner_angle_deg < 180.0):
         raise ParameterError(
             f"retime: corner_angle_deg must be in (0, 180), got {corner_angle_deg!r}"
@@ -456,7 +462,7 @@ def retime(
     dt = 1.0 / rate
     if clock.v.shape[0] < 2:  # a dot: hold the point for the input's duration
         return _dot(tt, pp, force, force_t, lim, rate, start)
-    stops = stop_vertices(clock.v, math.radians(corner_angle_deg), tolerance)
+    stops = stop_vertices(clock.v, math.radians(corner_angle_deg), corner_scale)
     corners = int(stops.size - 2)
     stop_set = set(stops.tolist())
     paused = [i for i in range(clock.v.shape[0]) if clock.depart[i] > clock.arrive[i]]
