@@ -14,7 +14,8 @@ its tangent, curvature and curvature derivative.
   ``ROUND_WIDTHS_M`` that keeps every smoothed point within ``tolerance`` of the input polyline
   (end points fixed; jitter loops smaller than the width are smoothed away); vertices that
   turn by less than ``corner_angle`` are so rounded within ``tolerance``. If even the
-  narrowest width does not stay within ``tolerance`` the piece is not smoothed (its curvature is then that of the polyline, and the speed limits slow it there).
+  narrowest width does not stay within ``tolerance`` the piece is not smoothed (its curvature
+  is then that of the polyline, and the speed limits slow it there).
 * **Curve.** Each piece is a natural cubic spline p(s) through its resampled points in its own
   arc length s (so p, p' and p'' are exact derivatives of one curve and the retimed p, v and a
   are consistent); tangent T = p'/‖p'‖, curvature κ = (x'y'' − y'x'')/‖p'‖³ (1/m, signed,
