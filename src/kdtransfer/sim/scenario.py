@@ -313,7 +313,13 @@ class Scenario:
         duration: float = 3.0,
         **fields: Any,
     ) -> Scenario:
-        """A line with force ``mean + amplitude·sin(2π f t)`` N (requires amplitude <= mean)."""
+        """A line with force ``mean + amplitude·sin(2π f t)`` N (requires amplitude <= mean).
+
+        The reference changes at up to 2π f · amplitude N/s; a controller that rate-limits its
+        force reference in DRAW (the hybrid controller's ``PhaseSettings.force_rate``) follows
+        it undistorted only while that is below its rate limit. ``benchmarks/force_bandwidth.py``
+        measures the gain and phase lag per frequency.
+        """
         _range("mean", mean, 0.0, 1e3)
         _range("amplitude", amplitude, 0.0, mean)
         _range("frequency", frequency, 0.0, 50.0)
