@@ -48,3 +48,7 @@ class SimulationError(KdTransferError, RuntimeError):
 
 class RenderError(KdTransferError, RuntimeError):
     """Offscreen rendering (video) is impossible here: no OpenGL backend, or no video writer."""
+
+
+class RetimingError(KdTransferError, RuntimeError):
+    """A path could not be retimed within its limits (the message names the limit)."""

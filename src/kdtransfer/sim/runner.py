@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from functools import cache
 from typing import Any
 
@@ -42,7 +43,7 @@ from kdtransfer.robot.model import RobotModel
 from kdtransfer.sim.command import make_command
 from kdtransfer.sim.loop import ClosedLoop
 from kdtransfer.sim.mat import SimulatedMat
-from kdtransfer.sim.metrics import compute_metrics
+from kdtransfer.sim.metrics import StrokeNotStartedWarning, compute_metrics, stroke_failure
 from kdtransfer.sim.result import TickLog, TrialResult
 from kdtransfer.sim.scenario import Scenario
 from kdtransfer.sim.scene import build_scene
@@ -115,6 +116,7 @@ def simulate(
         recorder = VideoRecorder(as_video_spec(video))
     robot = resolve_robot(scenario, controller, robot)
     nominal = robot.default_surface() if scenario.surface is None else scenario.surface
+    shape = scenario.true_shape(nominal)
     scene = build_scene(
         scenario.surface_offset,
         scenario.surface_tilt_deg,
@@ -125,6 +127,7 @@ def simulate(
         scenario.surface_solimp,
         robot=robot,
         surface=nominal,
+        shape=shape,
     )
     m = scene.model
     dt = float(m.opt.timestep)
@@ -201,7 +204,9 @@ def simulate(
         if recorder is not None:
             recorder.close()
     loop_time = time.perf_counter() - start - (recorder.seconds if recorder is not None else 0.0)
-    return _result(scenario, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time)
+    return _result(
+        scenario, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time, shape
+    )
 
 
 def _describe(robot: RobotModel) -> str:
@@ -303,10 +308,9 @@ def _command_mode(controller: Any, mode: str, robot: RobotModel, dt: float) -> A
     return make_command(mode, robot, dt)
 
 
-def _result(scn, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time):
+def _result(scn, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time, shape):
     arrays = log.finish(n)
-    n_real, o_real = scene.surface.normal, scene.surface.origin
-    height = (arrays["tip_pos"] - o_real) @ n_real
+    height = shape.distance(arrays["tip_pos"])
     if "surface_step" in loop.events:
         height = height - np.where(
             arrays["t"] >= loop.events["surface_step"], loop.surface_shift, 0.0
@@ -319,6 +323,7 @@ def _result(scn, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, lo
         controller_dt=ctrl_dt,
         surface=nominal,
         true_surface=scene.surface,
+        surface_shape=shape,
         height=height,
         mat_t=mat_t,
         mat_frames=frames,
@@ -331,4 +336,7 @@ def _result(scn, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, lo
         **arrays,
     )
     res.metrics = compute_metrics(res, robot.limits, loop_time, loop.warning_count)
+    _, res.stroke_failure = stroke_failure(res)
+    if res.stroke_failure:
+        warnings.warn(res.stroke_failure, StrokeNotStartedWarning, stacklevel=3)
     return res

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -40,6 +41,7 @@ from kdtransfer.robot.mjcf import PEN_FRICTION
 from kdtransfer.robot.model import RobotModel
 from kdtransfer.sim.mat import MatSpec
 from kdtransfer.sim.sensors import FORCE_SOURCES, SensorSpec
+from kdtransfer.sim.surfaces import SurfaceShape, true_frame
 from kdtransfer.tracking.reference import Reference
 
 FloatArray = NDArray[np.float64]
@@ -106,6 +108,27 @@ def _window(name: str, w: Any) -> None:
         )
 
 
+class OffMatWarning(UserWarning):
+    """A stroke fed back by the mat leaves the mat's sensing area."""
+
+
+def _warn_off_mat(ref: Reference, mat: MatSpec) -> None:
+    """Warn when the pen, with ``force_source="mat"``, would leave the mat's cells (it then
+    reads no force there and the controller loses contact)."""
+    hx, hy = mat.rows * mat.pitch[0] / 2, mat.cols * mat.pitch[1] / 2
+    drawn = ref.force > 0.0
+    off = drawn & ((np.abs(ref.p[:, 0]) > hx) | (np.abs(ref.p[:, 1]) > hy))
+    if off.any():
+        i = int(np.flatnonzero(off)[0])
+        warnings.warn(
+            f"force_source='mat' but the stroke leaves the {2 * hx * 100:g} × {2 * hy * 100:g} cm "
+            f"mat at t = {ref.t[i]:.3f} s (p = {ref.p[i].round(4).tolist()} m): no force is "
+            "measured there and the stroke will abort",
+            OffMatWarning,
+            stacklevel=4,
+        )
+
+
 def _range(name: str, value: Any, lo: float, hi: float) -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and lo <= value <= hi):
         raise ParameterError(f"{name} must be in [{lo}, {hi}], got {value!r}")
@@ -124,8 +147,17 @@ class Scenario:
             the robot's ``default_surface()``); the scene places the surface and the mat there,
             and the start posture, the force feedback and the metrics use its frame.
         surface_offset: m along the normal, + = towards the pen (surface higher than believed).
-        surface_tilt_deg: tilt of the surface about its own y axis (the default surface's: the
-            world y axis), degrees, not told to the controller.
+        surface_tilt_deg: tilt of the surface about the in-plane axis of the nominal surface
+            at ``surface_tilt_axis_deg``, through its origin, degrees, not told to the
+            controller.
+        surface_tilt_axis_deg: direction of the tilt axis from the nominal surface's x axis,
+            degrees (90 = its own y axis, the default; for the default surface the world y
+            axis; 0 = its x axis, i.e. across a stroke along x).
+        surface_shape: ``"plane"``, ``"cylinder"`` or ``"sphere"`` (tangent to the tilted,
+            offset plane at the nominal surface's origin; see :mod:`kdtransfer.sim.surfaces`).
+        surface_radius: m, radius of the cylinder or sphere (>= 0.1).
+        surface_axis_deg: in-plane direction of the cylinder's axis from surface x, degrees
+            (90: along y, a stroke along x goes over its crown).
         friction: pen-on-surface sliding friction coefficient.
         tool_mass: simulated pen mass, kg (None = the model's 0.05 kg).
         surface_stiffness: MuJoCo solref (time constant s, damping ratio) of the contact
@@ -152,6 +184,10 @@ class Scenario:
     surface: SurfaceFrame | None = None
     surface_offset: float = 0.0
     surface_tilt_deg: float = 0.0
+    surface_tilt_axis_deg: float = 90.0
+    surface_shape: str = "plane"
+    surface_radius: float | None = None
+    surface_axis_deg: float = 90.0
     friction: float = PEN_FRICTION
     tool_mass: float | None = None
     surface_stiffness: tuple[float, float] | None = None
@@ -189,6 +225,11 @@ class Scenario:
             )
         _range("surface_offset", self.surface_offset, -0.05, 0.05)
         _range("surface_tilt_deg", self.surface_tilt_deg, -30.0, 30.0)
+        _range("surface_tilt_axis_deg", self.surface_tilt_axis_deg, -360.0, 360.0)
+        _range("surface_axis_deg", self.surface_axis_deg, -360.0, 360.0)
+        if self.surface_shape != "plane" and self.surface_radius is None:
+            raise ParameterError(f"surface_shape {self.surface_shape!r} needs surface_radius (m)")
+        self.true_shape()  # validates surface_shape and surface_radius
         _range("friction", self.friction, 0.0, 2.0)
         if self.tool_mass is not None:
             _range("tool_mass", self.tool_mass, 1e-3, 2.0)
@@ -215,6 +256,8 @@ class Scenario:
             raise ParameterError(
                 f"force_source must be one of {FORCE_SOURCES}, got {self.force_source!r}"
             )
+        if self.force_source == "mat" and self.reference is not None:
+            _warn_off_mat(self.reference, self.mat)
         if self.sensor is not None and not isinstance(self.sensor, SensorSpec):
             raise ParameterError("Scenario.sensor must be a SensorSpec or None")
         if not isinstance(self.mat, MatSpec):
@@ -258,14 +301,25 @@ class Scenario:
         centre: tuple[float, float] = (0.0, 0.0),
         robot: RobotModel | None = None,
         surface: SurfaceFrame | None = None,
+        plan_joint_speed: bool = True,
         **fields: Any,
     ) -> Scenario:
         """A line along surface x centred on the mat (see :func:`line_reference`).
 
         ``force`` is a constant (N) or a profile ``f(t)`` of the stroke time; ``robot`` and
         ``surface`` choose the arm and where the surface is (see the attributes); ``fields``
-        are any other Scenario fields (perturbations, faults, rate, force source ...).
+        are any other Scenario fields (perturbations, faults, rate, force source ...). With
+        ``plan_joint_speed`` a line too fast for the joint speed limits of ``robot`` (None: the
+        Gen2) on ``surface`` (None: that robot's ``default_surface()``) is slowed
+        (:func:`kdtransfer.sim.feasibility.feasible_line_duration`, with a
+        ``JointSpeedWarning``); False draws it as asked (e.g. to test the controller's limits).
         """
+        from kdtransfer.sim.feasibility import feasible_line_duration
+
+        if plan_joint_speed:
+            duration, _ = feasible_line_duration(
+                length, duration, centre, surface=surface, robot=robot
+            )
         ref = line_reference(force, length, duration, centre)
         fields.setdefault(
             "name",
@@ -294,7 +348,13 @@ class Scenario:
         duration: float = 3.0,
         **fields: Any,
     ) -> Scenario:
-        """A line with force ``mean + amplitude·sin(2π f t)`` N (requires amplitude <= mean)."""
+        """A line with force ``mean + amplitude·sin(2π f t)`` N (requires amplitude <= mean).
+
+        The reference changes at up to 2π f · amplitude N/s; a controller that rate-limits its
+        force reference in DRAW (the hybrid controller's ``PhaseSettings.force_rate``) follows
+        it undistorted only while that is below its rate limit. ``benchmarks/force_bandwidth.py``
+        measures the gain and phase lag per frequency.
+        """
         _range("mean", mean, 0.0, 1e3)
         _range("amplitude", amplitude, 0.0, mean)
         _range("frequency", frequency, 0.0, 50.0)
@@ -331,12 +391,28 @@ class Scenario:
         """Physics steps per controller tick (1 at 1 kHz, 10 at 100 Hz)."""
         return round(PHYSICS_RATE_HZ / self.controller_rate)
 
+    def true_shape(self, nominal: SurfaceFrame | None = None) -> SurfaceShape:
+        """The true surface's pose and shape (:class:`kdtransfer.sim.surfaces.SurfaceShape`):
+        the perturbation fields applied to the ``nominal`` surface (the one the controller is
+        told about; None: :attr:`surface`, else ``robot.default_surface()``, else the Gen2's
+        mat). ``simulate`` passes the surface it resolved for the simulated robot."""
+        if nominal is None:
+            nominal = self.surface
+        if nominal is None and self.robot is not None:
+            nominal = self.robot.default_surface()
+        frame = true_frame(
+            self.surface_offset, self.surface_tilt_deg, self.surface_tilt_axis_deg, nominal
+        )
+        radius = math.inf if self.surface_radius is None else float(self.surface_radius)
+        return SurfaceShape(frame, self.surface_shape, radius, float(self.surface_axis_deg))
+
     @property
     def perturbed(self) -> bool:
         """Whether the simulated world differs from the controller's model."""
         return (
             self.surface_offset != 0.0
             or self.surface_tilt_deg != 0.0
+            or self.surface_shape != "plane"
             or self.friction != PEN_FRICTION
             or self.tool_mass is not None
             or self.surface_stiffness is not None
