@@ -186,7 +186,8 @@ class SimulatedMat:
 
     Args:
         spec: the mat.
-        model: the compiled scene; ``surface_geom``/``surface_body`` identify the mat's support.
+        model: the compiled MuJoCo scene; ``surface_geom``/``surface_body`` identify the mat's
+            support. None for another engine, which feeds :meth:`capture_contacts` itself.
         dt: physics step, s.
         n_ticks: the most physics ticks the run can have (sizes the buffers).
         rng: noise source (only used if ``spec.noise_rel > 0``).
@@ -205,7 +206,7 @@ class SimulatedMat:
     def __init__(
         self,
         spec: MatSpec,
-        model: mujoco.MjModel,
+        model: mujoco.MjModel | None,
         surface_geom: int,
         surface_body: int,
         dt: float,
@@ -242,7 +243,9 @@ class SimulatedMat:
         # writes go to the arrays
         self._frame_t = memoryview(self.frame_t).cast("B").cast("d")  # type: ignore[arg-type]
         self._frame_sum = memoryview(self.frame_sum).cast("B").cast("d")  # type: ignore[arg-type]
-        self.sensor_adr, self.sensor_slots = surface_contact_sensor(model, surface_geom)
+        self.sensor_adr, self.sensor_slots = (
+            (-1, 0) if model is None else surface_contact_sensor(model, surface_geom)
+        )
         self._views: tuple | None = None  # (MjData, xpos row, xmat row, contacts, sensor block)
 
     def due(self, tick: int) -> bool:
@@ -328,19 +331,33 @@ class SimulatedMat:
         return out
 
     def capture(self, d: mujoco.MjData, t: float) -> float:
-        """Capture a frame from the contacts of ``d`` at time ``t`` (s); returns its F_r (N).
+        """Capture a frame from the contacts of ``d`` at time ``t`` (s); returns its F_r (N)."""
+        contacts = self.surface_contacts(d)
+        views = self._views
+        assert views is not None
+        return self.capture_contacts(contacts, views[1].tolist(), views[2].tolist(), t)
 
-        Each contact's normal force is spread over the cells (``spread``); then each loaded
-        cell gets its gain noise, dead band, rounding and saturation, in that order.
+    def capture_contacts(
+        self,
+        contacts: list[tuple[float, float, float, float]],
+        origin: list[float],
+        rotation: list[float],
+        t: float,
+    ) -> float:
+        """Capture a frame from point contacts at time ``t`` (s); returns its F_r (N).
+
+        ``contacts`` are (normal force N, x, y, z m world) with positive forces, ``origin`` (3)
+        and ``rotation`` (9, row-major world-from-surface) the surface frame in the world, so
+        any engine can feed the mat. A contact at world point p lies at surface coordinates
+        Rᵀ (p − o). Each contact's normal force is spread over the cells (``spread``); the loads
+        of all contacts on a cell are **summed**; then each loaded cell gets its gain noise,
+        dead band, rounding and saturation, in that order.
         """
         c = self.count
         total = 0.0
-        contacts = self.surface_contacts(d)
         if contacts:
-            views = self._views
-            assert views is not None
-            o0, o1, o2 = views[1].tolist()
-            r0, r1, _, r3, r4, _, r6, r7, _ = views[2].tolist()
+            o0, o1, o2 = origin
+            r0, r1, _, r3, r4, _, r6, r7, _ = rotation
             weights = self._weights
             if len(contacts) == 1:  # one contact: its cells are distinct
                 scale, p0, p1, p2 = contacts[0]
