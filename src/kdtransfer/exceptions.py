@@ -44,3 +44,7 @@ class WorkspaceError(KdTransferError, ValueError):
 
 class SimulationError(KdTransferError, RuntimeError):
     """The MuJoCo simulation reported a warning or diverged."""
+
+
+class UnsupportedScenarioError(KdTransferError, ValueError):
+    """A scenario field the chosen simulation engine cannot honour (rather than ignore it)."""

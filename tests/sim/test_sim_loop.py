@@ -9,7 +9,7 @@ import pytest
 from sim_standin import PressStandin
 
 from kdtransfer.control.types import Setpoint
-from kdtransfer.sim import Scenario, build_scene, line_reference, simulate
+from kdtransfer.sim import Scenario, line_reference, simulate
 from kdtransfer.sim.loop import NAN_ROW
 from kdtransfer.sim.runner import reference_grid
 from kdtransfer.tracking.reference import Reference
@@ -119,7 +119,7 @@ def test_one_mj_step_per_tick_gives_the_numbers_of_the_split_step(robot, monkeyp
 
 
 def test_an_inner_loop_mode_reading_kinematics_sees_the_current_step(robot, monkeypatch):
-    """A command mode without ``reads_kinematics = False`` gets MjData's kinematics of q_i."""
+    """A command mode without ``reads_kinematics = False`` gets the engine's kinematics of q_i."""
     from kdtransfer.sim import COMMAND_MODES, TorqueCommand
 
     seen = []
@@ -130,15 +130,14 @@ def test_an_inner_loop_mode_reading_kinematics_sees_the_current_step(robot, monk
         reads_kinematics = True
 
         def actuate(self, d):
-            seen.append((d.qpos.copy(), d.site_xpos.copy()))
+            seen.append((d.qpos.copy(), d.tip_pos.copy()))  # d: the engine
 
     monkeypatch.setitem(COMMAND_MODES, "tip_reader", TipReader)
     scn = Scenario.line_drawing(duration=0.1, start_height=0.002, settle_time=0.0)
     res = simulate(scn, controller=PressStandin(robot, force=5.0), command="tip_reader")
-    site = build_scene().tip_site
     assert len(seen) == res.n_ticks
     for i in (1, 40, res.n_ticks - 1):
-        q, site_xpos = seen[i]
+        q, tip = seen[i]
         np.testing.assert_array_equal(q, res.q[i])
-        np.testing.assert_array_equal(site_xpos[site], res.tip_pos[i])  # q_i's, not q_(i-1)'s
+        np.testing.assert_array_equal(tip, res.tip_pos[i])  # q_i's, not q_(i-1)'s
     assert not np.array_equal(res.tip_pos[1], res.tip_pos[0])  # the arm moves: a stale one differs

@@ -1,4 +1,5 @@
-"""MuJoCo validation of the drawing task: scene, simulated mat, force sensors, runner, metrics.
+"""Simulated validation of the drawing task: engines (MuJoCo, Drake), scene, simulated mat,
+force sensors, runner, metrics.
 
 ``simulate(Scenario.line_drawing(force=8.0))`` runs the hybrid controller on the simulated Gen2
 pressing a pen on a 16 × 10-cell pressure mat and returns a :class:`TrialResult` with per-tick
@@ -6,10 +7,12 @@ logs and the metrics of DESIGN.md §4.
 """
 
 from kdtransfer.sim.command import COMMAND_MODES, TorqueCommand
+from kdtransfer.sim.engine import ENGINES, SimEngine
 from kdtransfer.sim.mat import MatSpec, SimulatedMat, cell_forces
 from kdtransfer.sim.metrics import compute_metrics
+from kdtransfer.sim.mujoco_engine import MuJoCoEngine
 from kdtransfer.sim.result import PHASES, STATUSES, TickLog, TrialResult
-from kdtransfer.sim.runner import default_controller, default_robot, simulate
+from kdtransfer.sim.runner import default_controller, default_robot, make_engine, simulate
 from kdtransfer.sim.scenario import Scenario, line_reference, min_jerk
 from kdtransfer.sim.scene import Scene, build_scene, true_surface
 from kdtransfer.sim.sensors import (
@@ -26,6 +29,7 @@ from kdtransfer.sim.sensors import (
 __all__ = [
     "COMMAND_MODES",
     "DEFAULT_SENSORS",
+    "ENGINES",
     "FORCE_SOURCES",
     "PHASES",
     "STATUSES",
@@ -33,9 +37,11 @@ __all__ = [
     "JointTorqueForceSource",
     "MatForceSource",
     "MatSpec",
+    "MuJoCoEngine",
     "Scenario",
     "Scene",
     "SensorSpec",
+    "SimEngine",
     "SimulatedMat",
     "TickLog",
     "TorqueCommand",
@@ -48,6 +54,7 @@ __all__ = [
     "default_robot",
     "default_sensor",
     "line_reference",
+    "make_engine",
     "min_jerk",
     "simulate",
     "true_surface",

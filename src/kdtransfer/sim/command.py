@@ -6,10 +6,12 @@ A command mode has two hooks:
   actuator inputs (``MjData.ctrl``) and return the joint torque to log as *commanded*;
 * ``actuate(d)`` after ``set`` and at every physics step, only for modes with an inner loop
   (``inner_loop`` True), e.g. a joint-velocity servo running at the actuators' 1 kHz under a
-  100 Hz velocity command; it reads the state from ``d`` and writes ``d.ctrl``. A mode whose
-  ``actuate`` reads more of ``d`` than ``qpos``/``qvel``/``time`` (kinematics, contacts, ...)
-  says so with ``reads_kinematics = True`` (assumed when the attribute is missing): the runner
-  then runs ``mj_step1`` before it, so that those quantities belong to the current step.
+  100 Hz velocity command; ``d`` is the :class:`~kdtransfer.sim.engine.SimEngine` (or an
+  ``MjData``: both have ``qpos``, ``qvel``, ``ctrl``); it reads the state from ``d`` and writes
+  ``d.ctrl``. A mode whose ``actuate`` reads more of ``d`` than ``qpos``/``qvel``/``time``
+  (kinematics, contacts, ...) says so with ``reads_kinematics = True`` (assumed when the
+  attribute is missing): the runner then runs the engine's ``step1`` before it, so that those
+  quantities belong to the current step.
 
 A mode is built as ``COMMAND_MODES[name](robot, dt)`` (the controller's robot model, the physics
 step in s); register a new one by adding its class to :data:`COMMAND_MODES`.

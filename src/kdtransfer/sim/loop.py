@@ -45,20 +45,15 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from kdtransfer.control.types import ContactPhase, RobotState, Setpoint
 from kdtransfer.exceptions import SimulationError
 from kdtransfer.sim.command import TorqueCommand
+from kdtransfer.sim.engine import SimEngine
 from kdtransfer.sim.result import NO_PHASE, PHASE_CODE, STATUS_CODE
-from kdtransfer.sim.scene import Scene
 
 HOLD_PHASES = (ContactPhase.APPROACH, ContactPhase.RAMP_UP)
-WARNING_NAMES = sorted(
-    (k for k in mujoco.mjtWarning.__members__ if k != "mjNWARNING"),
-    key=lambda k: int(mujoco.mjtWarning.__members__[k]),
-)
 PROGRESS_EVERY = 200  # ticks between progress-bar updates
 FAULT_EPS_S = 1e-9  # s, tolerance of fault times against the tick grid
 WARNING_CHECK_TICKS = 10  # MuJoCo warnings are checked every 10 physics steps and at the end
@@ -74,9 +69,9 @@ class ClosedLoop:
     """The per-tick loop; ``run`` returns the number of ticks simulated (state on the instance)."""
 
     def __init__(
-        self, scn, ctrl, scene: Scene, d, source, mat, log, t_hold, hold, cmd, raise_on_warning
+        self, scn, ctrl, engine: SimEngine, source, mat, log, t_hold, hold, cmd, raise_on_warning
     ) -> None:
-        self.scn, self.ctrl, self.scene, self.d = scn, ctrl, scene, d
+        self.scn, self.ctrl, self.engine = scn, ctrl, engine
         self.source, self.mat, self.log = source, mat, log
         self.t_hold, self.hold, self.cmd = t_hold, hold, cmd
         self.raise_on_warning = raise_on_warning
@@ -86,36 +81,38 @@ class ClosedLoop:
         self.warnings: list[str] = []
         self.warning_count = 0
         self.surface_shift = 0.0
-        self._seen = np.zeros(len(WARNING_NAMES), dtype=np.int64)
+        self._names = engine.warning_names
+        self._seen = np.zeros(len(self._names), dtype=np.int64)
         self._sp_row = np.zeros(log.capacity, dtype=np.int64)  # reference-table row per tick
         self._table: tuple[np.ndarray, np.ndarray] | None = None
         self._i_start: int | None = None  # tick the stroke started at
 
     def _check_warnings(self, t: float) -> None:
-        num = np.asarray(self.d.warning.number[: len(WARNING_NAMES)], dtype=np.int64)
+        eng = self.engine
+        num = np.asarray(eng.warning_number[: len(self._names)], dtype=np.int64)
         new = num - self._seen
-        if not new.any() and abs(self.d.time - t) < 0.5 * self.scene.model.opt.timestep:
+        if not new.any() and abs(eng.time - t) < 0.5 * eng.dt:
             return
-        names = [f"{WARNING_NAMES[k]}×{int(new[k])}" for k in np.flatnonzero(new)]
+        names = [f"{self._names[k]}×{int(new[k])}" for k in np.flatnonzero(new)]
         if not names:
-            names = [f"simulation reset (MuJoCo time {self.d.time:.4f} s, expected {t:.4f} s)"]
+            names = [f"simulation reset ({eng.name} time {eng.time:.4f} s, expected {t:.4f} s)"]
             self.warning_count += 1
         self.warning_count += int(new.sum())
         self._seen = num.copy()
         msg = f"t = {t:.4f} s: " + ", ".join(names)
         self.warnings.append(msg)
         if self.raise_on_warning:
-            raise SimulationError(f"MuJoCo warning in scenario {self.scn.name!r} at {msg}")
-        self.d.time = t  # keep the clocks aligned after a reset
+            raise SimulationError(f"{eng.name} warning in scenario {self.scn.name!r} at {msg}")
+        eng.time = t  # keep the clocks aligned after a reset
 
     def _surface_faults(self, s: float, t: float, rm_at: float, step_at: float) -> float:
         """Apply the surface faults due at stroke time ``s``; the next one's time (inf: none)."""
         scn = self.scn
         if s >= rm_at and "surface_removed" not in self.events:
-            self.scene.remove_surface()
+            self.engine.remove_surface()
             self.events["surface_removed"] = t
         if s >= step_at and "surface_step" not in self.events:
-            self.scene.move_surface(scn.surface_step[1])
+            self.engine.move_surface(scn.surface_step[1])
             self.surface_shift += scn.surface_step[1]
             self.events["surface_step"] = t
         pending = [
@@ -127,40 +124,37 @@ class ClosedLoop:
 
     def run(self, n_max: int, bar, table) -> int:
         """Simulate up to ``n_max`` ticks (``table``: from ``runner.reference_grid``)."""
-        scn, ctrl, scene, d, source, mat, log = (
+        scn, ctrl, eng, source, mat, log = (
             self.scn,
             self.ctrl,
-            self.scene,
-            self.d,
+            self.engine,
             self.source,
             self.mat,
             self.log,
         )
-        m = scene.model
-        nv = m.nv
-        dt = float(m.opt.timestep)
+        nv = eng.nv
+        dt = eng.dt
         hold = self.hold
         tab_p, tab_v, tab_a, tab_f, k_end = table
         self._table = (tab_p, tab_v)
-        step1, step2, step = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_step
+        step1, step2, step = eng.step1, eng.step2, eng.step
         # mj_step1 (kinematics, collisions) before the controller only when the force source
         # reads kinematics at its read (the joint-torque source's Jacobian) or an inner-loop
         # command mode does in ``actuate``; else one mj_step
         split = getattr(source, "reads_kinematics", True) or (
             self.cmd.inner_loop and getattr(self.cmd, "reads_kinematics", True)
         )
-        if m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
-            split = True  # RK4: mj_step1 + mj_step2 is not mj_step (never used by the scene)
-        qpos, qvel, ctrl_in = d.qpos, d.qvel, d.ctrl
+        if eng.split_required:
+            split = True  # e.g. MuJoCo's RK4: mj_step1 + mj_step2 is not mj_step
+        qpos, qvel, ctrl_in = eng.qpos, eng.qvel, eng.ctrl
         mq, mv, mctrl = _flat(qpos), _flat(qvel), _flat(ctrl_in)
-        adr = scene.pen_contact_adr
-        m_pen_force = _flat(d.sensordata[adr : adr + 3])
-        m_tip = _flat(d.site_xpos[scene.tip_site])
-        m_rot = _flat(d.site_xmat[scene.tip_site])
-        tip_row = d.site_xpos[scene.tip_site]
-        n_real = scene.surface.normal
-        o_real = scene.surface.origin
-        warn_num = d.warning.number  # a persistent (strided) view of the counters
+        m_pen_force = _flat(eng.pen_force)
+        m_tip = _flat(eng.tip_pos)
+        m_rot = _flat(eng.tip_rot)
+        tip_row = eng.tip_pos
+        n_real = eng.surface.normal
+        o_real = eng.surface.origin
+        warn_num = eng.warning_number  # a persistent (strided) view of the counters
         tol_t = 0.5 * dt
         # logs: flat memoryviews of the preallocated arrays
         lq, lv, ltau = _flat(log.q), _flat(log.v), _flat(log.tau)
@@ -187,7 +181,7 @@ class ClosedLoop:
         ):
             src_tan = None
         m_src_tan = None if src_tan is None else _flat(src_tan)
-        mat_period, capture = mat.period, mat.capture
+        mat_period, capture = mat.period, eng.capture_mat
         nan2 = np.full(2, np.nan)
         nan2.setflags(write=False)
         frozen_tan = np.zeros(2)
@@ -237,7 +231,7 @@ class ClosedLoop:
                 if s >= next_fault:
                     next_fault = self._surface_faults(s, t, rm_at, step_at)
             if split:
-                step1(m, d)
+                step1()
             a = i * nv
             b = a + nv
             lq[a:b] = mq
@@ -312,14 +306,14 @@ class ClosedLoop:
                     s = 0.0
                     self.stroke_start = t
             if inner:
-                actuate(d)
+                actuate(eng)
             if split:
-                step2(m, d)
+                step2()
             else:
-                step(m, d)  # = mj_step1 + mj_step2 for this (non-RK4) integrator, one call
+                step()  # = step1 + step2 for this engine, one call
             if i == next_warn:
                 next_warn += WARNING_CHECK_TICKS
-                if any(warn_num.tolist()) or abs(d.time - t - dt) > tol_t:
+                if any(warn_num.tolist()) or abs(eng.time - t - dt) > tol_t:
                     self._check_warnings(t + dt)
             lcw[3 * i : 3 * i + 3] = m_pen_force  # MuJoCo's pen_contact sensor of this step
             record(i)
@@ -327,7 +321,7 @@ class ClosedLoop:
             lrot[9 * i : 9 * i + 9] = m_rot
             if i == next_mat:
                 next_mat += mat_period
-                capture(d, t)
+                capture(mat, t)
             if i == next_bar:
                 next_bar += PROGRESS_EVERY
                 bar.update(PROGRESS_EVERY)
@@ -344,9 +338,10 @@ class ClosedLoop:
 
     def _finish(self, n: int) -> int:
         """Final warning check, then the logs that follow from the tick index."""
-        dt = float(self.scene.model.opt.timestep)
+        dt = self.engine.dt
         t = n * dt
-        if any(self.d.warning.number.tolist()) or abs(self.d.time - t) > 0.5 * dt:
+        eng = self.engine
+        if any(eng.warning_number.tolist()) or abs(eng.time - t) > 0.5 * dt:
             self._check_warnings(t)
         log = self.log
         ticks = np.arange(n)

@@ -31,7 +31,6 @@ import time
 from functools import cache
 from typing import Any
 
-import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
@@ -40,9 +39,10 @@ from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.robot.model import RobotModel
 from kdtransfer.sim.command import make_command
+from kdtransfer.sim.engine import SimEngine, check_engine
 from kdtransfer.sim.loop import ClosedLoop
-from kdtransfer.sim.mat import SimulatedMat
 from kdtransfer.sim.metrics import compute_metrics
+from kdtransfer.sim.mujoco_engine import MuJoCoEngine
 from kdtransfer.sim.result import TickLog, TrialResult
 from kdtransfer.sim.scenario import Scenario
 from kdtransfer.sim.scene import build_scene
@@ -75,6 +75,8 @@ def simulate(
     raise_on_warning: bool = True,
     robot: RobotModel | None = None,
     command: str = "torque",
+    engine: str = "mujoco",
+    contact: Any = None,
 ) -> TrialResult:
     """Run one scenario in closed loop and score it.
 
@@ -93,6 +95,12 @@ def simulate(
             controller with the attribute ``command = "velocity"`` (``AdmittanceController``)
             is always run through the 1 kHz joint-velocity servo of
             :mod:`kdtransfer.sim.velocity_servo`, which servoes ``ControlOutput.qdot``.
+        engine: the physics engine, ``"mujoco"`` (default) or ``"drake"`` (needs the ``drake``
+            extra; see :mod:`kdtransfer.sim.drake`). A scenario field the engine cannot honour
+            raises :class:`~kdtransfer.exceptions.UnsupportedScenarioError`.
+        contact: Drake only: a :class:`kdtransfer.sim.drake.DrakeContact` (contact model and
+            its parameters; None = its defaults). Must be None for MuJoCo, whose contact is the
+            scenario's ``surface_stiffness`` / ``surface_solimp``.
 
     Returns:
         a :class:`TrialResult` with per-tick logs and ``metrics``.
@@ -103,17 +111,8 @@ def simulate(
         raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
     robot = default_robot() if robot is None else robot
     nominal = SurfaceFrame()
-    scene = build_scene(
-        scenario.surface_offset,
-        scenario.surface_tilt_deg,
-        scenario.friction,
-        scenario.tool_mass,
-        scenario.surface_stiffness,
-        scenario.arm_mass_scale,
-        scenario.surface_solimp,
-    )
-    m = scene.model
-    dt = float(m.opt.timestep)
+    eng = make_engine(scenario, check_engine(engine), contact)
+    dt = eng.dt
     hold = scenario.hold_steps
     ctrl_dt = hold * dt
     if controller is None:
@@ -132,17 +131,14 @@ def simulate(
     k0 = int(positive[0]) if positive.size else 0
     t_hold = float(ref.t[k0])
     q0 = start_posture(robot, nominal, xy=ref.p[k0], height=scenario.start_height)
-    d = mujoco.MjData(m)
-    d.qpos[:] = q0
-    mujoco.mj_forward(m, d)
+    eng.reset(q0)
     n_max = math.ceil((scenario.approach_timeout + ref.t1 - t_hold + scenario.settle_time) / dt)
     n_max += 2 * hold + 2
     sensor_rng, mat_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
-    mat = SimulatedMat(scenario.mat, m, scene.surface_geom, scene.surface_body, dt, n_max, mat_rng)
+    mat = eng.make_mat(scenario.mat, n_max, mat_rng)
     source = make_source(
         scenario.force_source,
-        scene,
-        d,
+        eng,
         nominal,
         scenario.sensor,
         robot,
@@ -153,12 +149,11 @@ def simulate(
         n_max,
         sensor_rng,
     )
-    log = TickLog(n_max, m.nv)
+    log = TickLog(n_max, eng.nv)
     loop = ClosedLoop(
         scenario,
         controller,
-        scene,
-        d,
+        eng,
         source,
         mat,
         log,
@@ -179,7 +174,34 @@ def simulate(
         if bar is not None:
             bar.close()
     loop_time = time.perf_counter() - start
-    return _result(scenario, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time)
+    return _result(scenario, seed, eng, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time)
+
+
+def make_engine(scenario: Scenario, engine: str = "mujoco", contact: Any = None) -> SimEngine:
+    """The engine named ``engine`` with ``scenario``'s world (perturbations applied).
+
+    MuJoCo: ``build_scene`` of the scenario's fields wrapped in a :class:`MuJoCoEngine`; Drake:
+    :class:`kdtransfer.sim.drake.DrakeEngine` (imported only when asked for).
+    """
+    if check_engine(engine) == "drake":
+        from kdtransfer.sim.drake import DrakeEngine
+
+        return DrakeEngine(scenario, contact)
+    if contact is not None:
+        raise ParameterError(
+            "contact: a DrakeContact is for engine='drake'; MuJoCo's contact is set by the "
+            f"scenario's surface_stiffness / surface_solimp, got contact={contact!r}"
+        )
+    scene = build_scene(
+        scenario.surface_offset,
+        scenario.surface_tilt_deg,
+        scenario.friction,
+        scenario.tool_mass,
+        scenario.surface_stiffness,
+        scenario.arm_mass_scale,
+        scenario.surface_solimp,
+    )
+    return MuJoCoEngine(scene)
 
 
 def reference_grid(
@@ -245,9 +267,9 @@ def _command_mode(controller: Any, mode: str, robot: RobotModel, dt: float) -> A
     return make_command(mode, robot, dt)
 
 
-def _result(scn, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time):
+def _result(scn, seed, eng, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time):
     arrays = log.finish(n)
-    n_real, o_real = scene.surface.normal, scene.surface.origin
+    n_real, o_real = eng.surface.normal, eng.surface.origin
     height = (arrays["tip_pos"] - o_real) @ n_real
     if "surface_step" in loop.events:
         height = height - np.where(
@@ -260,7 +282,7 @@ def _result(scn, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, lo
         dt=dt,
         controller_dt=ctrl_dt,
         surface=nominal,
-        true_surface=scene.surface,
+        true_surface=eng.surface,
         height=height,
         mat_t=mat_t,
         mat_frames=frames,

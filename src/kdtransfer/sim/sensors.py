@@ -34,7 +34,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
@@ -43,8 +42,8 @@ from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.robot.model import RobotModel
 from kdtransfer.robot.pen import PenTool
+from kdtransfer.sim.engine import SimEngine
 from kdtransfer.sim.mat import SimulatedMat
-from kdtransfer.sim.scene import Scene
 
 FloatArray = NDArray[np.float64]
 FORCE_SOURCES = ("wrist", "joint_torque", "mat")
@@ -112,14 +111,15 @@ class _Delayed:
 class ForceSource:
     """Base: ``record(i)`` after each physics step, ``read(i)`` at a control tick.
 
-    Both read the :class:`mujoco.MjData` given at construction. ``read`` returns
+    Both read the live arrays of the :class:`~kdtransfer.sim.engine.SimEngine` given at
+    construction. ``read`` returns
     ``(normal_force, tangential)`` in the nominal surface frame; ``tangential`` is None or the
     reused (2,) array ``tangential_out`` (overwritten by the next read).
     """
 
     name = "base"
     has_tangential = True
-    reads_kinematics = False  # True: ``read`` needs MjData's kinematics of the current step
+    reads_kinematics = False  # True: ``read`` needs the engine's kinematics of this step
 
     def __init__(self, nominal: SurfaceFrame) -> None:
         r = nominal.rotation
@@ -150,8 +150,7 @@ class WristForceSource(ForceSource):
 
     def __init__(
         self,
-        scene: Scene,
-        d: mujoco.MjData,
+        engine: SimEngine,
         nominal: SurfaceFrame,
         spec: SensorSpec,
         nominal_pen_mass: float,
@@ -160,9 +159,9 @@ class WristForceSource(ForceSource):
         rng: np.random.Generator,
     ) -> None:
         super().__init__(nominal)
-        # R f_s: the force part of the pen body's cfrc_int, world axes (a view into MjData)
-        self._fw = memoryview(d.cfrc_int[scene.pen_body, 3:6])
-        w = -nominal_pen_mass * np.asarray(scene.model.opt.gravity, dtype=float)  # −m̂ g
+        # R f_s: the engine's wrist force, world axes (a live view, e.g. into MjData)
+        self._fw = memoryview(engine.wrist_force)  # type: ignore[arg-type]
+        w = -nominal_pen_mass * np.asarray(engine.gravity, dtype=float)  # −m̂ g
         noise = spec.noise_std * rng.standard_normal((n_ticks + 1, 3))
         # per tick, in the nominal frame (rows x, y, n̂): the weight compensation minus the
         # noise, P (w − n_k) with P = Rᵀ of the nominal surface (linear, so projecting before
@@ -245,8 +244,7 @@ class JointTorqueForceSource(ForceSource):
 
     def __init__(
         self,
-        scene: Scene,
-        d: mujoco.MjData,
+        engine: SimEngine,
         nominal: SurfaceFrame,
         spec: SensorSpec,
         robot: RobotModel,
@@ -256,12 +254,10 @@ class JointTorqueForceSource(ForceSource):
         rng: np.random.Generator,
     ) -> None:
         super().__init__(nominal)
-        self.model = scene.model
-        self.d = d
-        self.site = scene.tip_site
-        nv = scene.model.nv
-        self._qfrc = d.qfrc_constraint
-        self._qpos = d.qpos
+        self.engine = engine
+        nv = engine.nv
+        self._qfrc = engine.constraint_torque
+        self._qpos = engine.qpos
         self._noise = (spec.noise_std * rng.standard_normal((n_ticks + 1, nv))).tolist()
         bw = 50.0 if spec.bandwidth is None else spec.bandwidth
         self._alpha = 1.0 - float(np.exp(-2 * np.pi * bw * dt))
@@ -306,7 +302,7 @@ class JointTorqueForceSource(ForceSource):
         r = self._line.get(i)
         if self._reads % JACOBIAN_REFRESH_TICKS == 0:
             jac = self._jac
-            mujoco.mj_jacSite(self.model, self.d, jac, None, self.site)
+            self.engine.tip_jacobian(jac)
             self._map[:] = np.linalg.solve(jac @ jac.T, jac)
         self._reads += 1
         f0, f1, f2 = (self._map @ r).tolist()
@@ -333,8 +329,7 @@ class MatForceSource(ForceSource):
 
 def make_source(
     source: str,
-    scene: Scene,
-    d: mujoco.MjData,
+    engine: SimEngine,
     nominal: SurfaceFrame,
     spec: SensorSpec | None,
     robot: RobotModel,
@@ -348,9 +343,9 @@ def make_source(
     """Build the force source named ``source`` (one of :data:`FORCE_SOURCES`)."""
     spec = default_sensor(source) if spec is None else spec
     if source == "wrist":
-        pen_mass = robot.pen.mass if robot.pen is not None else scene.pen_mass
-        return WristForceSource(scene, d, nominal, spec, pen_mass, dt, n_ticks, rng)
+        pen_mass = robot.pen.mass if robot.pen is not None else engine.pen_mass
+        return WristForceSource(engine, nominal, spec, pen_mass, dt, n_ticks, rng)
     if source == "joint_torque":
         true_model = gravity_error(robot, tool_mass, arm_mass_scale)
-        return JointTorqueForceSource(scene, d, nominal, spec, robot, true_model, dt, n_ticks, rng)
+        return JointTorqueForceSource(engine, nominal, spec, robot, true_model, dt, n_ticks, rng)
     return MatForceSource(mat, nominal, spec, dt)
