@@ -16,7 +16,7 @@ reads them every physics step without a call:
   last step: what a wrist F/T sensor between link 6 and the pen measures, rotated to the world;
 * ``constraint_torque`` (nv,): the joint torques of every contact and constraint force of the
   last step, N·m (the "external" torque a momentum observer estimates);
-* ``tip_pos`` (3,) m and ``tip_rot`` (3, 3) (world from tip frame) of the pen tip;
+* ``tip_pos`` (3,) m and ``tip_rot`` (9,) (world from tip frame, row-major) of the pen tip;
 * ``warning_number`` (len(``warning_names``),): the engine's warning counters (all zero for an
   engine without warnings).
 
@@ -69,7 +69,7 @@ class SimEngine(Protocol):
     constraint_torque: FloatArray
     tip_pos: FloatArray
     tip_rot: FloatArray
-    warning_number: FloatArray
+    warning_number: NDArray[Any]
     warning_names: tuple[str, ...]
     time: float  # the engine's clock, s (settable: the loop realigns it after a reset)
 

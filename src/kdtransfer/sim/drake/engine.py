@@ -1,0 +1,388 @@
+"""The Drake engine: the generated Gen2 MJCF in a discrete ``MultibodyPlant`` (pydrake) behind the
+:class:`~kdtransfer.sim.engine.SimEngine` interface.
+
+**World.** ``robot/mjcf.py``'s ``robot_xml()`` (the same file MuJoCo loads: kinematics,
+inertias, armature as rotor inertia, joint damping, motor effort limits) is parsed by Drake's
+MJCF parser. The parser ignores ``contype``/``conaffinity``, sites, sensors and ``<option>``, so
+the rest is set here by hand:
+
+* collision: the parsed link 2–6 capsules and the pen tip sphere; the arm does not collide with
+  itself (a collision filter over all its geometries, as MuJoCo's ``contype=2, conaffinity=0``);
+  the pen tip's and the surface's proximity properties are replaced by :class:`DrakeContact`'s;
+* the drawing surface: a box welded to the world (0.30 × 0.20 m, 30 mm deep, its top face on the
+  scenario's true surface frame: offset and tilt applied), and the table top 3 mm below the
+  nominal surface (links only: the pen does not collide with the world but the surface, as in
+  the MuJoCo scene);
+* the pen tip point (the MJCF's ``pen_tip`` site, 2.3 cm past the pen frame's origin... at
+  (0, 0, −0.23) m in the pen frame) and the wrist sensor (the pen's weld to link 6).
+
+**Masses.** ``tool_mass`` sets the pen body's mass, ``arm_mass_scale`` every link's; Drake keeps
+the unit inertia, so the rotational inertia scales with the mass (as in ``sim/scene.py``).
+
+**One step** (:meth:`DrakeEngine.step`): the motor torques ``ctrl``, clamped to the motors'
+effort limits, are fixed on the actuation port; the plant's discrete update from the current
+state x_i is evaluated once (``EvalUniquePeriodicDiscreteUpdate``, cached), and the outputs of
+that same update are read *before* the state moves — contact forces, the pen weld's reaction,
+the generalised contact forces, the tip pose — so that, as in MuJoCo after ``mj_step``, they
+belong to t_i while ``qpos``/``qvel`` hold x_{i+1}.
+
+**Outputs.** ``pen_force``: the sum of the surface's contact forces on the pen (point pairs'
+``contact_force`` or hydroelastic ``F_Ac_W``, signed to act on the pen); ``wrist_force``: the
+pen weld's reaction force on the pen (``get_reaction_forces_output_port``), rotated to the world;
+``constraint_torque``: the arm's generalised contact forces; the mat's contacts: the point
+pairs on the surface, or each face of the hydroelastic patch as a point load
+(pressure at its centroid × area × the face normal's component along the surface normal).
+
+**Faults.** ``surface_removed_at``: a collision filter between the surface and everything,
+applied to the running context. ``surface_step`` (a welded surface cannot move) and the
+MuJoCo-only contact parameters ``surface_stiffness`` / ``surface_solimp`` raise
+:class:`~kdtransfer.exceptions.UnsupportedScenarioError`; give a :class:`DrakeContact` instead.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from kdtransfer.exceptions import ParameterError, UnsupportedScenarioError
+from kdtransfer.sim.drake.contact import DrakeContact
+from kdtransfer.sim.mat import MatSpec, SimulatedMat
+from kdtransfer.sim.scene import LINK_BODIES, PEN_BODY, true_surface
+
+FloatArray = NDArray[np.float64]
+TIMESTEP_S = 0.001  # the loop's physics step (robot/mjcf.py TIMESTEP_S)
+PEN_TIP_LOCAL = (0.0, 0.0, -0.23)  # m, the MJCF's pen_tip site in the pen frame
+PEN_TIP_GEOM = "pen_tip"
+SURFACE_SIZE = (0.30, 0.20, 0.03)  # m, the welded surface box (MJCF: half sizes 0.15, 0.1)
+TABLE_TOP_Z = -0.003  # m, the table top (MJCF: 3 mm under the mat)
+TABLE_SIZE = (1.2, 0.9, 0.04)
+TABLE_CENTRE = (0.3, 0.0)
+UNSUPPORTED = {
+    "surface_stiffness": "MuJoCo's solref; give simulate(..., contact=DrakeContact(stiffness=...))",
+    "surface_solimp": "MuJoCo's solimp; give simulate(..., contact=DrakeContact(...))",
+    "surface_step": "the Drake surface is welded to the world and cannot be moved mid-run",
+}
+
+
+def check_scenario(scenario: Any) -> None:
+    """Raise UnsupportedScenarioError for every scenario field the Drake engine cannot honour."""
+    for name, why in UNSUPPORTED.items():
+        value = getattr(scenario, name)
+        if value is not None:
+            raise UnsupportedScenarioError(
+                f"Scenario.{name} = {value!r} is not supported by engine='drake' ({why}); "
+                f"expected None"
+            )
+
+
+def _pydrake() -> Any:
+    try:
+        import pydrake.all as drake
+    except ImportError as exc:  # pragma: no cover - depends on the install
+        raise ParameterError(
+            "engine='drake' needs pydrake: pip install 'kdtransfer[drake]'"
+        ) from exc
+    logging.getLogger("drake").setLevel(logging.ERROR)  # the MJCF parser's unsupported tags
+    return drake
+
+
+def _proximity(drake: Any, contact: DrakeContact, mu: float, kind: str) -> Any:
+    """Proximity properties of a ``kind`` = "tip" (compliant hydroelastic in that model),
+    "box" (rigid hydroelastic) or "link" (point contact only) geometry."""
+    props = drake.ProximityProperties()
+    drake.AddContactMaterial(
+        dissipation=contact.dissipation,
+        point_stiffness=2.0 * contact.stiffness,
+        friction=drake.CoulombFriction(mu, mu),
+        properties=props,
+    )
+    props.AddProperty("material", "relaxation_time", contact.relaxation_time)
+    if contact.model == "hydroelastic":
+        if kind == "tip":
+            drake.AddCompliantHydroelasticProperties(
+                resolution_hint=contact.resolution_hint,
+                hydroelastic_modulus=contact.hydroelastic_modulus,
+                properties=props,
+            )
+        elif kind == "box":
+            drake.AddRigidHydroelasticProperties(properties=props)
+    return props
+
+
+class DrakeEngine:
+    """:class:`~kdtransfer.sim.engine.SimEngine` on a Drake ``MultibodyPlant`` of the scenario.
+
+    Args:
+        scenario: the :class:`~kdtransfer.sim.Scenario` (its world: surface pose, friction,
+            pen and arm masses); unsupported fields raise UnsupportedScenarioError.
+        contact: the :class:`DrakeContact` (None: its defaults).
+    """
+
+    name = "drake"
+    split_required = False
+
+    def __init__(self, scenario: Any, contact: DrakeContact | None = None) -> None:
+        check_scenario(scenario)
+        contact = DrakeContact() if contact is None else contact
+        if not isinstance(contact, DrakeContact):
+            raise ParameterError(f"contact must be a DrakeContact, got {type(contact).__name__}")
+        self.contact = contact
+        drake = self._drake = _pydrake()
+        from kdtransfer.robot.mjcf import robot_xml
+
+        builder = drake.DiagramBuilder()
+        config = drake.MultibodyPlantConfig(
+            time_step=TIMESTEP_S,
+            use_sampled_output_ports=False,  # outputs from the current state (see step)
+            discrete_contact_approximation=contact.approximation,
+            contact_model="point" if contact.model == "point" else "hydroelastic_with_fallback",
+        )
+        plant, sg = drake.AddMultibodyPlant(config, builder)
+        (robot,) = drake.Parser(plant).AddModelsFromString(robot_xml(), "xml")
+        self.surface = surf = true_surface(scenario.surface_offset, scenario.surface_tilt_deg)
+        mu = float(scenario.friction)
+        insp = sg.model_inspector()
+        src = plant.get_source_id()
+        self.pen = pen = plant.GetBodyByName(PEN_BODY, robot)
+        robot_geoms, tip_geom = [], None
+        for b in plant.GetBodyIndices(robot):
+            for g in plant.GetCollisionGeometriesForBody(plant.get_body(b)):
+                robot_geoms.append(g)
+                is_tip = insp.GetName(g).endswith("::" + PEN_TIP_GEOM)
+                tip_geom = g if is_tip else tip_geom
+                sg.AssignRole(
+                    src,
+                    g,
+                    _proximity(drake, contact, mu, "tip" if is_tip else "link"),
+                    drake.RoleAssign.kReplace,
+                )
+        if tip_geom is None:  # pragma: no cover - the generated MJCF has it
+            raise ParameterError("the robot MJCF has no pen_tip collision geometry")
+        # the surface box, its top face on the true surface frame
+        depth = SURFACE_SIZE[2]
+        centre = surf.origin - 0.5 * depth * surf.normal
+        x_ws = drake.RigidTransform(drake.RotationMatrix(surf.rotation), centre)
+        world = plant.world_body()
+        self._surface_geom = plant.RegisterCollisionGeometry(
+            world, x_ws, drake.Box(*SURFACE_SIZE), "surface", _proximity(drake, contact, mu, "box")
+        )
+        x_wt = drake.RigidTransform([*TABLE_CENTRE, TABLE_TOP_Z - 0.5 * TABLE_SIZE[2]])
+        table = plant.RegisterCollisionGeometry(
+            world, x_wt, drake.Box(*TABLE_SIZE), "table", _proximity(drake, contact, mu, "box")
+        )
+        plant.Finalize()
+        # collision filters: no self-collision of the arm; the pen only touches the surface
+        fm = sg.collision_filter_manager()
+        arm = drake.GeometrySet(robot_geoms)
+        fm.Apply(drake.CollisionFilterDeclaration().ExcludeWithin(arm))
+        fm.Apply(
+            drake.CollisionFilterDeclaration().ExcludeBetween(
+                drake.GeometrySet([tip_geom]), drake.GeometrySet([table])
+            )
+        )
+        self._all_geoms = drake.GeometrySet([*robot_geoms, table])
+        self.diagram = builder.Build()
+        self.context = self.diagram.CreateDefaultContext()
+        self.plant, self.sg = plant, sg
+        self.pc = pc = plant.GetMyMutableContextFromRoot(self.context)
+        self.sgc = sg.GetMyMutableContextFromRoot(self.context)
+        self.robot = robot
+        # masses
+        if scenario.tool_mass is not None:
+            pen.SetMass(pc, float(scenario.tool_mass))
+        if scenario.arm_mass_scale != 1.0:
+            for name in LINK_BODIES:
+                link = plant.GetBodyByName(name, robot)
+                link.SetMass(pc, link.default_mass() * float(scenario.arm_mass_scale))
+        self.pen_mass = float(pen.get_mass(pc))
+        self.nv = nv = plant.num_velocities()
+        self.dt = TIMESTEP_S
+        self.gravity = np.asarray(plant.gravity_field().gravity_vector(), dtype=float).copy()
+        self._effort = np.array(
+            [plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()]
+        )
+        # live arrays
+        self.qpos, self.qvel, self.ctrl = np.zeros(nv), np.zeros(nv), np.zeros(nv)
+        self.pen_force, self.wrist_force = np.zeros(3), np.zeros(3)
+        self.constraint_torque = np.zeros(nv)
+        self.tip_pos, self.tip_rot = np.zeros(3), np.zeros(9)  # rotation row-major
+        self.warning_number = np.zeros(0, dtype=np.int64)
+        self.warning_names: tuple[str, ...] = ()
+        self._time = 0.0
+        self._contacts: list[tuple[float, float, float, float]] = []
+        self._u = plant.get_actuation_input_port()
+        self._results = plant.get_contact_results_output_port()
+        self._reactions = plant.get_reaction_forces_output_port()
+        self._gen_contact = plant.get_generalized_contact_forces_output_port(robot)
+        self._weld = plant.GetJointByName(f"j2s6s200_link_6_welds_to_{PEN_BODY}", robot).index()
+        self._tip_frame = pen.body_frame()
+        self._tip_local = np.asarray(PEN_TIP_LOCAL, dtype=float)
+        self._tip_body = pen.index()
+        self._surface_body = world.index()
+        self._ctrl_clamped = np.zeros(nv)
+        self._jw = np.zeros((3, nv))
+        self._removed = False
+        self._steps = 0  # steps taken since reset
+        self._mat_period = 1  # physics steps per mat frame (set by make_mat)
+
+    # ------------------------------------------------------------------ state
+    @property
+    def time(self) -> float:
+        return self._time
+
+    @time.setter
+    def time(self, value: float) -> None:
+        self._time = float(value)
+        self.context.SetTime(self._time)
+
+    def reset(self, q0: FloatArray) -> None:
+        plant, pc = self.plant, self.pc
+        plant.SetPositions(pc, np.asarray(q0, dtype=float))
+        plant.SetVelocities(pc, np.zeros(self.nv))
+        self.time = 0.0
+        self._steps = 0
+        self.ctrl[:] = 0.0
+        self._sync_state()
+        self._outputs()
+
+    def _sync_state(self) -> None:
+        self.qpos[:] = self.plant.GetPositions(self.pc)
+        self.qvel[:] = self.plant.GetVelocities(self.pc)
+
+    # ------------------------------------------------------------------ stepping
+    def step1(self) -> None:
+        """Nothing to do: Drake evaluates kinematics on demand from the context."""
+
+    def step2(self) -> None:
+        self.step()
+
+    def step(self) -> None:
+        np.clip(self.ctrl, -self._effort, self._effort, out=self._ctrl_clamped)
+        self._u.FixValue(self.pc, self._ctrl_clamped)
+        self._outputs()  # of the update from x_i (cached with it)
+        nxt = self.plant.EvalUniquePeriodicDiscreteUpdate(self.pc)
+        self.pc.SetDiscreteState(nxt.value(0).copy())
+        self.time = self._time + self.dt
+        self._steps += 1
+        self._sync_state()
+
+    def _outputs(self) -> None:
+        """Contact, wrist and tip outputs of the step from the current state and input."""
+        plant, pc = self.plant, self.pc
+        x_wp = plant.EvalBodyPoseInWorld(pc, self.pen)
+        r_wp = x_wp.rotation().matrix()
+        self.tip_pos[:] = x_wp.translation() + r_wp @ self._tip_local
+        self.tip_rot[:] = (r_wp @ np.diag([1.0, -1.0, -1.0])).ravel()  # the site: quat (0 1 0 0)
+        if not self._u.HasValue(pc):
+            self._u.FixValue(pc, self._ctrl_clamped)
+        results = self._results.Eval(pc)
+        mat_due = self._steps % self._mat_period == 0
+        f_pen = np.zeros(3)
+        contacts: list[tuple[float, float, float, float]] = []
+        n = self.surface.normal
+        for k in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(k)
+            f_b = info.contact_force()  # on body B, world
+            a, b = info.bodyA_index(), info.bodyB_index()
+            if self._surface_body not in (a, b):
+                continue
+            f_on_other = f_b if b != self._surface_body else -f_b
+            if self._tip_body in (a, b):
+                f_pen += f_on_other
+            fn = float(f_on_other @ n)
+            if fn > 0.0:
+                contacts.append((fn, *info.contact_point().tolist()))
+        insp = self.sg.model_inspector()
+        for k in range(results.num_hydroelastic_contacts()):
+            info = results.hydroelastic_contact_info(k)
+            surf = info.contact_surface()
+            ids = (surf.id_M(), surf.id_N())
+            if self._surface_geom not in ids:
+                continue
+            other = ids[1] if ids[0] == self._surface_geom else ids[0]
+            body = plant.GetBodyFromFrameId(insp.GetFrameId(other))
+            f_m = info.F_Ac_W().translational()  # on the body of geometry M
+            f_on_other = f_m if surf.id_M() == other else -f_m
+            if body.index() == self._tip_body:
+                f_pen += f_on_other
+            if mat_due:  # the faces only on a step a mat frame is captured after
+                contacts.extend(_patch_loads(surf, n, float(f_on_other @ n)))
+        self.pen_force[:] = f_pen
+        self._contacts = contacts
+        reaction = self._reactions.Eval(pc)[int(self._weld)]  # on the pen, at Jc, in Jc
+        self.wrist_force[:] = r_wp @ reaction.translational()  # Jc = the pen frame
+        self.constraint_torque[:] = self._gen_contact.Eval(pc)
+
+    def tip_jacobian(self, out: FloatArray) -> None:
+        plant = self.plant
+        out[:] = plant.CalcJacobianTranslationalVelocity(
+            self.pc,
+            self._drake.JacobianWrtVariable.kV,
+            self._tip_frame,
+            self._tip_local,
+            plant.world_frame(),
+            plant.world_frame(),
+        )
+
+    # ------------------------------------------------------------------ mat, faults
+    def make_mat(self, spec: MatSpec, n_ticks: int, rng: np.random.Generator) -> SimulatedMat:
+        """A mat fed by :meth:`capture_mat`; the hydroelastic patch's faces are integrated only
+        on the steps a frame is captured after (every ``mat.period`` steps)."""
+        mat = SimulatedMat(spec, None, -1, -1, self.dt, n_ticks, rng)
+        self._mat_period = mat.period
+        return mat
+
+    def capture_mat(self, mat: object, t: float) -> float:
+        s = self.surface
+        return mat.capture_contacts(  # type: ignore[attr-defined]
+            self._contacts, s.origin.tolist(), s.rotation.ravel().tolist(), t
+        )
+
+    def surface_contacts(self) -> list[tuple[float, float, float, float]]:
+        return list(self._contacts)
+
+    def remove_surface(self) -> None:
+        drake = self._drake
+        fm = self.sg.collision_filter_manager(self.sgc)
+        fm.Apply(
+            drake.CollisionFilterDeclaration().ExcludeBetween(
+                drake.GeometrySet([self._surface_geom]), self._all_geoms
+            )
+        )
+        self._removed = True
+
+    def move_surface(self, offset: float) -> None:
+        raise UnsupportedScenarioError(
+            f"surface_step offset {offset!r} m: {UNSUPPORTED['surface_step']}; expected None"
+        )
+
+
+def _patch_loads(
+    surf: Any, normal: FloatArray, total: float
+) -> list[tuple[float, float, float, float]]:
+    """Point loads (normal force N, x, y, z world) at a hydroelastic contact patch's face
+    centroids: the patch's normal force ``total`` (N, from the contact solver) shared among the
+    faces in proportion to w_f = p_f·A_f·|n_f · n| (pressure at the centroid, Pa × face area,
+    m², × the face normal's component along the surface normal). The solver's force, not the
+    raw pressure integral, so that F_r equals the true force: SAP's force is the implicit one of
+    the end of the step, with dissipation, while the pressure field is the overlap at its
+    start."""
+    if surf.is_triangle():
+        field, mesh = surf.tri_e_MN(), surf.tri_mesh_W()
+    else:
+        field, mesh = surf.poly_e_MN(), surf.poly_mesh_W()
+    if total <= 0.0:
+        return []
+    weights, points = [], []
+    for f in range(surf.num_faces()):
+        c = mesh.element_centroid(f)
+        w = float(field.EvaluateCartesian(f, c)) * surf.area(f)
+        weights.append(w * abs(float(surf.face_normal(f) @ normal)))
+        points.append((float(c[0]), float(c[1]), float(c[2])))
+    wsum = sum(weights)
+    if wsum <= 0.0:
+        return []
+    return [(total * w / wsum, *pt) for w, pt in zip(weights, points, strict=True) if w > 0.0]
