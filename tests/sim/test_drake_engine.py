@@ -82,7 +82,7 @@ def test_drake_mat_reads_the_contact_force_and_sums_the_patch(robot, model):
 )
 def test_fields_drake_cannot_honour_raise(field, value):
     scn = Scenario.line_drawing(**{field: value})
-    with pytest.raises(UnsupportedScenarioError, match=f"Scenario.{field}"):
+    with pytest.raises(UnsupportedScenarioError, match=rf"Scenario\.{field}"):
         simulate(scn, engine="drake")
 
 
@@ -92,9 +92,9 @@ def test_engine_and_contact_arguments_are_checked():
         simulate(scn, engine="bullet")
     with pytest.raises(ParameterError, match="DrakeContact is for engine='drake'"):
         simulate(scn, contact=DrakeContact())
-    with pytest.raises(ParameterError, match="DrakeContact.stiffness"):
+    with pytest.raises(ParameterError, match=r"DrakeContact\.stiffness"):
         DrakeContact(stiffness=-1.0)
-    with pytest.raises(ParameterError, match="DrakeContact.model"):
+    with pytest.raises(ParameterError, match=r"DrakeContact\.model"):
         DrakeContact(model="soft")
 
 
