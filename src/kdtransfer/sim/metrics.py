@@ -19,6 +19,9 @@ F_r is scored separately as ``mat_force_rmse``), references are the setpoints se
   plane; ``overtravel`` the same after the 'surface removed' fault, and
   ``removal_report_delay`` the time from the removal until the controller reports the loss
   (both NaN without that fault).
+* ``contact_chatter`` / ``chatter``: short gaps of contact (< 15 ms, invisible to the
+  controller's loss time) while a force is wanted, and the flag of ≥ 3 of them
+  (:mod:`kdtransfer.sim.chatter`).
 * ``torque_violations``: controller ticks whose own τ has any |τ_i| > τ̄_i (NaN counts);
   ``position_violations`` / ``velocity_violations``: ticks with q outside its range or any
   |q̇_i| above the joint speed limit.
@@ -33,6 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from kdtransfer.control.types import ContactPhase, ControllerStatus
+from kdtransfer.sim.chatter import chatter_metrics
 
 if TYPE_CHECKING:
     from kdtransfer.robot.limits import JointLimits
@@ -220,4 +224,5 @@ def compute_metrics(
         "draw_time": float(draw.sum() * dt),
         "sim_time": sim_time,
         "rtf": sim_time / loop_time if loop_time > 0 else math.nan,
+        **chatter_metrics(in_contact, wanted, dt),
     }
