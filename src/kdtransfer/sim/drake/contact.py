@@ -28,8 +28,8 @@ Dissipation depends on the discrete solver (``approximation``):
   with ``dissipation`` d (s/m); the relaxation time is not used.
 
 Friction: Coulomb, static = dynamic = the scenario's μ on both geometries (Drake combines two
-coefficients as 2μ_aμ_b/(μ_a + μ_b), = μ for equal ones); SAP regularises stiction with a
-slip of order ``stiction_tolerance``-free, i.e. with its own near-rigid approximation.
+coefficients as 2μ_aμ_b/(μ_a + μ_b), = μ for equal ones), regularised by the discrete solver
+(SAP: its own near-rigid regularisation; the others: Drake's stiction tolerance).
 
 The defaults were chosen by measurement (README, ``benchmarks/drake_rtf.py`` and
 ``docs/contact_models.md``).
@@ -43,6 +43,8 @@ from dataclasses import dataclass
 from kdtransfer.exceptions import ParameterError
 
 CONTACT_MODELS = ("point", "hydroelastic")
+PEN_TIP_RADIUS = 0.002  # m, the MJCF's pen_tip sphere
+MAX_HYDRO_SINK_FRACTION = 0.5  # of the tip radius, for DrakeContact.for_sink
 APPROXIMATIONS = ("sap", "lagged", "similar", "tamsi")
 
 
@@ -92,8 +94,26 @@ class DrakeContact:
                 raise ParameterError(f"DrakeContact.{name} must be in [{lo}, {hi}], got {val!r}")
 
     @classmethod
-    def for_sink(cls, sink: float, load: float = 6.0, **fields: object) -> DrakeContact:
-        """Point contact whose static sink under ``load`` N is ``sink`` m (k = load / sink)."""
+    def for_sink(
+        cls, sink: float, load: float = 6.0, model: str = "point", **fields: object
+    ) -> DrakeContact:
+        """The contact whose static sink under ``load`` N is ``sink`` m.
+
+        Point: k = load / sink. Hydroelastic (a compliant sphere of radius r on a rigid plane,
+        pressure E·(depth below the sphere's surface)/r): the force at penetration δ is
+        F = ∫₀^a 2πρ·E(δ − ρ²/2r)/r dρ with a² = 2rδ, i.e. F = πEδ², so E = load / (π sink²);
+        the sink must stay below ``MAX_HYDRO_SINK_FRACTION`` of the tip radius (deeper, the tip
+        would sink through its own pressure-field mesh).
+        """
         if not (math.isfinite(sink) and sink > 0.0 and math.isfinite(load) and load > 0.0):
             raise ParameterError(f"for_sink needs sink > 0 m and load > 0 N, got {sink}, {load}")
-        return cls(stiffness=load / sink, **fields)  # type: ignore[arg-type]
+        if model == "hydroelastic":
+            most = MAX_HYDRO_SINK_FRACTION * PEN_TIP_RADIUS
+            if sink > most:
+                raise ParameterError(
+                    f"for_sink: a hydroelastic sink of {sink} m is deeper than {most} m "
+                    f"({MAX_HYDRO_SINK_FRACTION} × the {PEN_TIP_RADIUS} m tip radius)"
+                )
+            e = load / (math.pi * sink**2)
+            return cls(model=model, hydroelastic_modulus=e, **fields)  # type: ignore[arg-type]
+        return cls(model=model, stiffness=load / sink, **fields)  # type: ignore[arg-type]

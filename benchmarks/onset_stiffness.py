@@ -1,0 +1,137 @@
+"""Contact onset against surface stiffness, in both engines, with today's controller.
+
+For each engine and surface — *stiff* (≈ 0.2 mm sink at 6 N, a hard table), *nominal* (each
+engine's default) and *soft* (≈ 2 mm at 6 N, softer than the mat) — the hybrid controller draws
+a 4 cm line in 1 s at 2 N and at 8 N (``Scenario.line_drawing``, seed 0; approach from 15 mm at
+the controller's approach speed) and the table prints the onset overshoot (peak force between
+first contact and 0.3 s after DRAW starts, over the reference), the peak force, contact
+losses and short gaps (chatter), and the force and path RMSE of the stroke. The sink column is
+*measured*: the mean depth of the tip below the surface while drawing a 6 N line.
+
+Surfaces per engine:
+
+* MuJoCo: stiff = MuJoCo's default ``solimp`` (0.9, 0.95, 0.001) on the pen contact; nominal =
+  the MJCF's compliant tip (solimp (0, 0.95, 0.002)); soft = solimp (0, 0.95, 0.004);
+* Drake point: ``DrakeContact.for_sink(2e-4)`` / the default (6e3 N/m) / ``for_sink(2e-3)``;
+* Drake hydroelastic: ``DrakeContact.for_sink(2e-4, model="hydroelastic")`` (E ≈ 48 MPa) /
+  E = 4 MPa; no soft row: 2 mm is the whole 2 mm tip radius (the tip would sink through its
+  own pressure-field mesh, ``DrakeContact.for_sink`` refuses it).
+
+    python benchmarks/onset_stiffness.py            # the table (≈ 5 min on 2 cores)
+    python benchmarks/onset_stiffness.py --quick    # MuJoCo and Drake point, stiff only
+
+Writes ``benchmarks/results/onset_stiffness.md`` (``-quick``) with the machine's description.
+The controller is whatever ``kd.sim.simulate`` builds by default, so re-running this after a
+change of the approach law shows its effect.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np
+
+import kdtransfer as kd
+from common import machine_description
+from kdtransfer.control.types import ContactPhase
+from kdtransfer.sim.drake import DrakeContact
+
+RESULTS = Path(__file__).resolve().parent / "results"
+LINE = {"length": 0.04, "duration": 1.0}
+FORCES = (2.0, 8.0)
+SINK_LOAD_N = 6.0
+# (engine label, surface, engine, scenario fields, DrakeContact or None)
+SURFACES: list[tuple[str, str, str, dict[str, Any], DrakeContact | None]] = [
+    ("MuJoCo", "stiff", "mujoco", {"surface_solimp": (0.9, 0.95, 0.001)}, None),
+    ("MuJoCo", "nominal", "mujoco", {}, None),
+    ("MuJoCo", "soft", "mujoco", {"surface_solimp": (0.0, 0.95, 0.004)}, None),
+    ("Drake point", "stiff", "drake", {}, DrakeContact.for_sink(2e-4)),
+    ("Drake point", "nominal", "drake", {}, DrakeContact()),
+    ("Drake point", "soft", "drake", {}, DrakeContact.for_sink(2e-3)),
+    (
+        "Drake hydroelastic",
+        "stiff",
+        "drake",
+        {},
+        DrakeContact.for_sink(2e-4, model="hydroelastic", resolution_hint=0.001),
+    ),
+    (
+        "Drake hydroelastic",
+        "nominal",
+        "drake",
+        {},
+        DrakeContact(model="hydroelastic", resolution_hint=0.001),
+    ),
+]
+HEADERS = [
+    "engine",
+    "surface",
+    "sink at 6 N (mm)",
+    "F (N)",
+    "onset overshoot",
+    "peak (N)",
+    "losses",
+    "chatter gaps",
+    "force RMSE rel.",
+    "path RMSE (mm)",
+]
+
+
+def run(force: float, engine: str, fields: dict[str, Any], contact: Any) -> kd.sim.TrialResult:
+    scn = kd.sim.Scenario.line_drawing(force=force, **LINE, **fields)
+    return kd.sim.simulate(scn, seed=0, engine=engine, contact=contact, raise_on_warning=False)
+
+
+def sink(res: kd.sim.TrialResult) -> float:
+    """Mean depth of the tip below the real surface while drawing, m."""
+    draw = res.phase_mask(ContactPhase.DRAW)
+    return float(np.mean(-res.height[draw])) if draw.any() else float("nan")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="stiff surfaces, two engines")
+    parser.add_argument("--no-write", action="store_true", help="do not write results/")
+    args = parser.parse_args(argv)
+    surfaces = SURFACES
+    if args.quick:
+        surfaces = [s for s in SURFACES if s[1] == "stiff" and s[0] != "Drake hydroelastic"]
+    lines = ["| " + " | ".join(HEADERS) + " |", "|" + "---|" * len(HEADERS)]
+    print("\n".join(lines), flush=True)
+    for label, surface, engine, fields, contact in surfaces:
+        depth = sink(run(SINK_LOAD_N, engine, fields, contact))
+        for force in FORCES:
+            m = run(force, engine, fields, contact).metrics
+            row = [
+                label,
+                surface,
+                f"{1e3 * depth:.2f}",
+                f"{force:g}",
+                f"{100 * m['overshoot']:.1f} %",
+                f"{m['peak_force']:.2f}",
+                f"{m['contact_losses']}",
+                f"{m['contact_chatter']}",
+                f"{100 * m['force_rel_rmse']:.2f} %",
+                f"{1e3 * m['path_rmse']:.3f}",
+            ]
+            lines.append("| " + " | ".join(row) + " |")
+            print(lines[-1], flush=True)
+    if not args.no_write:
+        RESULTS.mkdir(exist_ok=True)
+        name = "onset_stiffness" + ("-quick" if args.quick else "")
+        info = "\n".join(f"- {k}: {v}" for k, v in machine_description().items())
+        cmd = "python benchmarks/onset_stiffness.py" + (" --quick" if args.quick else "")
+        text = (
+            f"# Contact onset against surface stiffness (4 cm line in 1 s, seed 0)\n\n"
+            f"`{cmd}`\n\n{info}\n\n" + "\n".join(lines) + "\n"
+        )
+        (RESULTS / f"{name}.md").write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
