@@ -6,7 +6,9 @@ a 4 cm line in 1 s at 2 N and at 8 N (``Scenario.line_drawing``, seed 0; approac
 the controller's approach speed) and the table prints the onset overshoot (peak force between
 first contact and 0.3 s after DRAW starts, over the reference), the peak force, contact
 losses and short gaps (chatter), and the force and path RMSE of the stroke. The sink column is
-*measured*: the mean depth of the tip below the surface while drawing a 6 N line.
+*measured* on the engine alone (:func:`static_sink`): the arm, at rest with the tip touching the
+surface, is held by τ = g(q) + Jᵀ(−6 N·n̂ − c·ṗ) (gravity from the controller's model, tip
+damping c = 300 N·s/m) for 0.5 s; the sink is the tip's depth below the surface at the end.
 
 Surfaces per engine:
 
@@ -33,17 +35,18 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import numpy as np
 
 import kdtransfer as kd
 from common import machine_description
-from kdtransfer.control.types import ContactPhase
+from kdtransfer.control.start_posture import start_posture
 from kdtransfer.sim.drake import DrakeContact
 
 RESULTS = Path(__file__).resolve().parent / "results"
 LINE = {"length": 0.04, "duration": 1.0}
 FORCES = (2.0, 8.0)
 SINK_LOAD_N = 6.0
+STATIC_PRESS_S = 0.5  # s
+STATIC_DAMPING = 300.0  # N·s/m, tip damping of the static press
 # (engine label, surface, engine, scenario fields, DrakeContact or None)
 SURFACES: list[tuple[str, str, str, dict[str, Any], DrakeContact | None]] = [
     ("MuJoCo", "stiff", "mujoco", {"surface_solimp": (0.9, 0.95, 0.001)}, None),
@@ -86,10 +89,23 @@ def run(force: float, engine: str, fields: dict[str, Any], contact: Any) -> kd.s
     return kd.sim.simulate(scn, seed=0, engine=engine, contact=contact, raise_on_warning=False)
 
 
-def sink(res: kd.sim.TrialResult) -> float:
-    """Mean depth of the tip below the real surface while drawing, m."""
-    draw = res.phase_mask(ContactPhase.DRAW)
-    return float(np.mean(-res.height[draw])) if draw.any() else float("nan")
+def static_sink(
+    engine: str, fields: dict[str, Any], contact: Any, load: float = SINK_LOAD_N
+) -> float:
+    """Depth (m) of the tip below the surface after 0.5 s of a static press of ``load`` N (see
+    the module docstring), stepped through the engine interface."""
+    robot = kd.sim.default_robot()
+    scn = kd.sim.Scenario.line_drawing(**fields)
+    eng = kd.sim.make_engine(scn, engine, contact)
+    eng.reset(start_posture(robot, xy=(0.0, 0.0), height=0.0))
+    n = eng.surface.normal
+    for _ in range(round(STATIC_PRESS_S / eng.dt)):
+        q, v = eng.qpos, eng.qvel
+        jac = robot.tip_jacobian(q)[:3]
+        f = -load * n - STATIC_DAMPING * (jac @ v)
+        eng.ctrl[:] = robot.gravity(q) + jac.T @ f
+        eng.step()
+    return float(-(eng.tip_pos - eng.surface.origin) @ n)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -103,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     lines = ["| " + " | ".join(HEADERS) + " |", "|" + "---|" * len(HEADERS)]
     print("\n".join(lines), flush=True)
     for label, surface, engine, fields, contact in surfaces:
-        depth = sink(run(SINK_LOAD_N, engine, fields, contact))
+        depth = static_sink(engine, fields, contact)
         for force in FORCES:
             m = run(force, engine, fields, contact).metrics
             row = [
