@@ -46,6 +46,7 @@ def test_drake_nominal_8n_stroke_meets_the_thresholds():
     assert m["force_rel_rmse"] <= 0.05
     assert m["path_rmse"] <= 1e-3
     assert m["contact_losses"] == 0
+    assert m["contact_chatter"] == 0
     assert m["torque_violations"] == 0
     # point contact at the default 6e3 N/m: the tip sinks F/k under the wrist's 8 N
     assert m["max_depth"] == pytest.approx(8.0 / DrakeContact().stiffness, rel=0.1)
@@ -127,3 +128,13 @@ def test_drake_honours_friction_pen_mass_and_surface_pose(robot):
         slip[mu] = float(np.linalg.norm(f - (f @ n) * n) / (f @ n))
     assert slip[0.2] == pytest.approx(0.2, rel=0.05)
     assert slip[0.6] == pytest.approx(0.6, rel=0.05)
+
+
+def test_drake_surface_removal_stops_every_contact(robot):
+    eng = _pressing(Scenario.line_drawing(), DrakeContact(), robot)
+    eng.step()
+    assert float(eng.pen_force @ eng.surface.normal) > 1.0
+    eng.remove_surface()
+    eng.step()
+    assert not eng.pen_force.any() and not eng.surface_contacts()
+    assert not eng.constraint_torque.any()
