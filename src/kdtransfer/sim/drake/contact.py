@@ -12,7 +12,8 @@ contact force (Drake's "Contact Modeling" documentation):
   hydroelastic sphere, the surface a *rigid* box; the force is the integral of a pressure field
   over the contact patch, the pressure rising linearly from 0 at the tip's surface to
   ``hydroelastic_modulus`` E (Pa) at its centre (for the 2 mm tip: p = E·depth / r). The patch
-  is a polygon mesh whose faces the simulated mat integrates (pressure × area).
+  is a polygon mesh; the simulated mat shares the patch's force among its faces in proportion
+  to pressure × area (``DrakeEngine``).
 
 Dissipation depends on the discrete solver (``approximation``):
 
@@ -20,10 +21,10 @@ Dissipation depends on the discrete solver (``approximation``):
   element, ``f_n = k (x − τ_r·v_n)`` while in contact (v_n the separation speed, m/s), i.e. a
   damping ``c = τ_r·k`` with the **relaxation time** τ_r (s, ``relaxation_time``, Drake's
   ``relaxation_time`` proximity property). SAP ignores the Hunt–Crossley ``dissipation``. A
-  long τ_r makes the contact a damper (Drake's 0.1 s default: c = 600 N·s/m at 6e3 N/m, the
-  tip sinks slowly and a force loop sees a damper, not a spring); 5 ms is close to critically
-  damped for the tip's effective mass (≈ 2.8 kg) on 6e3 N/m: ζ = τ_r·√(k/m)/2 ≈ 0.12 —
-  short enough that the contact is a spring within the force loop's bandwidth;
+  long τ_r makes the contact a damper: Drake's 0.1 s default gives c = 600 N·s/m at
+  6e3 N/m, and the pen bounces on the nominal stroke (``docs/contact_models.md``). 5 ms gives c = 30 N·s/m, a lightly damped spring for the
+  tip's effective mass m ≈ 2.8 kg (ζ = τ_r·√(k/m)/2 ≈ 0.12 at 6e3 N/m): the force loop sees a
+  spring, as on a real compliant surface;
 * ``"lagged"`` / ``"similar"`` / ``"tamsi"``: Hunt–Crossley ``f_n = k x (1 − d·v_n)``
   with ``dissipation`` d (s/m); the relaxation time is not used.
 
@@ -31,8 +32,8 @@ Friction: Coulomb, static = dynamic = the scenario's μ on both geometries (Drak
 coefficients as 2μ_aμ_b/(μ_a + μ_b), = μ for equal ones), regularised by the discrete solver
 (SAP: its own near-rigid regularisation; the others: Drake's stiction tolerance).
 
-The defaults were chosen by measurement (README, ``benchmarks/drake_rtf.py`` and
-``docs/contact_models.md``).
+The defaults were chosen by measurement (``benchmarks/engines.py --sweep``; the numbers and
+what each parameter does to them are in ``docs/contact_models.md``).
 """
 
 from __future__ import annotations
