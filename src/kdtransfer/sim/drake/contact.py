@@ -22,9 +22,10 @@ Dissipation depends on the discrete solver (``approximation``):
   damping ``c = τ_r·k`` with the **relaxation time** τ_r (s, ``relaxation_time``, Drake's
   ``relaxation_time`` proximity property). SAP ignores the Hunt–Crossley ``dissipation``. A
   long τ_r makes the contact a damper: Drake's 0.1 s default gives c = 600 N·s/m at
-  6e3 N/m, and the pen bounces on the nominal stroke (``docs/contact_models.md``). 5 ms gives c = 30 N·s/m, a lightly damped spring for the
-  tip's effective mass m ≈ 2.8 kg (ζ = τ_r·√(k/m)/2 ≈ 0.12 at 6e3 N/m): the force loop sees a
-  spring, as on a real compliant surface;
+  6e3 N/m, and the pen bounces on the nominal stroke (``docs/contact_models.md``). 5 ms gives
+  c = 30 N·s/m, a lightly damped spring for the tip's effective mass m ≈ 2.8 kg
+  (ζ = τ_r·√(k/m)/2 ≈ 0.12 at 6e3 N/m): the force loop sees a spring, as on a real
+  compliant surface;
 * ``"lagged"`` / ``"similar"`` / ``"tamsi"``: Hunt–Crossley ``f_n = k x (1 − d·v_n)``
   with ``dissipation`` d (s/m); the relaxation time is not used.
 
