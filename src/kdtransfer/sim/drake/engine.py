@@ -56,6 +56,7 @@ FloatArray = NDArray[np.float64]
 TIMESTEP_S = 0.001  # the loop's physics step (robot/mjcf.py TIMESTEP_S)
 PEN_TIP_LOCAL = (0.0, 0.0, -0.23)  # m, the MJCF's pen_tip site in the pen frame
 PEN_TIP_GEOM = "pen_tip"
+SITE_FLIP = np.diag([1.0, -1.0, -1.0])  # the pen_tip site's quat (0 1 0 0) in the pen frame
 SURFACE_SIZE = (0.30, 0.20, 0.03)  # m, the welded surface box (MJCF: half sizes 0.15, 0.1)
 TABLE_TOP_Z = -0.003  # m, the table top (MJCF: 3 mm under the mat)
 TABLE_SIZE = (1.2, 0.9, 0.04)
@@ -225,6 +226,8 @@ class DrakeEngine:
         self._ctrl_clamped = np.zeros(nv)
         self._jw = np.zeros((3, nv))
         self._removed = False
+        self._normal = surf.normal.copy()
+        self._inspector = insp
         self._steps = 0  # steps taken since reset
         self._mat_period = 1  # physics steps per mat frame (set by make_mat)
 
@@ -249,8 +252,9 @@ class DrakeEngine:
         self._outputs()
 
     def _sync_state(self) -> None:
-        self.qpos[:] = self.plant.GetPositions(self.pc)
-        self.qvel[:] = self.plant.GetVelocities(self.pc)
+        x = self.plant.GetPositionsAndVelocities(self.pc)
+        self.qpos[:] = x[: self.nv]
+        self.qvel[:] = x[self.nv :]
 
     # ------------------------------------------------------------------ stepping
     def step1(self) -> None:
@@ -264,7 +268,7 @@ class DrakeEngine:
         self._u.FixValue(self.pc, self._ctrl_clamped)
         self._outputs()  # of the update from x_i (cached with it)
         nxt = self.plant.EvalUniquePeriodicDiscreteUpdate(self.pc)
-        self.pc.SetDiscreteState(nxt.value(0).copy())
+        self.pc.SetDiscreteState(nxt.value(0))  # copies
         self.time = self._time + self.dt
         self._steps += 1
         self._sync_state()
@@ -275,14 +279,14 @@ class DrakeEngine:
         x_wp = plant.EvalBodyPoseInWorld(pc, self.pen)
         r_wp = x_wp.rotation().matrix()
         self.tip_pos[:] = x_wp.translation() + r_wp @ self._tip_local
-        self.tip_rot[:] = (r_wp @ np.diag([1.0, -1.0, -1.0])).ravel()  # the site: quat (0 1 0 0)
+        self.tip_rot[:] = (r_wp @ SITE_FLIP).ravel()
         if not self._u.HasValue(pc):
             self._u.FixValue(pc, self._ctrl_clamped)
         results = self._results.Eval(pc)
         mat_due = self._steps % self._mat_period == 0
         f_pen = np.zeros(3)
         contacts: list[tuple[float, float, float, float]] = []
-        n = self.surface.normal
+        n = self._normal
         for k in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(k)
             f_b = info.contact_force()  # on body B, world
@@ -295,7 +299,6 @@ class DrakeEngine:
             fn = float(f_on_other @ n)
             if fn > 0.0:
                 contacts.append((fn, *info.contact_point().tolist()))
-        insp = self.sg.model_inspector()
         for k in range(results.num_hydroelastic_contacts()):
             info = results.hydroelastic_contact_info(k)
             surf = info.contact_surface()
@@ -303,7 +306,7 @@ class DrakeEngine:
             if self._surface_geom not in ids:
                 continue
             other = ids[1] if ids[0] == self._surface_geom else ids[0]
-            body = plant.GetBodyFromFrameId(insp.GetFrameId(other))
+            body = plant.GetBodyFromFrameId(self._inspector.GetFrameId(other))
             f_m = info.F_Ac_W().translational()  # on the body of geometry M
             f_on_other = f_m if surf.id_M() == other else -f_m
             if body.index() == self._tip_body:
