@@ -135,7 +135,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sweep", action="store_true", help="Drake contact parameters")
     parser.add_argument("--no-write", action="store_true", help="do not write results/")
     args = parser.parse_args(argv)
-    short = {"force": 8.0, "duration": 0.6, "length": 0.03}
+    short = {
+        "force": 8.0,
+        "duration": 0.6,
+        "length": 0.03,
+        "start_height": 0.004,
+        "settle_time": 0.2,
+    }
     if args.sweep:
         body, name = sweep(short if args.quick else {"force": 8.0}), "engines-sweep"
         title = "Drake contact parameters, nominal 8 N line (12 cm, 3 s), seed 0"

@@ -13,7 +13,8 @@ from kdtransfer.sim import MatSpec, Scenario, SimEngine, simulate
 from kdtransfer.sim.drake import DrakeContact, DrakeEngine
 
 EXACT = MatSpec(noise_rel=0.0, resolution=0.0, threshold=0.0)
-SHORT = {"length": 0.04, "duration": 1.0}  # a 4 cm line in 1 s
+# a 4 cm line in 1 s, from 4 mm above the surface, stopping 0.2 s after the reference
+SHORT = {"length": 0.04, "duration": 1.0, "start_height": 0.004, "settle_time": 0.2}
 
 
 def _pressing(scn: Scenario, contact: DrakeContact, robot, depth: float = 8e-4) -> DrakeEngine:
