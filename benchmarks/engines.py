@@ -23,10 +23,10 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import kdtransfer as kd
-from common import machine_description
+from common import RESULTS_DIR, machine_description
 from kdtransfer.sim.drake import DrakeContact
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = RESULTS_DIR
 HYDRO = DrakeContact(model="hydroelastic", resolution_hint=0.001)
 ENGINES: list[tuple[str, str, DrakeContact | None]] = [
     ("MuJoCo", "mujoco", None),

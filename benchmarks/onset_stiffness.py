@@ -37,11 +37,11 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import kdtransfer as kd
-from common import machine_description
+from common import RESULTS_DIR, machine_description
 from kdtransfer.control.start_posture import start_posture
 from kdtransfer.sim.drake import DrakeContact
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = RESULTS_DIR
 LINE = {"length": 0.04, "duration": 1.0}
 FORCES = (2.0, 8.0)
 SINK_LOAD_N = 6.0

@@ -7,16 +7,18 @@ Three sources (``Scenario.force_source``), each seeded, noisy and delayed:
   in the sensor frame. Quasi-static pen balance gives the surface force on the pen
   ``f = −R f_s − m̂ g`` with the *nominal* pen mass m̂ (an unknown pen mass therefore shows up as
   a force error, as on a real tool); the pen's inertial force is neglected. R f_s, the reading
-  in world axes, is read where MuJoCo computes the sensor from: the force part of the pen
-  body's ``cfrc_int`` (the sensor is its rotation into the site frame; the two agree to
-  within 1e-12 N, ``tests/sim/test_sim_sensors.py``). White noise ``noise_std`` (N, per axis;
+  in world axes, is the engine's ``wrist_force`` (:mod:`kdtransfer.sim.engine`): in MuJoCo
+  the force part of the pen body's ``cfrc_int``, where MuJoCo computes the sensor from (the
+  sensor is its rotation into the site frame; the two agree to within 1e-12 N,
+  ``tests/sim/test_sim_sensors.py``); in Drake the pen weld's reaction force. White noise ``noise_std`` (N, per axis;
   default 0.03 N, like a small strain-gauge F/T sensor), drawn in world axes: isotropic white
   noise has the same distribution in every frame, so this is the sensor-frame noise of a real
   sensor without rotating it every step. A transport delay (default 1 ms).
 * ``"joint_torque"`` — what a real Gen2 has: an estimate from its joint torque sensors. We model
   a momentum observer on an exact model, whose residual is the external joint torque low-passed
   at the observer bandwidth, ``ṙ = K_O (τ_ext + n_τ − r)`` with K_O = 2π·``bandwidth``
-  (default 50 Hz). τ_ext is MuJoCo's ``qfrc_constraint`` plus ``g_model(q) − g_true(q)`` when the
+  (default 50 Hz). τ_ext is the engine's ``constraint_torque`` (MuJoCo's ``qfrc_constraint``,
+  Drake's generalised contact forces) plus ``g_model(q) − g_true(q)`` when the
   simulated masses differ from the model (pen or arm mass perturbations); n_τ is white
   torque-sensor noise ``noise_std`` (N·m per joint, default 0.05). The tip force follows by
   least squares through the tip position Jacobian, ``f = (J Jᵀ)⁻¹ J r``. Default delay 2 ms.
@@ -26,7 +28,7 @@ Three sources (``Scenario.force_source``), each seeded, noisy and delayed:
 The controller receives the force along the normal it *believes* in (its nominal surface frame)
 as ``RobotState.force``, clipped at 0 (≥ 0 by contract), and the in-plane part as
 ``RobotState.tangential`` (None for the mat). Every measurement is at least one physics step old:
-the force at step k is the one MuJoCo computed while integrating step k − 1.
+the force at step k is the one the engine computed while integrating step k − 1.
 """
 
 from __future__ import annotations
