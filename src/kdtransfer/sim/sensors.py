@@ -10,10 +10,11 @@ Three sources (``Scenario.force_source``), each seeded, noisy and delayed:
   in world axes, is the engine's ``wrist_force`` (:mod:`kdtransfer.sim.engine`): in MuJoCo
   the force part of the pen body's ``cfrc_int``, where MuJoCo computes the sensor from (the
   sensor is its rotation into the site frame; the two agree to within 1e-12 N,
-  ``tests/sim/test_sim_sensors.py``); in Drake the pen weld's reaction force. White noise ``noise_std`` (N, per axis;
-  default 0.03 N, like a small strain-gauge F/T sensor), drawn in world axes: isotropic white
-  noise has the same distribution in every frame, so this is the sensor-frame noise of a real
-  sensor without rotating it every step. A transport delay (default 1 ms).
+  ``tests/sim/test_sim_sensors.py``); in Drake the pen weld's reaction force. White noise
+  ``noise_std`` (N, per axis; default 0.03 N, like a small strain-gauge F/T sensor), drawn in
+  world axes: isotropic white noise has the same distribution in every frame, so this is the
+  sensor-frame noise of a real sensor without rotating it every step. A transport delay
+  (default 1 ms).
 * ``"joint_torque"`` — what a real Gen2 has: an estimate from its joint torque sensors. We model
   a momentum observer on an exact model, whose residual is the external joint torque low-passed
   at the observer bandwidth, ``ṙ = K_O (τ_ext + n_τ − r)`` with K_O = 2π·``bandwidth``
