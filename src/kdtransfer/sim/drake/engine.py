@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from kdtransfer.exceptions import ParameterError, UnsupportedScenarioError
+from kdtransfer.exceptions import ParameterError, SimulationError, UnsupportedScenarioError
 from kdtransfer.sim.drake.contact import DrakeContact
 from kdtransfer.sim.mat import MatSpec, SimulatedMat
 from kdtransfer.sim.scene import LINK_BODIES, PEN_BODY, true_surface
@@ -253,6 +253,10 @@ class DrakeEngine:
 
     def _sync_state(self) -> None:
         x = self.plant.GetPositionsAndVelocities(self.pc)
+        if not np.isfinite(x).all():
+            raise SimulationError(
+                f"Drake state not finite at t = {self._time:.4f} s: q, v = {x.tolist()}"
+            )
         self.qpos[:] = x[: self.nv]
         self.qvel[:] = x[self.nv :]
 
