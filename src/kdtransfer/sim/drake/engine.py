@@ -13,8 +13,8 @@ the rest is set here by hand:
   scenario's true surface frame: offset and tilt applied), and the table top 3 mm below the
   nominal surface (links only: the pen does not collide with the world but the surface, as in
   the MuJoCo scene);
-* the pen tip point (the MJCF's ``pen_tip`` site, 2.3 cm past the pen frame's origin... at
-  (0, 0, −0.23) m in the pen frame) and the wrist sensor (the pen's weld to link 6).
+* the pen tip point (the MJCF's ``pen_tip`` site, at (0, 0, −0.23) m in the pen frame, its
+  axes turned 180° about x) and the wrist sensor (the pen's weld to link 6).
 
 **Masses.** ``tool_mass`` sets the pen body's mass, ``arm_mass_scale`` every link's; Drake keeps
 the unit inertia, so the rotational inertia scales with the mass (as in ``sim/scene.py``).
