@@ -139,3 +139,22 @@ def test_drake_surface_removal_stops_every_contact(robot):
     eng.step()
     assert not eng.pen_force.any() and not eng.surface_contacts()
     assert not eng.constraint_torque.any()
+
+
+def test_drake_plant_dynamics_agree_with_the_controllers_model(robot):
+    """The parsed MJCF in Drake has Pinocchio's M(q) (armature as reflected rotor inertia),
+    gravity torques and Coriolis terms, at random configurations."""
+    eng = DrakeEngine(Scenario.line_drawing(), DrakeContact())
+    plant, pc = eng.plant, eng.pc
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        q = robot.random_configuration(rng)
+        v = rng.uniform(-1.0, 1.0, eng.nv)
+        plant.SetPositions(pc, q)
+        plant.SetVelocities(pc, v)
+        m = robot.mass_matrix(q)
+        np.testing.assert_allclose(plant.CalcMassMatrix(pc), m, rtol=0, atol=1e-12 * abs(m).max())
+        g = robot.gravity(q)
+        np.testing.assert_allclose(-plant.CalcGravityGeneralizedForces(pc), g, atol=1e-10)
+        coriolis = robot.bias(q, v) - g
+        np.testing.assert_allclose(plant.CalcBiasTerm(pc), coriolis, atol=1e-10)
