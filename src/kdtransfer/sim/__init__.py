@@ -6,7 +6,9 @@ pressing a pen on a 16 × 10-cell pressure mat and returns a :class:`TrialResult
 logs and the metrics of DESIGN.md §4.
 """
 
+from kdtransfer.sim import drake
 from kdtransfer.sim.command import COMMAND_MODES, TorqueCommand
+from kdtransfer.sim.drake import DrakeContact
 from kdtransfer.sim.engine import ENGINES, SimEngine
 from kdtransfer.sim.mat import MatSpec, SimulatedMat, cell_forces
 from kdtransfer.sim.metrics import compute_metrics
@@ -33,6 +35,7 @@ __all__ = [
     "FORCE_SOURCES",
     "PHASES",
     "STATUSES",
+    "DrakeContact",
     "ForceSource",
     "JointTorqueForceSource",
     "MatForceSource",
@@ -53,6 +56,7 @@ __all__ = [
     "default_controller",
     "default_robot",
     "default_sensor",
+    "drake",
     "line_reference",
     "make_engine",
     "min_jerk",
