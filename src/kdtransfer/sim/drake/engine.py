@@ -349,6 +349,9 @@ class DrakeEngine:
         )
 
     def surface_contacts(self) -> list[tuple[float, float, float, float]]:
+        """The surface's point loads of the last step: point pairs on every step, the
+        hydroelastic patch's faces only on the steps a mat frame is due after (the first step
+        after ``reset`` and every ``mat.period``-th one)."""
         return list(self._contacts)
 
     def remove_surface(self) -> None:
