@@ -52,3 +52,7 @@ class RenderError(KdTransferError, RuntimeError):
 
 class RetimingError(KdTransferError, RuntimeError):
     """A path could not be retimed within its limits (the message names the limit)."""
+
+
+class UnsupportedScenarioError(KdTransferError, ValueError):
+    """A scenario field the chosen simulation engine cannot honour (rather than ignore it)."""

@@ -41,6 +41,9 @@ planned tick is **drawn** when the controller reports DRAW and the pen touches t
   plane; ``overtravel`` the same after the 'surface removed' fault, and
   ``removal_report_delay`` the time from the removal until the controller reports the loss
   (both NaN without that fault).
+* ``contact_chatter`` / ``chatter``: short gaps of contact (< 15 ms, invisible to the
+  controller's loss time) while a force is wanted, and the flag of ≥ 3 of them
+  (:mod:`kdtransfer.sim.chatter`).
 * ``torque_violations``: controller ticks whose own τ has any |τ_i| > τ̄_i (NaN counts);
   ``position_violations`` / ``velocity_violations``: ticks with q outside its range or any
   |q̇_i| above the joint speed limit.
@@ -55,6 +58,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from kdtransfer.control.types import ContactPhase, ControllerStatus
+from kdtransfer.sim.chatter import chatter_metrics
 
 if TYPE_CHECKING:
     from kdtransfer.robot.limits import JointLimits
@@ -370,4 +374,5 @@ def compute_metrics(
         "draw_time": float(draw.sum() * dt),
         "sim_time": sim_time,
         "rtf": sim_time / loop_time if loop_time > 0 else math.nan,
+        **chatter_metrics(in_contact, wanted, dt),
     }

@@ -32,22 +32,23 @@ import warnings
 from functools import cache
 from typing import Any
 
-import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from kdtransfer.control.start_posture import start_posture
 from kdtransfer.control.surface import SurfaceFrame
-from kdtransfer.exceptions import ParameterError
+from kdtransfer.exceptions import ParameterError, UnsupportedScenarioError
 from kdtransfer.robot.model import RobotModel
 from kdtransfer.sim.command import make_command
+from kdtransfer.sim.engine import SimEngine, check_engine
 from kdtransfer.sim.loop import ClosedLoop
-from kdtransfer.sim.mat import SimulatedMat
 from kdtransfer.sim.metrics import StrokeNotStartedWarning, compute_metrics, stroke_failure
+from kdtransfer.sim.mujoco_engine import MuJoCoEngine
 from kdtransfer.sim.result import TickLog, TrialResult
 from kdtransfer.sim.scenario import Scenario
 from kdtransfer.sim.scene import build_scene
 from kdtransfer.sim.sensors import make_source
+from kdtransfer.sim.surfaces import SurfaceShape
 from kdtransfer.tracking.reference import Reference
 
 FloatArray = NDArray[np.float64]
@@ -77,6 +78,8 @@ def simulate(
     robot: RobotModel | None = None,
     command: str = "torque",
     video: Any = None,
+    engine: str = "mujoco",
+    contact: Any = None,
 ) -> TrialResult:
     """Run one scenario in closed loop and score it.
 
@@ -100,7 +103,14 @@ def simulate(
         video: a ``.mp4``/``.gif`` path or a :class:`~kdtransfer.sim.video.VideoSpec`: render
             the run offscreen into that file (:mod:`kdtransfer.sim.video`; needs the
             ``video`` extra and an OpenGL backend, else ``RenderError``). The simulation is
-            unchanged; the rendering time is not counted in ``wall_time``.
+            unchanged; the rendering time is not counted in ``wall_time``. MuJoCo only
+            (the recorder renders the MuJoCo engine's model and data).
+        engine: the physics engine, ``"mujoco"`` (default) or ``"drake"`` (needs the ``drake``
+            extra; see :mod:`kdtransfer.sim.drake`). A scenario field the engine cannot honour
+            raises :class:`~kdtransfer.exceptions.UnsupportedScenarioError`.
+        contact: Drake only: a :class:`kdtransfer.sim.drake.DrakeContact` (contact model and
+            its parameters; None = its defaults). Must be None for MuJoCo, whose contact is the
+            scenario's ``surface_stiffness`` / ``surface_solimp``.
 
     Returns:
         a :class:`TrialResult` with per-tick logs and ``metrics``.
@@ -109,6 +119,12 @@ def simulate(
         raise ParameterError(f"simulate needs a Scenario, got {type(scenario).__name__}")
     if not (isinstance(seed, (int, np.integer)) and seed >= 0):
         raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
+    engine = check_engine(engine)
+    if video is not None and engine != "mujoco":
+        raise UnsupportedScenarioError(
+            f"video={video!r} is not supported by engine={engine!r} (the recorder renders the "
+            "MuJoCo engine's model and data); expected None"
+        )
     recorder = None
     if video is not None:
         from kdtransfer.sim.video import VideoRecorder, as_video_spec
@@ -117,20 +133,8 @@ def simulate(
     robot = resolve_robot(scenario, controller, robot)
     nominal = robot.default_surface() if scenario.surface is None else scenario.surface
     shape = scenario.true_shape(nominal)
-    scene = build_scene(
-        scenario.surface_offset,
-        scenario.surface_tilt_deg,
-        scenario.friction,
-        scenario.tool_mass,
-        scenario.surface_stiffness,
-        scenario.arm_mass_scale,
-        scenario.surface_solimp,
-        robot=robot,
-        surface=nominal,
-        shape=shape,
-    )
-    m = scene.model
-    dt = float(m.opt.timestep)
+    eng = make_engine(scenario, engine, contact, robot=robot, nominal=nominal, shape=shape)
+    dt = eng.dt
     hold = scenario.hold_steps
     ctrl_dt = hold * dt
     if controller is None:
@@ -150,21 +154,18 @@ def simulate(
     t_hold = float(ref.t[k0])
     if scenario.start_q is None:
         q0 = start_posture(robot, nominal, xy=ref.p[k0], height=scenario.start_height)
-    elif len(scenario.start_q) != m.nq:
-        raise ParameterError(f"Scenario.start_q needs {m.nq} angles, got {len(scenario.start_q)}")
+    elif len(scenario.start_q) != eng.nv:
+        raise ParameterError(f"Scenario.start_q needs {eng.nv} angles, got {len(scenario.start_q)}")
     else:
         q0 = np.array(scenario.start_q)
-    d = mujoco.MjData(m)
-    d.qpos[:] = q0
-    mujoco.mj_forward(m, d)
+    eng.reset(q0)
     n_max = math.ceil((scenario.approach_timeout + ref.t1 - t_hold + scenario.settle_time) / dt)
     n_max += 2 * hold + 2
     sensor_rng, mat_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
-    mat = SimulatedMat(scenario.mat, m, scene.surface_geom, scene.surface_body, dt, n_max, mat_rng)
+    mat = eng.make_mat(scenario.mat, n_max, mat_rng)
     source = make_source(
         scenario.force_source,
-        scene,
-        d,
+        eng,
         nominal,
         scenario.sensor,
         robot,
@@ -175,12 +176,11 @@ def simulate(
         n_max,
         sensor_rng,
     )
-    log = TickLog(n_max, m.nv)
+    log = TickLog(n_max, eng.nv)
     loop = ClosedLoop(
         scenario,
         controller,
-        scene,
-        d,
+        eng,
         source,
         mat,
         log,
@@ -205,7 +205,7 @@ def simulate(
             recorder.close()
     loop_time = time.perf_counter() - start - (recorder.seconds if recorder is not None else 0.0)
     return _result(
-        scenario, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time, shape
+        scenario, seed, eng, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time, shape
     )
 
 
@@ -243,6 +243,55 @@ def resolve_robot(scenario: Scenario, controller: Any, robot: RobotModel | None)
                 "robot= / Scenario(robot=...) to match it"
             )
     return chosen
+
+
+def make_engine(
+    scenario: Scenario,
+    engine: str = "mujoco",
+    contact: Any = None,
+    *,
+    robot: RobotModel | None = None,
+    nominal: SurfaceFrame | None = None,
+    shape: SurfaceShape | None = None,
+) -> SimEngine:
+    """The engine named ``engine`` with ``scenario``'s world (perturbations applied).
+
+    ``robot``: the simulated arm (None: ``scenario.robot``, else the Gen2); ``nominal``: the
+    surface the controller is told about (None: ``scenario.surface``, else the robot's
+    ``default_surface()``); ``shape``: the true surface (None: ``scenario.true_shape(nominal)``).
+    MuJoCo: ``build_scene`` of the scenario's fields wrapped in a :class:`MuJoCoEngine`; Drake:
+    :class:`kdtransfer.sim.drake.DrakeEngine` (imported only when asked for; it refuses what it
+    cannot build with UnsupportedScenarioError).
+    """
+    engine = check_engine(engine)
+    if robot is None:
+        robot = scenario.robot if scenario.robot is not None else default_robot()
+    if nominal is None:
+        nominal = robot.default_surface() if scenario.surface is None else scenario.surface
+    if shape is None:
+        shape = scenario.true_shape(nominal)
+    if engine == "drake":
+        from kdtransfer.sim.drake import DrakeEngine
+
+        return DrakeEngine(scenario, contact, robot=robot, nominal=nominal, shape=shape)
+    if contact is not None:
+        raise ParameterError(
+            "contact: a DrakeContact is for engine='drake'; MuJoCo's contact is set by the "
+            f"scenario's surface_stiffness / surface_solimp, got contact={contact!r}"
+        )
+    scene = build_scene(
+        scenario.surface_offset,
+        scenario.surface_tilt_deg,
+        scenario.friction,
+        scenario.tool_mass,
+        scenario.surface_stiffness,
+        scenario.arm_mass_scale,
+        scenario.surface_solimp,
+        robot=robot,
+        surface=nominal,
+        shape=shape,
+    )
+    return MuJoCoEngine(scene)
 
 
 def reference_grid(
@@ -308,7 +357,7 @@ def _command_mode(controller: Any, mode: str, robot: RobotModel, dt: float) -> A
     return make_command(mode, robot, dt)
 
 
-def _result(scn, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time, shape):
+def _result(scn, seed, eng, nominal, log, n, loop, mat, dt, ctrl_dt, robot, loop_time, shape):
     arrays = log.finish(n)
     height = shape.distance(arrays["tip_pos"])
     if "surface_step" in loop.events:
@@ -322,7 +371,7 @@ def _result(scn, seed, scene, nominal, log, n, loop, mat, dt, ctrl_dt, robot, lo
         dt=dt,
         controller_dt=ctrl_dt,
         surface=nominal,
-        true_surface=scene.surface,
+        true_surface=eng.surface,
         surface_shape=shape,
         height=height,
         mat_t=mat_t,

@@ -7,16 +7,19 @@ Three sources (``Scenario.force_source``), each seeded, noisy and delayed:
   in the sensor frame. Quasi-static pen balance gives the surface force on the pen
   ``f = −R f_s − m̂ g`` with the *nominal* pen mass m̂ (an unknown pen mass therefore shows up as
   a force error, as on a real tool); the pen's inertial force is neglected. R f_s, the reading
-  in world axes, is read where MuJoCo computes the sensor from: the force part of the pen
-  body's ``cfrc_int`` (the sensor is its rotation into the site frame; the two agree to
-  within 1e-12 N, ``tests/sim/test_sim_sensors.py``). White noise ``noise_std`` (N, per axis;
-  default 0.03 N, like a small strain-gauge F/T sensor), drawn in world axes: isotropic white
-  noise has the same distribution in every frame, so this is the sensor-frame noise of a real
-  sensor without rotating it every step. A transport delay (default 1 ms).
+  in world axes, is the engine's ``wrist_force`` (:mod:`kdtransfer.sim.engine`): in MuJoCo
+  the force part of the pen body's ``cfrc_int``, where MuJoCo computes the sensor from (the
+  sensor is its rotation into the site frame; the two agree to within 1e-12 N,
+  ``tests/sim/test_sim_sensors.py``); in Drake the pen weld's reaction force. White noise
+  ``noise_std`` (N, per axis; default 0.03 N, like a small strain-gauge F/T sensor), drawn in
+  world axes: isotropic white noise has the same distribution in every frame, so this is the
+  sensor-frame noise of a real sensor without rotating it every step. A transport delay
+  (default 1 ms).
 * ``"joint_torque"`` — what a real Gen2 has: an estimate from its joint torque sensors. We model
   a momentum observer on an exact model, whose residual is the external joint torque low-passed
   at the observer bandwidth, ``ṙ = K_O (τ_ext + n_τ − r)`` with K_O = 2π·``bandwidth``
-  (default 50 Hz). τ_ext is MuJoCo's ``qfrc_constraint`` plus ``g_model(q) − g_true(q)`` when the
+  (default 50 Hz). τ_ext is the engine's ``constraint_torque`` (MuJoCo's ``qfrc_constraint``,
+  Drake's generalised contact forces) plus ``g_model(q) − g_true(q)`` when the
   simulated masses differ from the model (pen or arm mass perturbations); n_τ is white
   torque-sensor noise ``noise_std`` (N·m per joint, default 0.05). The tip force follows by
   least squares through the tip position Jacobian, ``f = (J Jᵀ)⁻¹ J r``. Default delay 2 ms.
@@ -26,7 +29,7 @@ Three sources (``Scenario.force_source``), each seeded, noisy and delayed:
 The controller receives the force along the normal it *believes* in (its nominal surface frame)
 as ``RobotState.force``, clipped at 0 (≥ 0 by contract), and the in-plane part as
 ``RobotState.tangential`` (None for the mat). Every measurement is at least one physics step old:
-the force at step k is the one MuJoCo computed while integrating step k − 1.
+the force at step k is the one the engine computed while integrating step k − 1.
 """
 
 from __future__ import annotations
@@ -34,7 +37,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
@@ -43,8 +45,8 @@ from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.robot.model import RobotModel
 from kdtransfer.robot.pen import PenTool
+from kdtransfer.sim.engine import SimEngine
 from kdtransfer.sim.mat import SimulatedMat
-from kdtransfer.sim.scene import Scene
 
 FloatArray = NDArray[np.float64]
 FORCE_SOURCES = ("wrist", "joint_torque", "mat")
@@ -112,14 +114,15 @@ class _Delayed:
 class ForceSource:
     """Base: ``record(i)`` after each physics step, ``read(i)`` at a control tick.
 
-    Both read the :class:`mujoco.MjData` given at construction. ``read`` returns
+    Both read the live arrays of the :class:`~kdtransfer.sim.engine.SimEngine` given at
+    construction. ``read`` returns
     ``(normal_force, tangential)`` in the nominal surface frame; ``tangential`` is None or the
     reused (2,) array ``tangential_out`` (overwritten by the next read).
     """
 
     name = "base"
     has_tangential = True
-    reads_kinematics = False  # True: ``read`` needs MjData's kinematics of the current step
+    reads_kinematics = False  # True: ``read`` needs the engine's kinematics of this step
 
     def __init__(self, nominal: SurfaceFrame) -> None:
         r = nominal.rotation
@@ -150,8 +153,7 @@ class WristForceSource(ForceSource):
 
     def __init__(
         self,
-        scene: Scene,
-        d: mujoco.MjData,
+        engine: SimEngine,
         nominal: SurfaceFrame,
         spec: SensorSpec,
         nominal_pen_mass: float,
@@ -160,9 +162,9 @@ class WristForceSource(ForceSource):
         rng: np.random.Generator,
     ) -> None:
         super().__init__(nominal)
-        # R f_s: the force part of the pen body's cfrc_int, world axes (a view into MjData)
-        self._fw = memoryview(d.cfrc_int[scene.pen_body, 3:6])
-        w = -nominal_pen_mass * np.asarray(scene.model.opt.gravity, dtype=float)  # −m̂ g
+        # R f_s: the engine's wrist force, world axes (a live view, e.g. into MjData)
+        self._fw = memoryview(engine.wrist_force)  # type: ignore[arg-type]
+        w = -nominal_pen_mass * np.asarray(engine.gravity, dtype=float)  # −m̂ g
         noise = spec.noise_std * rng.standard_normal((n_ticks + 1, 3))
         # per tick, in the nominal frame (rows x, y, n̂): the weight compensation minus the
         # noise, P (w − n_k) with P = Rᵀ of the nominal surface (linear, so projecting before
@@ -245,8 +247,7 @@ class JointTorqueForceSource(ForceSource):
 
     def __init__(
         self,
-        scene: Scene,
-        d: mujoco.MjData,
+        engine: SimEngine,
         nominal: SurfaceFrame,
         spec: SensorSpec,
         robot: RobotModel,
@@ -256,12 +257,10 @@ class JointTorqueForceSource(ForceSource):
         rng: np.random.Generator,
     ) -> None:
         super().__init__(nominal)
-        self.model = scene.model
-        self.d = d
-        self.site = scene.tip_site
-        nv = scene.model.nv
-        self._qfrc = d.qfrc_constraint
-        self._qpos = d.qpos
+        self.engine = engine
+        nv = engine.nv
+        self._qfrc = engine.constraint_torque
+        self._qpos = engine.qpos
         self._noise = (spec.noise_std * rng.standard_normal((n_ticks + 1, nv))).tolist()
         bw = 50.0 if spec.bandwidth is None else spec.bandwidth
         self._alpha = 1.0 - float(np.exp(-2 * np.pi * bw * dt))
@@ -306,7 +305,7 @@ class JointTorqueForceSource(ForceSource):
         r = self._line.get(i)
         if self._reads % JACOBIAN_REFRESH_TICKS == 0:
             jac = self._jac
-            mujoco.mj_jacSite(self.model, self.d, jac, None, self.site)
+            self.engine.tip_jacobian(jac)
             self._map[:] = np.linalg.solve(jac @ jac.T, jac)
         self._reads += 1
         f0, f1, f2 = (self._map @ r).tolist()
@@ -333,8 +332,7 @@ class MatForceSource(ForceSource):
 
 def make_source(
     source: str,
-    scene: Scene,
-    d: mujoco.MjData,
+    engine: SimEngine,
     nominal: SurfaceFrame,
     spec: SensorSpec | None,
     robot: RobotModel,
@@ -348,9 +346,9 @@ def make_source(
     """Build the force source named ``source`` (one of :data:`FORCE_SOURCES`)."""
     spec = default_sensor(source) if spec is None else spec
     if source == "wrist":
-        pen_mass = robot.pen.mass if robot.pen is not None else scene.pen_mass
-        return WristForceSource(scene, d, nominal, spec, pen_mass, dt, n_ticks, rng)
+        pen_mass = robot.pen.mass if robot.pen is not None else engine.pen_mass
+        return WristForceSource(engine, nominal, spec, pen_mass, dt, n_ticks, rng)
     if source == "joint_torque":
         true_model = gravity_error(robot, tool_mass, arm_mass_scale)
-        return JointTorqueForceSource(scene, d, nominal, spec, robot, true_model, dt, n_ticks, rng)
+        return JointTorqueForceSource(engine, nominal, spec, robot, true_model, dt, n_ticks, rng)
     return MatForceSource(mat, nominal, spec, dt)

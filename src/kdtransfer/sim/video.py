@@ -144,14 +144,14 @@ class VideoRecorder:
     def start(self, loop: Any) -> int:
         t0 = time.perf_counter()
         self.loop = loop
-        scene = loop.scene
-        dt = float(scene.model.opt.timestep)
+        eng = loop.engine  # the MuJoCo engine: its model and MjData are rendered
+        dt = eng.dt
         self.every = max(1, round(1.0 / (self.spec.fps * dt)))
         self.dt = dt
-        self._surface = scene.surface
-        o = scene.surface.origin + LOOK_OFFSET
+        self._surface = eng.surface
+        o = eng.surface.origin + LOOK_OFFSET
         self._renderer = OffscreenRenderer(
-            scene.model,
+            eng.model,
             self.spec.width,
             self.spec.height,
             (float(o[0]), float(o[1]), float(o[2])),
@@ -162,16 +162,16 @@ class VideoRecorder:
         self._writer = open_writer(self.spec)
         mat = loop.mat
         xs, ys = mat.spec.cell_centres()
-        rot = scene.surface.rotation
+        rot = eng.surface.rotation
         lift = CELL_THICKNESS_M * rot[:, 2]
         self._cell_pos = [
-            (scene.surface.origin + rot @ np.array([x, y, 0.0]) + lift) for x in xs for y in ys
+            (eng.surface.origin + rot @ np.array([x, y, 0.0]) + lift) for x in xs for y in ys
         ]
         px, py = mat.spec.pitch
         self._cell_size = np.array([0.46 * px, 0.46 * py, CELL_THICKNESS_M])
         sx, sy = mat.spec.size
         self._area_size = np.array([0.5 * sx, 0.5 * sy, 0.5 * CELL_THICKNESS_M])
-        self._area_pos = scene.surface.origin + 0.5 * lift
+        self._area_pos = eng.surface.origin + 0.5 * lift
         self._rot = rot.ravel().copy()
         self._lut = _viridis()
         self._peak = 1.0
@@ -200,7 +200,7 @@ class VideoRecorder:
         assert r is not None
         loop = self.loop
         self._update_ink(i)
-        r.update(loop.d)
+        r.update(loop.engine.d)
         mat = loop.mat
         box = mujoco.mjtGeom.mjGEOM_BOX
         f_r = 0.0
