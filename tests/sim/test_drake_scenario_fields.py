@@ -9,8 +9,9 @@ import pytest
 
 import kdtransfer as kd
 from kdtransfer.control import SurfaceFrame
+from kdtransfer.control.start_posture import start_posture
 from kdtransfer.exceptions import UnsupportedScenarioError
-from kdtransfer.sim import Scenario, simulate
+from kdtransfer.sim import Scenario, StrokeNotStartedWarning, simulate
 from kdtransfer.sim.drake import DrakeContact, DrakeEngine
 
 TILTED = SurfaceFrame.from_normal((0.42, 0.05, 0.02), (0.0, -np.sin(0.2), np.cos(0.2)))
@@ -34,16 +35,13 @@ def test_drake_places_the_surface_of_a_told_frame_with_an_untold_tilt_about_x():
 
 
 def test_drake_starts_from_start_q():
-    q0 = (0.1, 3.2, 1.3, -2.0, 1.5, 0.3)
-    eng = kd.sim.make_engine(Scenario.line_drawing(start_q=q0), "drake")
-    eng.reset(np.array(q0))
-    np.testing.assert_array_equal(eng.qpos, q0)
-    res = simulate(
-        Scenario.line_drawing(force=4.0, start_q=q0, approach_timeout=0.05, settle_time=0.0),
-        engine="drake",
-        raise_on_warning=False,
-    )
+    robot = kd.sim.default_robot()
+    q0 = tuple(start_posture(robot, xy=(-0.06, 0.02), height=0.03).tolist())
+    scn = Scenario.line_drawing(force=4.0, start_q=q0, approach_timeout=0.05, settle_time=0.0)
+    with pytest.warns(StrokeNotStartedWarning):  # 50 ms: the pen is still 3 cm up
+        res = simulate(scn, engine="drake")
     np.testing.assert_array_equal(res.q[0], q0)
+    np.testing.assert_allclose(res.tip_pos[0], robot.tip_pose(np.array(q0)).translation, atol=1e-12)
 
 
 def test_drake_refuses_another_arm_curved_surfaces_and_video(tmp_path):

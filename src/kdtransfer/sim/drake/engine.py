@@ -237,8 +237,8 @@ class DrakeEngine:
         plant.Finalize()
         # collision filters: no self-collision of the arm; the pen only touches the surface
         fm = sg.collision_filter_manager()
-        arm = drake.GeometrySet(robot_geoms)
-        fm.Apply(drake.CollisionFilterDeclaration().ExcludeWithin(arm))
+        arm_geoms = drake.GeometrySet(robot_geoms)
+        fm.Apply(drake.CollisionFilterDeclaration().ExcludeWithin(arm_geoms))
         fm.Apply(
             drake.CollisionFilterDeclaration().ExcludeBetween(
                 drake.GeometrySet([tip_geom]), drake.GeometrySet([table])
