@@ -19,7 +19,9 @@ Default size and rate (``VideoSpec``): 320 × 240 at 25 frames/s. Software EGL r
 
 The recorder is called by the closed loop (``ClosedLoop.observer``) after the physics step of
 the ticks it asks for; it never changes the simulation (a run with video is bit-identical to
-one without). Its own time is kept out of the trial's ``wall_time``/``rtf``.
+one without). Its own time is kept out of the trial's ``wall_time``/``rtf``. It renders the
+MuJoCo engine's model and ``MjData`` (``loop.engine.model`` / ``.d``), so ``simulate`` refuses
+``video`` with another engine.
 """
 
 from __future__ import annotations
