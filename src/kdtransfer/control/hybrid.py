@@ -319,6 +319,7 @@ class HybridForcePositionController:
         self._closed = QPSolution(self._x, True, 0, 0.0, CLOSED_FORM)
         self._eval_tick, self._eval_output = k.eval_tick, k.eval_output
         self._i_force = k._i_force
+        self._tau_prev_param = self.torque_limit.values["tau_prev"]
 
     def _law_settings(self) -> dict[str, dict[str, float]]:
         """The settings of the per-tick laws (contact phases, force PI, motion, friction)."""
@@ -567,8 +568,12 @@ class HybridForcePositionController:
     # ------------------------------------------------------------------ outputs
     def _remember(self, tau: np.ndarray) -> np.ndarray:
         """τ becomes τ_prev of the next tick's torque-rate box; returns a copy."""
-        self.torque_limit.set_previous(tau)
-        self.tau_prev = self.torque_limit.values["tau_prev"]
+        prev = self._tau_prev_param  # the torque limit's τ_prev parameter (a kernel input)
+        if self.tau_prev is None:
+            self.torque_limit.set_previous(tau)  # switches the rate box on
+        else:
+            prev[:] = tau  # the rate box is already on: only its centre moves
+        self.tau_prev = prev
         return tau.copy()
 
     def _emit(self, tau: np.ndarray, lo=None, hi=None) -> np.ndarray:
