@@ -71,7 +71,11 @@ from kdtransfer.control import (
     hybrid,
 )
 from kdtransfer.control.hybrid import CLOSED_FORM
-from kdtransfer.control.limits.joint_limits import BRAKING_ACCELERATION_RAD_S2, POSITION_MARGIN_RAD
+from kdtransfer.control.limits.joint_limits import (
+    BRAKING_ACCELERATION_RAD_S2,
+    POSITION_MARGIN_RAD,
+    SPEED_MARGIN,
+)
 from kdtransfer.control.solvers import (
     ProxSuiteBackend,
     ProxSuiteRebuiltBackend,
@@ -145,7 +149,8 @@ class NaiveController:
 
     def joint_bounds(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Velocity, position and viability bounds on q̈ (see control/limits/joint_limits)."""
-        dt, vmax, two_a = self.dt, self.robot.limits.velocity, 2.0 * BRAKING_ACCELERATION_RAD_S2
+        dt, two_a = self.dt, 2.0 * BRAKING_ACCELERATION_RAD_S2
+        vmax = SPEED_MARGIN * self.robot.limits.velocity
         q_next = q + v * dt
         room_hi, room_lo = self.q_hi - q_next, q_next - self.q_lo
         via_hi = np.where(room_hi > 0, (np.sqrt(two_a * np.maximum(room_hi, 0)) - v) / dt, -v / dt)

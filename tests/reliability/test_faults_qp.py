@@ -92,7 +92,8 @@ def test_a_backend_returning_nan_is_not_reported_ok(robot):
 
 
 @pytest.mark.parametrize("joint", [1, 2])
-@pytest.mark.parametrize("room, speed", [(0.03, 1.5), (0.05, 1.0), (0.1, 1.8)])
+# speeds within the joint speed limit (0.628 rad/s): faster is the braking hold's case
+@pytest.mark.parametrize("room, speed", [(0.005, 0.6), (0.01, 0.628), (0.02, 0.628)])
 def test_state_beyond_what_the_bounds_can_hold_takes_the_relaxed_solve(
     robot, q_draw, joint, room, speed
 ):

@@ -121,7 +121,10 @@ def test_request_three_times_the_cap_holds_the_cap_in_the_world():
 
 def test_reference_above_the_cartesian_speed_limit_is_flagged_and_followed_at_it():
     """16 cm in 1 s, min-jerk: 0.3 m/s peak (the Gen2's limit is 0.2 m/s)."""
-    res, ctrl = run(Scenario.line_drawing(force=5, length=0.16, duration=1.0, controller_rate=100))
+    scn = Scenario.line_drawing(
+        force=5, length=0.16, duration=1.0, controller_rate=100, plan_joint_speed=False
+    )  # as asked: not slowed by the scenario's joint-speed planning
+    res, ctrl = run(scn)
     assert_safe(res, ctrl)
     assert flags_of(ctrl) & ControlFlag.REFERENCE_INFEASIBLE
     assert max(o.info["tip_speed"] for o in ctrl.outs) <= TIP_SPEED_LIMIT + 1e-12
