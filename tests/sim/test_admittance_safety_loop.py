@@ -123,7 +123,7 @@ def test_reference_above_the_cartesian_speed_limit_is_flagged_and_followed_at_it
     """16 cm in 1 s, min-jerk: 0.3 m/s peak (the Gen2's limit is 0.2 m/s)."""
     scn = Scenario.line_drawing(
         force=5, length=0.16, duration=1.0, controller_rate=100, plan_joint_speed=False
-    )  # drawn as asked: not slowed to the joint speed limits
+    )  # as asked: not slowed by the scenario's joint-speed planning
     res, ctrl = run(scn)
     assert_safe(res, ctrl)
     assert flags_of(ctrl) & ControlFlag.REFERENCE_INFEASIBLE
