@@ -56,3 +56,25 @@ def test_drake_refuses_another_arm_curved_surfaces_and_video(tmp_path):
     with pytest.raises(UnsupportedScenarioError, match=r"video.*engine='drake'.*expected None"):
         simulate(Scenario.line_drawing(), engine="drake", video=tmp_path / "run.mp4")
     assert not (tmp_path / "run.mp4").exists()
+
+
+def test_drake_draws_on_a_told_tilted_surface_with_an_untold_tilt_across_the_stroke():
+    scn = Scenario.line_drawing(
+        force=5.0,
+        length=0.04,
+        duration=1.0,
+        start_height=0.004,
+        settle_time=0.2,
+        surface=TILTED,
+        surface_tilt_deg=3.0,
+        surface_tilt_axis_deg=0.0,
+    )
+    res = simulate(scn, seed=0, engine="drake")
+    m = res.metrics
+    assert m["draw_completion"] == 1.0
+    assert m["force_rel_rmse"] <= 0.05
+    assert m["path_rmse"] <= 1e-3
+    assert m["contact_losses"] == 0
+    # heights are scored against the true (tilted) plane: the pen sits F/k into it, not mm off
+    drawn = res.contact_force > 1.0
+    assert np.abs(res.height[drawn]).max() < 2e-3
