@@ -99,7 +99,16 @@ UNBOUNDED = 1e5  # rad/s², the naive baseline relaxes by dropping the joint bou
 APPROACH, LIFT = _H.APPROACH_SPEED_M_S, _H.LIFT_SPEED_M_S
 FRICTION_EPS = _H.FRICTION_SPEED_EPS_M_S
 HEIGHT_LEAD, EXCESS_TO_ACCEL = _H.MAX_HEIGHT_LEAD_M, _H.EXCESS_FORCE_TO_ACCEL
-MAX_XY_ERROR = 0.02  # m, PlanePositionTask's default saturation
+# the controller's saturations and approach law (control/hybrid.py, control/tick_logic.py)
+MAX_XY_ERROR = min(0.02, 2.0 * _H.APPROACH_PLANE_SPEED_M_S / 30.0)  # m, at ω_xy = 30 rad/s
+V_REF_MAX, A_REF_MAX = _H.CARTESIAN_SPEED_LIMIT_M_S, _H.CARTESIAN_ACCEL_LIMIT_M_S2
+MAX_AXIS_ERROR = 0.03  # sin θ, PenAxisTask's default saturation
+V_FAR, H_SLOW, H_FAR = (
+    _H.APPROACH_FAR_SPEED_M_S,
+    _H.APPROACH_SLOW_HEIGHT_M,
+    _H.APPROACH_FAR_HEIGHT_M,
+)
+H_PRE, READY_AXIS, READY_DIST = _H.PRE_CONTACT_HEIGHT_M, _H.READY_AXIS_ERROR, _H.READY_DISTANCE_M
 I_LIMIT_XY = 8.0  # m/s², PlanePositionTask's default bound on the integral's acceleration
 I_BAND_XY = 0.005  # m, PlanePositionTask's default: integrate only this close to the path
 
@@ -160,7 +169,7 @@ class NaiveController:
         return np.minimum(lb, ub), ub
 
     def normal_acceleration(
-        self, phase: ContactPhase, z: float, zd: float, u: float, in_contact: bool
+        self, phase: ContactPhase, z: float, zd: float, u: float, in_contact: bool, ready: bool
     ) -> float:
         """Desired normal acceleration (m/s²): in free space a PD on a height target moving at
         the approach/lift speed (never leading the tip by more than HEIGHT_LEAD); in contact
@@ -169,9 +178,18 @@ class NaiveController:
         if phase is ContactPhase.APPROACH or phase is ContactPhase.LIFT:
             if self.z_target is None:
                 self.z_target = z
-            if phase is ContactPhase.APPROACH:
-                zt = max(self.z_target - APPROACH * self.dt, z - HEIGHT_LEAD)
-                zd_ref = -APPROACH
+            if phase is ContactPhase.APPROACH and ready:
+                blend = min(max((z - H_SLOW) / (H_FAR - H_SLOW), 0.0), 1.0)
+                v_app = APPROACH + (V_FAR - APPROACH) * blend
+                zt = max(self.z_target - v_app * self.dt, z - HEIGHT_LEAD)
+                zd_ref = -v_app
+            elif phase is ContactPhase.APPROACH:  # not ready: rise to the pre-contact height
+                z0 = self.z_target
+                if z0 < H_PRE:
+                    zt = max(min(z0 + LIFT * self.dt, H_PRE, z + HEIGHT_LEAD), z0)
+                    zd_ref = LIFT
+                else:
+                    zt, zd_ref = z0, 0.0
             else:
                 goal = self.machine.lift_height
                 zt = min(self.z_target + LIFT * self.dt, goal, z + HEIGHT_LEAD)
@@ -214,8 +232,13 @@ class NaiveController:
         # tasks: rows of S (on the 6-D tip acceleration) with desired accelerations
         p_ref, v_ref, a_ref = (np.asarray(x, dtype=float) for x in (sp.p, sp.v, sp.a))
         e = p_ref - p_s[:2]
+        dist = float(np.linalg.norm(e))
         if np.linalg.norm(e) > MAX_XY_ERROR:
             e = e * MAX_XY_ERROR / np.linalg.norm(e)
+        if np.linalg.norm(v_ref) > V_REF_MAX:
+            v_ref = v_ref * V_REF_MAX / np.linalg.norm(v_ref)
+        if np.linalg.norm(a_ref) > A_REF_MAX:
+            a_ref = a_ref * A_REF_MAX / np.linalg.norm(a_ref)
         w = g.omega_xy
         ki = g.omega_i_xy * w**2
         a_xy = a_ref + w**2 * e + 2 * w * (v_ref - v_s[:2]) + ki * self.i_xy
@@ -224,10 +247,13 @@ class NaiveController:
         if np.linalg.norm(e_raw) <= I_BAND_XY:
             self.i_xy = np.clip(self.i_xy + self.dt * e_raw, -bound, bound)
         S_xy = np.hstack([srf.rotation[:, :2].T, np.zeros((2, 3))])
-        a_n = self.normal_acceleration(phase, float(p_s[2]), float(v_s[2]), u, in_contact)
+        e_axis = np.cross(R[:, 2], -n_hat)
+        ready = float(np.linalg.norm(e_axis)) <= READY_AXIS and dist <= READY_DIST
+        a_n = self.normal_acceleration(phase, float(p_s[2]), float(v_s[2]), u, in_contact, ready)
         S_n = np.concatenate([n_hat, np.zeros(3)])[None, :]
         wa = g.omega_axis
-        e_axis = np.cross(R[:, 2], -n_hat)
+        if np.linalg.norm(e_axis) > MAX_AXIS_ERROR:
+            e_axis = e_axis * MAX_AXIS_ERROR / np.linalg.norm(e_axis)
         a_axis = R[:, :2].T @ (wa**2 * e_axis - 2 * wa * twist[3:])
         S_axis = np.hstack([np.zeros((2, 3)), R[:, :2].T])
         S = np.vstack([S_xy, S_n, S_axis])
