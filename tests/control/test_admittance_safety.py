@@ -260,10 +260,13 @@ def test_force_request_above_the_ceiling_is_capped_and_flagged(robot):
 
 def test_request_between_the_ceiling_and_the_cap_is_flagged_too(robot):
     """The reference stops at f_max = (1 − CAP_HEADROOM)·cap: a request above it is not met."""
+    from kdtransfer.control.admittance_monitor import CAP_HEADROOM
+
     ctrl = AdmittanceController(robot, dt=DT, force_cap=10.0)
-    assert ctrl.f_max == pytest.approx(8.5)
+    f_max = (1.0 - CAP_HEADROOM) * 10.0
+    assert ctrl.f_max == pytest.approx(f_max)
     q0 = start(robot)
-    for f, flagged in ((9.5, True), (8.6, True), (8.4, False)):
+    for f, flagged in ((9.5, True), (f_max + 0.1, True), (f_max - 0.1, False)):
         out = ctrl.step(RobotState(q0, np.zeros(6), 0.0), Setpoint(p=np.array([X0, 0.0]), force=f))
         assert bool(out.flags & ControlFlag.FORCE_CAPPED) == flagged
 
