@@ -45,7 +45,7 @@ def test_near_the_surface_the_approach_is_at_the_touch_speed(h):
 
 def test_far_above_the_approach_is_fast_and_in_between_it_blends_linearly():
     z, zd = target(APPROACH, 0.08, 0.08, ready=True)
-    assert zd == pytest.approx(-M["v_far"])
+    assert zd == pytest.approx(-M["v_far"]) and z == pytest.approx(0.08 - M["v_far"] * DT)
     mid = 0.5 * (M["h_slow"] + M["h_far"])
     _, zd_mid = target(APPROACH, mid, mid, ready=True)
     assert zd_mid == pytest.approx(-0.5 * (M["v_approach"] + M["v_far"]))
