@@ -6,7 +6,10 @@
 from all of them), ``codegen.py`` (its compile cache), ``symbols.py`` and ``parameters.py``
 (the kernel's inputs), ``tick_kernel.py`` (the kernel bound to one controller's arrays);
 ``safety.py`` (input checks), ``staleness.py`` (setpoint time stamps), ``safe_hold.py`` (the
-QP-free hold every failure ends in).
+QP-free hold every failure ends in, and its braking law), ``honesty.py`` (the ControlFlag laws
+and the force-sensor tare), ``solvers/soft_limits.py`` (the relaxed problem: joint limits as
+soft bounds), ``surface_estimator.py`` (an online plane estimate, not yet used by the
+controllers); ``admittance*.py``: the velocity-level controller, its limits and monitor.
 """
 
 from kdtransfer.control.admittance import AdmittanceController

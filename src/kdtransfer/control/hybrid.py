@@ -32,11 +32,15 @@ phase machine's and the PI's state live in the kernel's parameter vector; ``self
 (phase, f_ref, lost, contact height; the integral) and hold the settings.
 
 ``step`` never raises. Invalid input, stale references, QP failures and contact loss all end
-in a defined output: a relaxed re-solve, the last torque for at most ``max_qp_failures`` ticks,
-or the *safe hold* (:mod:`.safe_hold`): gravity compensation, joint damping without its push on
-the surface, tip damping along the normal and − J_nᵀ f_hold with f_hold ramped to zero at the
-force rate, faded in from the last torque over 50 ms.
-Every output passes the torque and torque-rate clip last, so |τ| ≤ τ̄ always holds.
+in a defined output: the relaxed problem (:mod:`.solvers.soft_limits`: joint limits as soft
+bounds, the torque, rate and force boxes hard), the last torque for at most
+``max_qp_failures`` ticks, or the *safe hold* (:mod:`.safe_hold`): gravity compensation, joint
+damping without its push on the surface, tip damping along the normal and − J_nᵀ f_hold with
+f_hold ramped to zero at the force rate, faded in from the last torque over 50 ms — or, for a
+joint above 1.05 × its speed limit in free space, proportional braking at the boxes' limit.
+An approach timeout and an implausible force sensor (:mod:`.honesty`) end in the hold too.
+Every output passes the torque and torque-rate clip last, so |τ| ≤ τ̄ always holds, and
+carries its :class:`~kdtransfer.control.types.ControlFlag` set (``ControlOutput.flags``).
 """
 
 from __future__ import annotations
