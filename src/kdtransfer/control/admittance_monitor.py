@@ -42,7 +42,7 @@ from typing import Any
 
 from kdtransfer.control.types import ControlFlag
 
-CAP_HEADROOM = 0.2  # of the force cap (0.15 let μ = 0.6 stick-slip reach 16.0 N at a 15 N cap)
+CAP_HEADROOM = 0.2  # of the force cap: room for the stick-slip overshoot at the stroke start
 TARGET_DISTANCE_LIMIT = 0.02  # m
 PATH_ERROR_LIMIT = 0.005  # m
 FORCE_ERROR_ABS = 1.0  # N

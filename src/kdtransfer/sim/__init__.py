@@ -3,7 +3,9 @@ force sensors, runner, metrics.
 
 ``simulate(Scenario.line_drawing(force=8.0))`` runs the hybrid controller on the simulated Gen2
 pressing a pen on a 16 × 10-cell pressure mat and returns a :class:`TrialResult` with per-tick
-logs and the metrics of DESIGN.md §4. ``Scenario.line_drawing(robot=..., surface=...)`` runs
+logs and the metrics (force and path errors, losses, peak force, limit violations, warnings,
+real-time factor; :mod:`kdtransfer.sim.metrics`).
+``Scenario.line_drawing(robot=..., surface=...)`` runs
 another :class:`~kdtransfer.robot.RobotModel` (its generated MuJoCo model) on a surface placed
 by a :class:`~kdtransfer.control.SurfaceFrame`. ``sweep(...)`` runs many episodes over a design
 (:mod:`kdtransfer.sweep`).

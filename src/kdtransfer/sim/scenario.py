@@ -1,8 +1,8 @@
 """The drawing task to simulate: reference, perturbations the controller is not told about, faults.
 
 A :class:`Scenario` is immutable; derive variants with :meth:`Scenario.replace`. Field names of
-the perturbations follow DESIGN.md §4 (``surface_offset``, ``surface_tilt_deg``, ``friction``,
-``tool_mass``, ``controller_rate``); scripts rely on them.
+the perturbations are part of the public API (``surface_offset``, ``surface_tilt_deg``,
+``friction``, ``tool_mass``, ``controller_rate``); scripts rely on them.
 
 **Clocks.** The runner starts the arm at rest ``start_height`` above the reference's first
 contact point and holds the reference at that sample while the controller approaches and ramps

@@ -1,6 +1,7 @@
 """ProxSuite dense backend: one persistent ``proxqp.dense.QP``, warm-started every tick.
 
-Following what we measured on ProxSuite 0.8 (DESIGN.md §5): the QP object is created and
+Following what we measured on ProxSuite 0.8 (it can crash if warm starting is switched on
+before the first solve; its closest-feasible mode can run for seconds): the QP object is created and
 ``init``-ed once; every later tick calls ``update`` (without recomputing the preconditioner)
 and ``solve``. Warm starting from the previous primal-dual solution
 (``WARM_START_WITH_PREVIOUS_RESULT``) is switched on only *after* the first successful solve
