@@ -418,7 +418,7 @@ def test_sign_flipped_sensor_is_flagged_and_the_pen_retreats(robot):
 def test_frozen_zero_sensor_is_flagged_below_the_depth_tolerance(robot):
     ctrl = AdmittanceController(robot, dt=DT)
     loop = Loop(robot, ctrl, start(robot), k=0.0)  # reads 0 N while the tip goes through
-    loop.run(400, hold())
+    loop.run(600, hold())
     bad = [i for i, o in enumerate(loop.outs) if o.flags & ControlFlag.FORCE_SENSOR_IMPLAUSIBLE]
     assert bad
     h_flag = loop.tips[bad[0]][2]

@@ -22,7 +22,8 @@ but a contact or a fault). The controller uses f = f_meas − b from then on; b 
   ``LIMIT_ACTIVE_TIME`` in any stage.
 * ``APPROACH_TIMEOUT`` — no contact ``approach_timeout`` s after the approach started.
 * ``FORCE_SENSOR_IMPLAUSIBLE`` — before contact, the tip is more than the depth tolerance
-  d = ``SURFACE_OFFSET_TOL`` + ‖p_xy‖·tan(``SURFACE_TILT_TOL``) + ``DEPTH_MARGIN`` below the
+  d = :func:`kdtransfer.control.honesty.contact_tolerance` (the hybrid controller's law: the
+  untold offset and tilt both controllers tolerate, plus the contact's sink) below the
   told surface (p_xy the tip's in-plane distance from the told origin: the height error an
   untold tilt makes there) while the tared force is below the contact threshold; or, any time,
   the tared force is below −``NEGATIVE_FORCE_TOL`` (the wrong sign) for ``IMPLAUSIBLE_TICKS``
@@ -40,6 +41,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from kdtransfer.control.honesty import SURFACE_OFFSET_TOL_M, contact_tolerance
 from kdtransfer.control.types import ControlFlag
 
 CAP_HEADROOM = 0.2  # of the force cap: room for the stick-slip overshoot at the stroke start
@@ -49,9 +51,7 @@ FORCE_ERROR_ABS = 1.0  # N
 FORCE_ERROR_REL = 0.2  # of f_ref
 DEGRADED_TIME = 0.1  # s
 LIMIT_ACTIVE_TIME = 0.2  # s
-SURFACE_OFFSET_TOL = 0.01  # m, untold surface offset the controller tolerates
-SURFACE_TILT_TOL = math.radians(10.0)  # rad, untold surface tilt the controller tolerates
-DEPTH_MARGIN = 0.005  # m
+SURFACE_OFFSET_TOL = SURFACE_OFFSET_TOL_M  # m, untold surface offset the controller tolerates
 NEGATIVE_FORCE_TOL = 0.5  # N, ≈ 15σ of the wrist sensor's noise
 IMPLAUSIBLE_TICKS = 3
 FROZEN_TICKS = 10
@@ -113,9 +113,7 @@ def blank_info(solver: str) -> dict[str, Any]:
     }
 
 
-def depth_tolerance(x: float, y: float) -> float:
-    """d (m) of the module docstring at in-plane tip position (x, y) m."""
-    return SURFACE_OFFSET_TOL + math.hypot(x, y) * math.tan(SURFACE_TILT_TOL) + DEPTH_MARGIN
+depth_tolerance = contact_tolerance  # d (m) of the module docstring at (x, y) m: one law
 
 
 class ForceTare:
