@@ -46,7 +46,7 @@ def gl_backend() -> str:
 
 def gl_context(width: int, height: int) -> Any:
     """A current OpenGL context of the :func:`gl_backend` (``RenderError`` if impossible);
-    created once per process and size, then reused (creating one costs ~0.5 s in software)."""
+    created once per process and size, then reused (creating one is slow in software GL)."""
     name = gl_backend()
     ctx = _CONTEXTS.get((name, width, height))
     if ctx is not None:
