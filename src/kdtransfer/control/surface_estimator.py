@@ -56,7 +56,7 @@ turning by at most ``max_turn_rate`` · dt (rad) and its height moving by at mos
 ``in_contact`` should be the controller's own contact state (RAMP_UP/DRAW with a measured force
 above its contact threshold); ``f_dir`` None when no F/T direction is available. Between
 contacts the estimate is held. The update is a 3 × 3 solve plus rate-bounded rotations in
-NumPy: too costly as it stands to run on every 1 kHz tick (its cost is not measured here).
+NumPy (its cost against the controller tick is in README).
 """
 
 from __future__ import annotations
