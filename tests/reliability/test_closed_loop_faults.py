@@ -179,10 +179,9 @@ def test_force_sensor_frozen_for_200_ms_keeps_drawing():
     w = window(res, te, te + 0.5)
     assert np.abs(res.contact_force[w] - FORCE).max() <= 0.1 * FORCE
     assert res.metrics["contact_losses"] == 0
-    if getattr(res, "flags", None) is not None:  # per-tick flags recorded by the runner
-        flagged = (res.flags & int(kd.control.ControlFlag.FORCE_SENSOR_IMPLAUSIBLE)) != 0
-        assert flagged[window(res, te + 0.12, te + 0.19)].all()
-        assert not flagged[window(res, te + 0.25, te + 0.5)].any()
+    flagged = (res.flags & int(kd.control.ControlFlag.FORCE_SENSOR_IMPLAUSIBLE)) != 0
+    assert flagged[window(res, te + 0.12, te + 0.19)].all()
+    assert not flagged[window(res, te + 0.25, te + 0.5)].any()
 
 
 def test_stale_references_hold_then_latch_until_reset():
