@@ -3,13 +3,14 @@ contact force against a sinusoidal force reference, per frequency.
 
 Each row is ``kd.sim.simulate(kd.sim.Scenario.sine_force(mean, amplitude, f, ...), controller)``
 with the hybrid controller at 1 kHz (``--rate`` for another rate) and
-``PhaseSettings(force_rate=--force-rate)``. The reference and MuJoCo's true normal force are fitted,
+``PhaseSettings(draw_force_rate=--draw-force-rate)`` (the DRAW phase's force pre-filter).
+The reference and MuJoCo's true normal force are fitted,
 by least squares over whole periods of the DRAW phase after ``SKIP_S`` (the onset), with
 c + a sin(2πft) + b cos(2πft); gain = |F₁| / |R₁| in dB (20 log₁₀), phase lag = arg R₁ − arg F₁
 in degrees (+ = the force lags). The line is short (``SPEED`` m/s mean) so the path stays slow.
 
-    python benchmarks/force_bandwidth.py                       # 0.5 … 10 Hz, force_rate 20 N/s
-    python benchmarks/force_bandwidth.py --force-rate 200      # compare another DRAW rate limit
+    python benchmarks/force_bandwidth.py                          # 0.5 … 10 Hz, the default
+    python benchmarks/force_bandwidth.py --draw-force-rate 20     # compare another DRAW rate
     python benchmarks/force_bandwidth.py --quick               # one frequency (smoke test)
 
 No wall-clock quantity is printed; the numbers are deterministic for a seed.
@@ -43,7 +44,9 @@ def fit_sine(t: np.ndarray, y: np.ndarray, f: float) -> complex:
     return complex(a, b)
 
 
-def response(f: float, force_rate: float, rate: float, seed: int = 0) -> tuple[float, float, int]:
+def response(
+    f: float, draw_force_rate: float, rate: float, seed: int = 0
+) -> tuple[float, float, int]:
     """(gain dB, phase lag deg, contact losses) of the closed loop at ``f`` Hz."""
     fit_s = max(PERIODS / f, MIN_FIT_S)
     fit_s = math.ceil(fit_s * f) / f  # whole periods
@@ -59,7 +62,7 @@ def response(f: float, force_rate: float, rate: float, seed: int = 0) -> tuple[f
     )
     robot = kd.sim.default_robot()
     ctrl = kd.control.HybridForcePositionController(
-        robot, dt=1.0 / rate, phases=PhaseSettings(force_rate=force_rate)
+        robot, dt=1.0 / rate, phases=PhaseSettings(draw_force_rate=draw_force_rate)
     )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -78,21 +81,21 @@ def response(f: float, force_rate: float, rate: float, seed: int = 0) -> tuple[f
 
 def main(argv: list[str] | None = None) -> str:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--force-rate", type=float, default=PhaseSettings().force_rate)
+    parser.add_argument("--draw-force-rate", type=float, default=PhaseSettings().draw_force_rate)
     parser.add_argument("--rate", type=float, default=1000.0, help="controller rate, Hz")
     parser.add_argument("--quick", action="store_true", help="one frequency (2 Hz)")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     freqs = (2.0,) if args.quick else FREQUENCIES
     header = (
-        f"force {MEAN_N:g} ± {AMPLITUDE_N:g} N sine, force_rate {args.force_rate:g} N/s, "
+        f"force {MEAN_N:g} ± {AMPLITUDE_N:g} N sine, draw_force_rate {args.draw_force_rate:g} N/s, "
         f"{args.rate:g} Hz controller\n\n"
         "| frequency (Hz) | gain (dB) | phase lag (°) | contact losses |\n|---|---|---|---|"
     )
     lines = [header]
     print(header, flush=True)
     for f in freqs:
-        gain, lag, losses = response(f, args.force_rate, args.rate, args.seed)
+        gain, lag, losses = response(f, args.draw_force_rate, args.rate, args.seed)
         lines.append(f"| {f:g} | {gain:+.2f} | {lag:.1f} | {losses} |")
         print(lines[-1], flush=True)
     return "\n".join(lines)
