@@ -39,7 +39,7 @@ import qpsolvers
 
 import kdtransfer as kd
 from kdtransfer.control import AdmittanceController, RobotState, Setpoint
-from kdtransfer.control.admittance_ik import TIP_SITE
+from kdtransfer.control.admittance.ik import TIP_SITE
 from kdtransfer.robot.mjcf import robot_xml
 from kdtransfer.sim import min_jerk
 
@@ -86,12 +86,12 @@ class PlainMink:
     limits), solving recorded targets."""
 
     def __init__(self, robot, solver: str, options: dict | None = None) -> None:
-        from kdtransfer.control.admittance_ik import (
+        from kdtransfer.control.admittance.ik import (
             CONFIGURATION_LIMIT_GAIN,
             VELOCITY_LIMIT_FRACTION,
         )
-        from kdtransfer.control.admittance_law import AdmittanceGains
-        from kdtransfer.control.limits.joint_limits import POSITION_MARGIN_RAD
+        from kdtransfer.control.admittance.law import AdmittanceGains
+        from kdtransfer.control.hybrid.limits.joint_limits import POSITION_MARGIN_RAD
 
         g = AdmittanceGains.for_period(DT)
         model = mujoco.MjModel.from_xml_string(robot_xml(robot))

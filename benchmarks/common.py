@@ -27,11 +27,11 @@ import numpy as np
 
 import kdtransfer as kd
 from kdtransfer.control import ContactPhase, RobotState, Setpoint
-from kdtransfer.control.solvers import ProxSuiteBackend, QPBackend, QPSolution
+from kdtransfer.control.hybrid.solvers import ProxSuiteBackend, QPBackend, QPSolution
 from kdtransfer.sim import min_jerk
 
 try:  # the controller keeps its QP in 64-byte aligned buffers (bit-reproducible solves)
-    from kdtransfer.control.solvers.aligned import aligned_zeros
+    from kdtransfer.control.hybrid.solvers.aligned import aligned_zeros
 except ImportError:  # older controllers
     aligned_zeros = None
 

@@ -68,20 +68,22 @@ from kdtransfer.control import (
     HybridGains,
     PhaseSettings,
     SurfaceFrame,
-    hybrid,
 )
-from kdtransfer.control.hybrid import CLOSED_FORM
-from kdtransfer.control.limits.joint_limits import (
+from kdtransfer.control.hybrid import controller as hybrid
+from kdtransfer.control.hybrid import defaults as _D
+from kdtransfer.control.hybrid.limits.joint_limits import (
     BRAKING_ACCELERATION_RAD_S2,
     POSITION_MARGIN_RAD,
     SPEED_MARGIN,
 )
-from kdtransfer.control.solvers import (
+from kdtransfer.control.hybrid.solvers import (
     ProxSuiteBackend,
     ProxSuiteRebuiltBackend,
     QpSolversBackend,
 )
-from kdtransfer.control.tasks import LeakyForcePI
+from kdtransfer.control.hybrid.tasks import LeakyForcePI
+from kdtransfer.control.hybrid.tick_output import CLOSED_FORM
+from kdtransfer.control.shared import tick_monitor as _M
 
 NAME = "controller_tick"
 TARGET_MEDIAN_US = 60.0  # issue 5: median dynamics + build + solve
@@ -93,15 +95,15 @@ OURS_QP = "ours, ProxSuite warm on every tick"  # closed_form=False
 NO_ITERATIONS = {"ours + qpsolvers proxqp"}  # QpSolversBackend does not report iterations
 
 # the controller's constants, from its module (not re-typed here)
-_H = hybrid
-REG = _H.REGULARISATION
+_H = _D
+REG = hybrid.REGULARISATION
 UNBOUNDED = 1e5  # rad/s², the naive baseline relaxes by dropping the joint bounds
 APPROACH, LIFT = _H.APPROACH_SPEED_M_S, _H.LIFT_SPEED_M_S
 FRICTION_EPS = _H.FRICTION_SPEED_EPS_M_S
 HEIGHT_LEAD, EXCESS_TO_ACCEL = _H.MAX_HEIGHT_LEAD_M, _H.EXCESS_FORCE_TO_ACCEL
 # the controller's saturations and approach law (control/hybrid.py, control/tick_logic.py)
 MAX_XY_ERROR = min(0.02, 2.0 * _H.APPROACH_PLANE_SPEED_M_S / 30.0)  # m, at ω_xy = 30 rad/s
-V_REF_MAX, A_REF_MAX = _H.CARTESIAN_SPEED_LIMIT_M_S, _H.CARTESIAN_ACCEL_LIMIT_M_S2
+V_REF_MAX, A_REF_MAX = _M.CARTESIAN_SPEED_LIMIT_M_S, _M.CARTESIAN_ACCEL_LIMIT_M_S2
 MAX_AXIS_ERROR = 0.03  # sin θ, PenAxisTask's default saturation
 V_FAR, H_SLOW, H_FAR = (
     _H.APPROACH_FAR_SPEED_M_S,

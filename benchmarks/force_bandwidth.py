@@ -26,7 +26,7 @@ import numpy as np
 
 import kdtransfer as kd
 from kdtransfer.control import ContactPhase
-from kdtransfer.control.phases import PhaseSettings
+from kdtransfer.control.shared.phases import PhaseSettings
 
 FREQUENCIES = (0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0)
 MEAN_N, AMPLITUDE_N = 6.0, 2.0

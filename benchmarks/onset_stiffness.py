@@ -38,7 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import kdtransfer as kd
 from common import RESULTS_DIR, machine_description
-from kdtransfer.control.start_posture import start_posture
+from kdtransfer.control.shared.start_posture import start_posture
 from kdtransfer.sim.drake import DrakeContact
 
 RESULTS = RESULTS_DIR

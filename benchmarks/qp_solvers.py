@@ -62,7 +62,7 @@ from common import (
     shifted_geomean,
 )
 from kdtransfer.control import PhaseSettings
-from kdtransfer.control.solvers import (
+from kdtransfer.control.hybrid.solvers import (
     DaqpBackend,
     ProxSuiteBackend,
     ProxSuiteRebuiltBackend,

@@ -53,8 +53,8 @@ import pinocchio as pin
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import kdtransfer as kd
 from common import load_average, markdown_table
-from kdtransfer.control.start_posture import start_posture
-from kdtransfer.control.types import ControllerStatus, ControlOutput
+from kdtransfer.control.shared.start_posture import start_posture
+from kdtransfer.interface.messages import ControllerStatus, ControlOutput
 from kdtransfer.sim.result import PHASES
 
 TARGET_RTF = 10.0

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kdtransfer.control.surface import SurfaceFrame
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.model import RobotModel
 
 KB, DB = 400.0, 40.0

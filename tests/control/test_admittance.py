@@ -18,7 +18,7 @@ from kdtransfer.control import (
     RobotState,
     Setpoint,
 )
-from kdtransfer.control.admittance_law import AdmittanceGains, dead_band, normal_velocity
+from kdtransfer.control.admittance.law import AdmittanceGains, dead_band, normal_velocity
 from kdtransfer.sim import min_jerk
 
 DT = 0.01  # the Gen2's 100 Hz velocity interface

@@ -24,13 +24,13 @@ from kdtransfer.control import (
     Setpoint,
     SurfaceFrame,
 )
-from kdtransfer.control.admittance_ik import VELOCITY_LIMIT_FRACTION
-from kdtransfer.control.admittance_law import (
+from kdtransfer.control.admittance.ik import VELOCITY_LIMIT_FRACTION
+from kdtransfer.control.admittance.law import (
     SCHEDULE_FORCE,
     AdmittanceGains,
     scheduled_admittance,
 )
-from kdtransfer.control.admittance_limits import (
+from kdtransfer.control.admittance.limits import (
     EFFECTIVE_TIP_MASS_KG,
     JOINT_ACCEL_LIMIT,
     PLANE_ERROR_LIMIT,
@@ -47,7 +47,7 @@ from kdtransfer.control.admittance_limits import (
     pen_tilt,
     rotation_step,
 )
-from kdtransfer.control.admittance_monitor import (
+from kdtransfer.control.admittance.monitor import (
     CAP_HEADROOM,
     FROZEN_TICKS,
     IMPLAUSIBLE_TICKS,
@@ -260,7 +260,7 @@ def test_force_request_above_the_ceiling_is_capped_and_flagged(robot):
 
 def test_request_between_the_ceiling_and_the_cap_is_flagged_too(robot):
     """The reference stops at f_max = (1 − CAP_HEADROOM)·cap: a request above it is not met."""
-    from kdtransfer.control.admittance_monitor import CAP_HEADROOM
+    from kdtransfer.control.admittance.monitor import CAP_HEADROOM
 
     ctrl = AdmittanceController(robot, dt=DT, force_cap=10.0)
     f_max = (1.0 - CAP_HEADROOM) * 10.0
@@ -557,7 +557,7 @@ class BlockedLoop(Loop):
 def test_a_pen_stopped_by_something_the_sensor_does_not_see_is_implausible(robot):
     """Approaching with 0 N read while the tip no longer descends (stall rule): flagged within
     a stall window of stopping, then the pen retreats."""
-    from kdtransfer.control.admittance_monitor import STALL_TICKS
+    from kdtransfer.control.admittance.monitor import STALL_TICKS
 
     ctrl = AdmittanceController(robot, dt=DT)
     loop = BlockedLoop(robot, ctrl, start(robot, height=0.004))

@@ -1,13 +1,13 @@
 """The approach law and the pre-contact gate of the free-space height target
-(:func:`kdtransfer.control.tick_logic.height_target`), evaluated from its expressions."""
+(:func:`kdtransfer.control.shared.contact_laws.height_target`), evaluated from its expressions."""
 
 from __future__ import annotations
 
 import casadi as ca
 import pytest
 
-from kdtransfer.control import hybrid as H
-from kdtransfer.control.tick_logic import APPROACH, LIFT, MOTION_SETTINGS, height_target
+from kdtransfer.control.hybrid import defaults as H
+from kdtransfer.control.shared.contact_laws import APPROACH, LIFT, MOTION_SETTINGS, height_target
 
 DT = 1e-3
 M = {

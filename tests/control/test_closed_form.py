@@ -11,8 +11,8 @@ from rigid_contact import RigidContactSim
 
 import kdtransfer as kd
 from kdtransfer.control import RobotState, Setpoint
-from kdtransfer.control.hybrid import CLOSED_FORM
-from kdtransfer.control.solvers import ProxSuiteBackend, QpSolversBackend
+from kdtransfer.control.hybrid.solvers import ProxSuiteBackend, QpSolversBackend
+from kdtransfer.control.hybrid.tick_output import CLOSED_FORM
 from kdtransfer.exceptions import ParameterError
 
 

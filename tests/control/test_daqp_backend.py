@@ -8,7 +8,7 @@ from random_ticks import random_tick
 
 import kdtransfer as kd
 from kdtransfer.control import ControllerStatus, RobotState, Setpoint
-from kdtransfer.control.solvers import DaqpBackend, QpSolversBackend
+from kdtransfer.control.hybrid.solvers import DaqpBackend, QpSolversBackend
 
 
 def test_controller_qps_match_qpsolvers_and_the_model_persists(robot, q_draw):

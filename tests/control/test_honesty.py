@@ -1,4 +1,5 @@
-"""The flag laws of :mod:`kdtransfer.control.honesty`, each on both sides of its threshold."""
+"""The flag laws of :mod:`kdtransfer.control.shared.tick_monitor`, each on both sides of its
+threshold."""
 
 from __future__ import annotations
 
@@ -6,9 +7,9 @@ import math
 
 import pytest
 
-from kdtransfer.control import honesty as hn
-from kdtransfer.control.honesty import TickMonitor, as_flag, contact_tolerance
-from kdtransfer.control.types import ContactPhase, ControlFlag
+from kdtransfer.control.shared import tick_monitor as hn
+from kdtransfer.control.shared.tick_monitor import TickMonitor, as_flag, contact_tolerance
+from kdtransfer.interface.messages import ContactPhase, ControlFlag
 
 DT = 1e-3
 CAP = 15.0

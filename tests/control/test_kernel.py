@@ -11,15 +11,17 @@ import pinocchio as pin
 import pytest
 
 import kdtransfer as kd
-from kdtransfer.control import ControllerStatus, RobotState, Setpoint, codegen
-from kdtransfer.control.kernel import BoundFunction, interpreted_functions
-from kdtransfer.control.parameters import ParameterLayout
-from kdtransfer.control.symbols import (
+from kdtransfer.control import ControllerStatus, RobotState, Setpoint
+from kdtransfer.control.contracts.parameters import ParameterLayout
+from kdtransfer.control.hybrid.kernel.bound import BoundFunction
+from kdtransfer.control.hybrid.kernel.graph import interpreted_functions
+from kdtransfer.control.hybrid.kernel.symbols import (
     TickSymbols,
     frame_parameters,
     pinocchio_inputs,
     tick_parameter_spec,
 )
+from kdtransfer.control.shared import codegen
 
 
 def test_compiled_kernel_equals_the_interpreted_graph(robot, q_draw):
@@ -27,7 +29,7 @@ def test_compiled_kernel_equals_the_interpreted_graph(robot, q_draw):
     inputs reproduces the QP and the closed-form solution the compiled kernel wrote, bit for
     bit (no FMA contraction)."""
     ctrl = kd.control.HybridForcePositionController(robot, dt=1e-3)
-    _, (tick_fn, _) = interpreted_functions(ctrl.kernel_parts, robot.nv)
+    _, (tick_fn, _) = interpreted_functions(ctrl.task_set, robot.nv)
     n, nv = ctrl.layout.n, robot.nv
     outs = [
         np.zeros((n, n)),
@@ -121,7 +123,7 @@ def test_codegen_falls_back_to_the_interpreter_without_a_compiler(tmp_path, monk
     monkeypatch.setenv("KDTRANSFER_CACHE_DIR", str(tmp_path))
     monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
     monkeypatch.delenv(codegen.MODE_ENV, raising=False)
-    with caplog.at_level(logging.WARNING, logger="kdtransfer.control.codegen"):
+    with caplog.at_level(logging.WARNING, logger="kdtransfer.control.shared.codegen"):
         (f,) = codegen.compile_functions("kd_test_tiny", [_tiny()])
     assert f.class_name() == "SXFunction" and "interpreted" in caplog.text
     assert not list(tmp_path.glob("*.so"))
@@ -139,7 +141,7 @@ def test_a_broken_compiler_falls_back_too(tmp_path, monkeypatch, caplog):
     monkeypatch.setenv("KDTRANSFER_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.setenv("CC", str(script))
     monkeypatch.delenv(codegen.MODE_ENV, raising=False)
-    with caplog.at_level(logging.WARNING, logger="kdtransfer.control.codegen"):
+    with caplog.at_level(logging.WARNING, logger="kdtransfer.control.shared.codegen"):
         (f,) = codegen.compile_functions("kd_test_tiny", [_tiny()])
     assert f.class_name() == "SXFunction" and "broken" in caplog.text
     assert not list((tmp_path / "cache").glob("*"))  # no half-written library left
@@ -222,7 +224,7 @@ def test_codegen_rebuilds_an_unloadable_cached_library(tmp_path, monkeypatch):
 def test_in_plane_integral_band_bound_and_hold_reset(robot, q_draw):
     """The path integral grows with a small error (within 5 mm), not with a large one, stays
     within ±a_I/Ki, and a safe hold clears it."""
-    from kdtransfer.control.tick_logic import STATE
+    from kdtransfer.control.shared.contact_laws import STATE
 
     ctrl = kd.control.HybridForcePositionController(robot, dt=1e-3)
     ix = STATE.index("ix")

@@ -6,7 +6,7 @@ import numpy as np
 
 import kdtransfer as kd
 from kdtransfer.control import RobotState, Setpoint
-from kdtransfer.control.limits import JointLimit, TorqueLimit
+from kdtransfer.control.hybrid.limits import JointLimit, TorqueLimit
 
 
 def _reference_joint_bounds(lim: JointLimit, q: np.ndarray, v: np.ndarray):
@@ -32,7 +32,7 @@ def test_joint_bounds_equal_the_written_formula(robot):
     for _ in range(300):
         q = rng.uniform(robot.limits.position_lower - 0.1, robot.limits.position_upper + 0.1)
         v = rng.uniform(-1.5, 1.5, size=6) * robot.limits.velocity
-        lo, hi = lim.bounds(q, v)
+        lo, hi = lim.numeric_bounds(q, v)
         ref_lo, ref_hi = _reference_joint_bounds(lim, q, v)
         np.testing.assert_allclose(lo, ref_lo, rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(hi, ref_hi, rtol=1e-12, atol=1e-9)
@@ -46,7 +46,7 @@ def test_joint_bounds_keep_position_and_speed_inside_the_limits(robot):
     q = robot.limits.position_upper - 0.3
     v = np.zeros(6)
     for _ in range(3000):
-        _lo, hi = lim.bounds(q, v)
+        _lo, hi = lim.numeric_bounds(q, v)
         v = v + hi * dt  # push towards the upper limits as hard as allowed
         q = q + v * dt
         assert np.all(q <= robot.limits.position_upper + 1e-9)
@@ -77,7 +77,7 @@ def test_compiled_qp_box_is_the_limits_box(robot, q_draw):
         out = ctrl.step(RobotState(q, v, 0.0, None, k * 1e-3), Setpoint(p=np.zeros(2), t=k * 1e-3))
         if not out.info["qp_status"] or out.info["relaxed"]:
             continue
-        lo, hi = ctrl.joint_limit.bounds(q, v)
+        lo, hi = ctrl.joint_limit.numeric_bounds(q, v)
         np.testing.assert_allclose(ctrl.lb[:nv], lo, rtol=1e-14, atol=1e-12)
         np.testing.assert_allclose(ctrl.ub[:nv], hi, rtol=1e-14, atol=1e-12)
         t_lo, t_hi = ctrl.torque_limit.box(tau_prev)

@@ -18,21 +18,21 @@ import pytest
 
 import kdtransfer as kd
 from kdtransfer.control import RobotState, Setpoint
-from kdtransfer.control.kernel import TICK_OUTPUT
-from kdtransfer.control.limits import ForceLimit, JointLimit, TorqueLimit
-from kdtransfer.control.limits.joint_limits import (
+from kdtransfer.control.hybrid.kernel.graph import TICK_OUTPUT
+from kdtransfer.control.hybrid.limits import ForceLimit, JointLimit, TorqueLimit
+from kdtransfer.control.hybrid.limits.joint_limits import (
     BRAKING_ACCELERATION_RAD_S2,
     POSITION_MARGIN_RAD,
     SPEED_MARGIN,
 )
-from kdtransfer.control.safety import (
+from kdtransfer.control.shared.input_checks import (
     MAX_FORCE_REQUEST,
     MAX_SETPOINT_ACCELERATION,
     MAX_SETPOINT_SPEED,
     MAX_TARGET_DISTANCE,
     InputChecker,
 )
-from kdtransfer.control.types import ContactPhase, ControllerStatus
+from kdtransfer.interface.messages import ContactPhase, ControllerStatus
 
 RATES = (1e-3, 1e-2)  # 1 kHz and the Gen2's 100 Hz
 SIDES = (-1, +1)  # towards the lower / the upper joint limits
@@ -113,7 +113,7 @@ def states_near(limits, side: int):
 def test_joint_bounds_near_each_limit_match_the_documented_formula(robot, dt, side):
     lim = JointLimit(robot.limits, dt)
     for q, v in states_near(robot.limits, side):
-        lo, hi = lim.bounds(q, v)
+        lo, hi = lim.numeric_bounds(q, v)
         ref_lo, ref_hi = expected_joint_bounds(robot.limits, dt, q, v)
         np.testing.assert_allclose(lo, ref_lo, rtol=1e-12, atol=1e-9, err_msg=f"q={q} v={v}")
         np.testing.assert_allclose(hi, ref_hi, rtol=1e-12, atol=1e-9, err_msg=f"q={q} v={v}")
@@ -139,7 +139,7 @@ def test_joint_bounds_at_rest_on_the_margin_forbid_moving_outwards(robot, dt, si
     """At rest exactly on q± ∓ margin no acceleration outwards is allowed, and the full
     speed-limit step inwards is (the other limit is far)."""
     lim, vbar = JointLimit(robot.limits, dt), SPEED_MARGIN * robot.limits.velocity
-    lo, hi = lim.bounds(limit_side(robot.limits, side), np.zeros(6))
+    lo, hi = lim.numeric_bounds(limit_side(robot.limits, side), np.zeros(6))
     outward, inward = (hi, -lo) if side > 0 else (-lo, hi)
     np.testing.assert_allclose(outward, 0.0, atol=1e-9)
     np.testing.assert_allclose(inward, vbar / dt, rtol=1e-12)
@@ -152,14 +152,14 @@ def test_joint_speed_bound_on_each_side_mid_range(robot, dt, sign):
     the step to ±v̄ in one tick."""
     lim, vbar = JointLimit(robot.limits, dt), SPEED_MARGIN * robot.limits.velocity
     mid = 0.5 * (robot.limits.position_lower + robot.limits.position_upper)
-    lo, hi = lim.bounds(mid, sign * vbar)
+    lo, hi = lim.numeric_bounds(mid, sign * vbar)
     if sign > 0:
         np.testing.assert_allclose(hi, 0.0, atol=1e-9)
         np.testing.assert_allclose(lo, -2.0 * vbar / dt, rtol=1e-12)
     else:
         np.testing.assert_allclose(lo, 0.0, atol=1e-9)
         np.testing.assert_allclose(hi, 2.0 * vbar / dt, rtol=1e-12)
-    lo, hi = lim.bounds(mid, np.zeros(6))
+    lo, hi = lim.numeric_bounds(mid, np.zeros(6))
     np.testing.assert_allclose(hi, vbar / dt, rtol=1e-12)
     np.testing.assert_allclose(lo, -vbar / dt, rtol=1e-12)
 

@@ -8,7 +8,7 @@ from random_ticks import random_tick
 
 import kdtransfer as kd
 from kdtransfer.control import RobotState, Setpoint
-from kdtransfer.control.solvers import QpSolversBackend
+from kdtransfer.control.hybrid.solvers import QpSolversBackend
 
 
 @pytest.mark.parametrize("closed_form", [True, False])

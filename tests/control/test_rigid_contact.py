@@ -229,7 +229,7 @@ def test_a_bad_force_reading_holds_with_the_measured_q_and_v(robot, q_draw, bad)
         kwargs = {"q": q, "v": v, "force": 0.0, "t": DT} | bad
         out = ctrl.step(RobotState(**kwargs), Setpoint(p=np.array([-0.05, 0.0]), t=DT))
         assert out.status is ControllerStatus.INVALID_STATE
-        hold = ctrl._safe_hold
+        hold = ctrl.output.safe_hold
         outs.append((out.tau, hold.law(q, v, 0.0), hold.law(q_draw, None, 0.0)))
     (tau_a, law_a, stale_a), (tau_b, law_b, _) = outs
     assert not np.allclose(law_a, stale_a)  # the current q matters for the law...

@@ -8,9 +8,9 @@ import pytest
 import qpsolvers
 
 import kdtransfer as kd
-from kdtransfer.control.safe_hold import BRAKE_AFTER_TICKS
-from kdtransfer.control.solvers.soft_limits import VIOLATION_WEIGHT, SoftJointLimitQP
-from kdtransfer.control.types import ControlFlag, ControllerStatus, RobotState, Setpoint
+from kdtransfer.control.hybrid.safe_hold import BRAKE_AFTER_TICKS
+from kdtransfer.control.hybrid.solvers.soft_limits import VIOLATION_WEIGHT, SoftJointLimitQP
+from kdtransfer.interface.messages import ControlFlag, ControllerStatus, RobotState, Setpoint
 
 
 def _qp_at_limit(robot, q_draw, joint: int, side: int, room: float, speed: float):

@@ -6,9 +6,9 @@ import math
 
 import pytest
 
-from kdtransfer.control.staleness import SetpointClock
-from kdtransfer.control.types import ControllerStatus
+from kdtransfer.control.shared.setpoint_clock import SetpointClock
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.interface.messages import ControllerStatus
 
 
 def test_repeated_stamps_hold_then_latch_until_reset():

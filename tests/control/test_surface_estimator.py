@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from kdtransfer.control.surface import SurfaceFrame
-from kdtransfer.control.surface_estimator import SurfaceEstimator
+from kdtransfer.control.shared.surface_estimator import SurfaceEstimator
 from kdtransfer.exceptions import NonFiniteError, ParameterError, ShapeError
+from kdtransfer.interface.surface import SurfaceFrame
 
 NOMINAL = SurfaceFrame()
 DT = 1e-3

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import KdTransferError, NonFiniteError, ParameterError
+from kdtransfer.interface.surface import SurfaceFrame
 
 
 def _proper(r: np.ndarray) -> None:

@@ -9,9 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from kdtransfer.control.kernel import evaluate_tip_task
-from kdtransfer.control.surface import SurfaceFrame
-from kdtransfer.control.tasks import NormalMotionTask, PenAxisTask, PlanePositionTask
+from kdtransfer.control.hybrid.kernel.probe import evaluate_task as evaluate_tip_task
+from kdtransfer.control.hybrid.tasks import NormalMotionTask, PenAxisTask, PlanePositionTask
+from kdtransfer.interface.surface import SurfaceFrame
 
 
 def _tilted_surface():
@@ -40,7 +40,7 @@ def test_tip_jacobian_from_joint_jacobians_matches_pinocchio(robot, q_draw):
 def test_linear_task_jacobians_match_finite_differences(robot, q_draw):
     surface = _tilted_surface()
     rng = np.random.default_rng(0)
-    tasks = [PlanePositionTask(100.0, 20.0), NormalMotionTask(10.0, 25.0, 10.0, 10.0)]
+    tasks = [PlanePositionTask(100.0, 20.0), NormalMotionTask(25.0, 10.0, 10.0)]
     eps = 1e-6
     for _ in range(5):
         q = q_draw + rng.normal(scale=0.1, size=6)
@@ -103,13 +103,15 @@ def test_task_errors_point_towards_the_target(robot, q_draw):
     np.testing.assert_allclose(ev["desired"], [100.0 * 0.02, 0.0], atol=1e-9)
     axis = PenAxisTask(100.0, 20.0)
     assert np.linalg.norm(evaluate_tip_task(axis, robot, q_draw, zero, surface)["error"]) < 1e-6
-    # the normal task by mode: position pulls towards z_ref, damping opposes the motion
-    normal = NormalMotionTask(10.0, 25.0, 10.0, 4.0)
-    normal.mode = "position"
-    normal.set_targets(p_s[2] + 0.01, 0.0)
-    assert evaluate_tip_task(normal, robot, q_draw, zero, surface)["desired"][0] > 0.2
-    normal.mode = "damping"
-    normal.set_bias(0.7)
+    # the normal task by the laws' decision: in free space it pulls towards z_ref (kp = 25,
+    # 1 cm: 0.25 m/s²), in contact it damps and adds a_bias
+    normal = NormalMotionTask(25.0, 10.0, 4.0)
+    free = {"free": 1.0, "z_ref": p_s[2] + 0.01, "zdot_ref": 0.0}
+    ev = evaluate_tip_task(normal, robot, q_draw, zero, surface, free)
+    np.testing.assert_allclose(ev["desired"], [0.25], atol=1e-9)
+    contact = {"free": 0.0, "z_ref": p_s[2] + 0.01, "a_bias": 0.7}
     np.testing.assert_allclose(
-        evaluate_tip_task(normal, robot, q_draw, zero, surface)["desired"], [0.7], atol=1e-12
+        evaluate_tip_task(normal, robot, q_draw, zero, surface, contact)["desired"],
+        [0.7],
+        atol=1e-12,
     )

@@ -13,9 +13,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from kdtransfer.control.phases import ContactPhaseMachine, PhaseSettings
-from kdtransfer.control.tasks import LeakyForcePI
-from kdtransfer.control.tick_logic import (
+from kdtransfer.control.hybrid.tasks import LeakyForcePI
+from kdtransfer.control.shared.contact_laws import (
     PHASE_CODE,
     PHASE_SETTINGS,
     PHASES,
@@ -24,6 +23,7 @@ from kdtransfer.control.tick_logic import (
     in_contact,
     phase_step,
 )
+from kdtransfer.control.shared.phases import ContactPhaseMachine, PhaseSettings
 
 DT = 1e-3
 

@@ -17,7 +17,8 @@ A tick mixes
   backwards, non-finite or non-numeric time stamps.
 
 The oracle (:func:`state_invalid`, :func:`setpoint_invalid`) writes the controller's documented
-input rules (``kdtransfer.control.safety`` and ``hybrid.py`` docstrings) in plain NumPy, without
+input rules (``kdtransfer.control.shared.input_checks`` and ``hybrid.py`` docstrings) in plain
+NumPy, without
 calling the controller's own checker.
 """
 
@@ -29,7 +30,7 @@ import math
 import numpy as np
 
 from kdtransfer.control import RobotState, Setpoint
-from kdtransfer.control import safety as S
+from kdtransfer.control.shared import input_checks as S
 from kdtransfer.robot.limits import JointLimits
 
 SPECIALS = (math.nan, math.inf, -math.inf, 1e6, -1e6, 1e300, -1e300)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from kdtransfer.control import ContactPhase
-from kdtransfer.control.solvers import ProxSuiteBackend
+from kdtransfer.control.hybrid.solvers import ProxSuiteBackend
 
 
 class FaultyBackend(ProxSuiteBackend):

@@ -212,7 +212,7 @@ def test_force_step_beyond_the_cap_is_capped_and_rate_limited():
     te = res.events["force_step"]
     f = res.contact_force
     assert f.max() <= CAP + 0.5
-    rate = ctrl.machine.s.draw_force_rate
+    rate = ctrl.phase_settings.draw_force_rate
     early = window(res, te, te + 0.5 * (CAP - FORCE) / rate)
     assert f[early].max() <= FORCE + 0.5 * (CAP - FORCE) + 0.5  # a ramp, not a step
     assert np.abs(f[window(res, te + 0.5, res.stroke_end)] - CAP).max() <= 0.1
@@ -278,7 +278,8 @@ def test_safe_hold_never_presses_harder_than_at_the_fault(name):
 def _hold_at_the_qp_fault():
     """A SafeHold as the controller builds it, and the arm state on the QP failure's first held
     tick (mid-stroke, in contact, sliding)."""
-    from kdtransfer.control.safe_hold import SafeHold
+    from kdtransfer.control.hybrid.safe_hold import SafeHold
+    from kdtransfer.control.shared.input_checks import V_SLACK
 
     res, ctrl = outcome("QP fails 100 ms")
     inner = ctrl.ctrl
@@ -288,7 +289,7 @@ def _hold_at_the_qp_fault():
         inner.surface.normal,
         inner.gains.joint_damping_hold,
         inner.gains.kc_normal,
-        inner._v_hold_max,
+        V_SLACK * inner.robot.limits.velocity,
         inner.dt,
     )
     return hold, inner, res.q[i0].copy(), res.v[i0].copy(), res.tau[i0 - 1].copy()

@@ -55,7 +55,7 @@ def test_a_1_newton_bias_is_tared_before_contact(bias):
 
 def test_without_the_tare_a_1_newton_bias_is_taken_for_contact(monkeypatch):
     """The reason for the tare: with it disabled the offset fakes a contact in free space."""
-    from kdtransfer.control import honesty
+    from kdtransfer.control.shared import tick_monitor as honesty
 
     monkeypatch.setattr(honesty, "MAX_TARE_N", 0.0)
     res, _ = _run(1.0)

@@ -181,7 +181,7 @@ def test_fuzzed_tick_sequences_after_reset(robot, q_draw, reliability_numbers, d
 def _press(ctrl, q, n: int | None = None, force: float = 5.0):
     """Deterministic prelude: at rest on the mat, measured force ``force`` → contact phases
     (contact debounce + 2 ticks, so the phase machine reaches DRAW)."""
-    n = ctrl.machine.s.debounce + 2 if n is None else n
+    n = ctrl.phase_settings.debounce + 2 if n is None else n
     out = None
     for k in range(n):
         t = k * ctrl.dt
@@ -196,7 +196,7 @@ def test_fuzzed_ticks_in_contact(robot, q_draw, reliability_numbers):
     """The same fuzzing, every case starting mid-stroke (phase DRAW, force reference 5 N)."""
     ctrl = kd.control.HybridForcePositionController(robot, dt=1e-3)
     tally = Tally()
-    prelude_t = (ctrl.machine.s.debounce + 1) * 1e-3
+    prelude_t = (ctrl.phase_settings.debounce + 1) * 1e-3
 
     @settings(BASE, max_examples=CASES["mid_stroke_1khz"])
     @given(RECIPES)

@@ -100,7 +100,7 @@ def test_absurd_velocity_gives_no_warning(robot, q_draw):
 
 
 def test_one_absurd_velocity_sample_cannot_command_full_torque(robot, q_draw):
-    from kdtransfer.control.safety import V_SLACK
+    from kdtransfer.control.shared.input_checks import V_SLACK
 
     ctrl = kd.control.HybridForcePositionController(robot)
     v = np.zeros(6)

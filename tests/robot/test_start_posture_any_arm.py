@@ -7,7 +7,7 @@ import pytest
 
 import kdtransfer as kd
 from kdtransfer.control import SurfaceFrame, start_posture
-from kdtransfer.control.start_posture import MIN_SINGULAR_VALUE
+from kdtransfer.control.shared.start_posture import MIN_SINGULAR_VALUE
 from kdtransfer.exceptions import ParameterError, WorkspaceError
 
 ROBOTS = {"kinova_gen2": kd.robot.kinova_gen2, "ur5": kd.robot.ur5, "panda": kd.robot.panda}

@@ -15,9 +15,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from kdtransfer.control.start_posture import start_posture
-from kdtransfer.control.surface import SurfaceFrame
-from kdtransfer.control.types import ContactPhase, ControllerStatus, ControlOutput
+from kdtransfer.control.shared.start_posture import start_posture
+from kdtransfer.interface.messages import ContactPhase, ControllerStatus, ControlOutput
+from kdtransfer.interface.surface import SurfaceFrame
 
 KP = np.array([60.0, 60.0, 60.0, 8.0, 8.0, 8.0])  # N·m/rad
 KD = np.array([6.0, 6.0, 6.0, 0.6, 0.6, 0.6])  # N·m·s/rad

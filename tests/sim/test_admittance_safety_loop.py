@@ -11,7 +11,7 @@ import pytest
 
 import kdtransfer as kd
 from kdtransfer.control import AdmittanceController, ControlFlag, ControllerStatus
-from kdtransfer.control.admittance_limits import TIP_SPEED_LIMIT
+from kdtransfer.control.admittance.limits import TIP_SPEED_LIMIT
 from kdtransfer.sim import Scenario, simulate
 
 SHORT = {"length": 0.06, "duration": 1.5, "controller_rate": 100}

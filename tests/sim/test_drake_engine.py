@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import kdtransfer as kd
-from kdtransfer.control.start_posture import start_posture
+from kdtransfer.control.shared.start_posture import start_posture
 from kdtransfer.exceptions import ParameterError, UnsupportedScenarioError
 from kdtransfer.sim import MatSpec, Scenario, SimEngine, simulate
 from kdtransfer.sim.drake import DrakeContact, DrakeEngine

@@ -9,7 +9,7 @@ import pytest
 
 import kdtransfer as kd
 from kdtransfer.control import SurfaceFrame
-from kdtransfer.control.start_posture import start_posture
+from kdtransfer.control.shared.start_posture import start_posture
 from kdtransfer.exceptions import UnsupportedScenarioError
 from kdtransfer.sim import Scenario, StrokeNotStartedWarning, simulate
 from kdtransfer.sim.drake import DrakeContact, DrakeEngine

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from sim_standin import PressStandin
 
-from kdtransfer.control.types import ContactPhase
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.interface.messages import ContactPhase
 from kdtransfer.sim import Scenario, SensorSpec, simulate
 from kdtransfer.sim.metrics import StrokeNotStartedWarning
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from sim_standin import PressStandin
 
-from kdtransfer.control.types import Setpoint
+from kdtransfer.interface.messages import Setpoint
 from kdtransfer.sim import Scenario, line_reference, simulate
 from kdtransfer.sim.loop import NAN_ROW
 from kdtransfer.sim.runner import reference_grid

@@ -166,7 +166,7 @@ def _pen_and_ball_on_the_mat(robot):
     """The drawing scene with a 10 g ball resting on the mat beside the pressing pen tip."""
     import mujoco
 
-    from kdtransfer.control.start_posture import start_posture
+    from kdtransfer.control.shared.start_posture import start_posture
     from kdtransfer.robot import mjcf
     from kdtransfer.sim.scene import PEN_BODY
 

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from kdtransfer.control.surface import SurfaceFrame
-from kdtransfer.control.types import ContactPhase, ControllerStatus
+from kdtransfer.interface.messages import ContactPhase, ControllerStatus
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot import kinova_gen2
 from kdtransfer.sim import TickLog, TrialResult, compute_metrics
 from kdtransfer.sim.metrics import (

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kdtransfer.control.types import ContactPhase, ControllerStatus
+from kdtransfer.interface.messages import ContactPhase, ControllerStatus
 from kdtransfer.sim import TickLog
 from kdtransfer.sim.result import PHASE_CODE, STATUS_CODE
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from sim_standin import PressStandin
 
-from kdtransfer.control.start_posture import start_posture
-from kdtransfer.control.types import ContactPhase, ControllerStatus, ControlOutput
+from kdtransfer.control.shared.start_posture import start_posture
 from kdtransfer.exceptions import ParameterError, SimulationError
+from kdtransfer.interface.messages import ContactPhase, ControllerStatus, ControlOutput
 from kdtransfer.sim import STATUSES, Scenario, SensorSpec, simulate
 from kdtransfer.sim.result import PHASE_CODE
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from sim_standin import PressStandin
 
-from kdtransfer.control.start_posture import start_posture
+from kdtransfer.control.shared.start_posture import start_posture
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.robot.mjcf import PEN_FRICTION
 from kdtransfer.sim import Scenario, build_scene, simulate, true_surface

@@ -131,7 +131,7 @@ def test_wrist_reading_in_world_axes_is_the_rotated_force_sensor(robot):
     vector rotated into the sensor site's frame."""
     import mujoco
 
-    from kdtransfer.control.start_posture import start_posture
+    from kdtransfer.control.shared.start_posture import start_posture
     from kdtransfer.sim import build_scene
 
     scene = build_scene()

@@ -9,8 +9,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from kdtransfer.control.types import ContactPhase
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.interface.messages import ContactPhase
 from kdtransfer.sim import Scenario, build_scene, simulate
 from kdtransfer.sim.scene import SURFACE_GEOM, tilt_rotation
 from kdtransfer.sim.surfaces import SurfaceShape, true_frame

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import kdtransfer as kd
-from kdtransfer.control import codegen
+from kdtransfer.control.shared import codegen
 from kdtransfer.sweep import install_kernels, kernel_bundle
 
 ray = pytest.importorskip("ray")

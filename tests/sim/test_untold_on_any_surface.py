@@ -12,8 +12,8 @@ import pytest
 
 import kdtransfer as kd
 from kdtransfer.control import SurfaceFrame
-from kdtransfer.control.types import ContactPhase
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.interface.messages import ContactPhase
 from kdtransfer.sim import Scenario, build_scene, simulate, true_surface
 from kdtransfer.sim.surfaces import SurfaceShape, tilt_rotation, true_frame
 

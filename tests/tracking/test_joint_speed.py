@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import kdtransfer as kd
-from kdtransfer.control.surface import SurfaceFrame
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.tracking import CartesianLimits, retime
 from kdtransfer.tracking.joint_speed import (
     joint_speed_cap,

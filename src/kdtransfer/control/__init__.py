@@ -1,44 +1,74 @@
-"""Controllers: the hybrid force/position QP controller (torque level) and its pieces.
+"""Controllers and the pieces to build your own.
 
-``tasks/`` (objective rows), ``limits/`` (bounds), ``solvers/`` (QP backends, one per file);
-``tick_logic.py`` (contact phases, force PI, height target as expressions), ``closed_form.py``
-(the QP's exact solution when no q̈/τ bound is active), ``kernel.py`` (the compiled tick built
-from all of them), ``codegen.py`` (its compile cache), ``symbols.py`` and ``parameters.py``
-(the kernel's inputs), ``tick_kernel.py`` (the kernel bound to one controller's arrays);
-``safety.py`` (input checks), ``staleness.py`` (setpoint time stamps), ``safe_hold.py`` (the
-QP-free hold every failure ends in, and its braking law), ``honesty.py`` (the ControlFlag laws
-and the force-sensor tare), ``solvers/soft_limits.py`` (the relaxed problem: joint limits as
-soft bounds), ``surface_estimator.py`` (an online plane estimate, not yet used by the
-controllers); ``admittance*.py``: the velocity-level controller, its limits and monitor.
+* ``contracts/``: :class:`Task` (:class:`TipTask`, :class:`JointTask`, :class:`ForceTask`) and
+  :class:`Limit`, the two contracts every objective term and bound fulfils;
+* ``hybrid/``: the torque-level hybrid force/position QP controller — its tasks, limits,
+  compiled tick kernel, QP solvers, safe hold; :func:`default_tasks` / :func:`default_limits`
+  are its default set, to start your own from;
+* ``admittance/``: the velocity-level admittance controller (mink IK);
+* ``shared/``: what both share — the contact laws and their settings, input checks, the
+  setpoint clock, the tick monitor (flags, tare), the start posture, the kernel compiler.
+
+The messages (:class:`RobotState`, :class:`Setpoint`, :class:`ControlOutput`, statuses,
+:class:`SurfaceFrame`) live in :mod:`kdtransfer.interface` and are re-exported here.
 """
 
 from kdtransfer.control.admittance import AdmittanceController
-from kdtransfer.control.gains import HybridGains
-from kdtransfer.control.hybrid import HybridForcePositionController
-from kdtransfer.control.phases import ContactPhaseMachine, PhaseSettings
-from kdtransfer.control.start_posture import start_posture
-from kdtransfer.control.surface import SurfaceFrame
-from kdtransfer.control.types import (
+from kdtransfer.control.contracts.limit import Limit
+from kdtransfer.control.contracts.task import ForceTask, JointTask, Task, TipTask
+from kdtransfer.control.hybrid import HybridForcePositionController, HybridGains
+from kdtransfer.control.hybrid.defaults import default_limits, default_tasks
+from kdtransfer.control.hybrid.kernel.probe import evaluate_task
+from kdtransfer.control.hybrid.limits import ForceLimit, JointLimit, TorqueLimit
+from kdtransfer.control.hybrid.tasks import (
+    ContactForceTask,
+    NormalMotionTask,
+    PenAxisTask,
+    PlanePositionTask,
+    PostureTask,
+)
+from kdtransfer.control.shared.phases import ContactPhaseMachine, PhaseSettings
+from kdtransfer.control.shared.start_posture import start_posture
+from kdtransfer.interface import (
     ContactPhase,
     ControlFlag,
+    Controller,
     ControllerStatus,
     ControlOutput,
     RobotState,
     Setpoint,
+    SurfaceFrame,
 )
 
 __all__ = [
     "AdmittanceController",
+    "ContactForceTask",
     "ContactPhase",
     "ContactPhaseMachine",
     "ControlFlag",
     "ControlOutput",
+    "Controller",
     "ControllerStatus",
+    "ForceLimit",
+    "ForceTask",
     "HybridForcePositionController",
     "HybridGains",
+    "JointLimit",
+    "JointTask",
+    "Limit",
+    "NormalMotionTask",
+    "PenAxisTask",
     "PhaseSettings",
+    "PlanePositionTask",
+    "PostureTask",
     "RobotState",
     "Setpoint",
     "SurfaceFrame",
+    "Task",
+    "TipTask",
+    "TorqueLimit",
+    "default_limits",
+    "default_tasks",
+    "evaluate_task",
     "start_posture",
 ]

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from kdtransfer.datasets.session import FloatArray
+from kdtransfer.interface.arrays import FloatArray
 
 
 def rotation(axis: FloatArray, angle: float) -> FloatArray:

@@ -24,7 +24,8 @@ import numpy as np
 from scipy.signal import butter, sosfilt
 
 from kdtransfer.datasets._synth_motion import smooth_noise
-from kdtransfer.datasets.session import N_EMG_CHANNELS, FloatArray
+from kdtransfer.datasets.session import N_EMG_CHANNELS
+from kdtransfer.interface.arrays import FloatArray
 
 N_SYNERGIES = 3
 FORCE_SYNERGY = 0

@@ -19,7 +19,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import ndtr
 
-from kdtransfer.datasets.session import MAT_SHAPE, FloatArray
+from kdtransfer.datasets.session import MAT_SHAPE
+from kdtransfer.interface.arrays import FloatArray
 
 
 def cell_edges(pitch: float) -> tuple[FloatArray, FloatArray]:

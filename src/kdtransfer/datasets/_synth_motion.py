@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
-from kdtransfer.datasets.session import FloatArray
+from kdtransfer.interface.arrays import FloatArray
 
 FINE_RATE = 1000.0  # Hz, clock of the ground truth
 _LOWPASS_SOS = butter(2, 2.0, fs=FINE_RATE, output="sos")  # 2 Hz smooth random processes

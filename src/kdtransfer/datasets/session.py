@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-FloatArray = NDArray[np.float64]
+from kdtransfer.interface.arrays import FloatArray
 
 N_EMG_CHANNELS = 16  # two Myo armbands: ch 1-8 upper arm, ch 9-16 forearm
 MAT_SHAPE = (16, 10)  # Kitronyx MS9717 cells (rows, columns)

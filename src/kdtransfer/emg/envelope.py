@@ -29,13 +29,13 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.ndimage import uniform_filter1d
 from scipy.signal import butter, filtfilt, iirnotch, lfilter, sosfilt, sosfiltfilt
 
 from kdtransfer.exceptions import NonFiniteError, ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 
-FloatArray = NDArray[np.float64]
 DEFAULT_BANDPASS_HZ = (20.0, 90.0)  # valid at the Myo's 200 Hz (Nyquist 100 Hz)
 DEFAULT_NOTCH_HZ = 50.0  # European mains; pass notch=60.0 for the Americas
 NOTCH_Q = 30.0

@@ -35,8 +35,8 @@ from scipy.ndimage import maximum_filter1d, uniform_filter1d
 
 from kdtransfer.emg.envelope import check_rate
 from kdtransfer.exceptions import ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 
-FloatArray = NDArray[np.float64]
 MYO_RAILS = (-128.0, 127.0)  # int8 counts
 UNITS = ("counts", "V", "mV", "uV")
 COUNTS_FLAT_STD = 0.5  # counts, just above a one-LSB flicker (std 0.43)

@@ -11,7 +11,7 @@ cannot know the maximum in advance.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.signal import lfilter, sosfilt
 
 from kdtransfer.emg.envelope import (
@@ -22,8 +22,7 @@ from kdtransfer.emg.envelope import (
     window_samples,
 )
 from kdtransfer.exceptions import NonFiniteError, ParameterError, ShapeError
-
-FloatArray = NDArray[np.float64]
+from kdtransfer.interface.arrays import FloatArray
 
 
 class CausalEnvelope:

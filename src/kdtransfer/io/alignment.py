@@ -36,8 +36,8 @@ from numpy.typing import ArrayLike, NDArray
 from kdtransfer.datasets.session import Demonstration, Trial
 from kdtransfer.emg.envelope import envelope, normalize_channels
 from kdtransfer.exceptions import ParameterError, SessionFormatError
+from kdtransfer.interface.arrays import FloatArray
 
-FloatArray = NDArray[np.float64]
 FingertipFilter = Callable[[FloatArray, FloatArray, NDArray[np.int64]], FloatArray]
 """``f(t, xyz, confidence) -> xyz_filtered``: camera-frame (3, k_f) in, (3, k_f) finite out."""
 

@@ -15,12 +15,10 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
 
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.io.integrity import FileDigest
 from kdtransfer.io.validate import fail
-
-FloatArray = NDArray[np.float64]
 
 
 def format_table(columns: Sequence[str], data: FloatArray) -> str:

@@ -10,13 +10,12 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from kdtransfer.datasets.session import Demonstration, Trial, TrialTruth
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.io.format import FORMAT_NAME, FORMAT_VERSION, decode_meta, encode_meta, mat_columns
 from kdtransfer.io.validate import check_fingertip, check_finite, check_time, fail
 
-FloatArray = NDArray[np.float64]
 STREAMS = ("emg", "mat", "fingertip")
 
 

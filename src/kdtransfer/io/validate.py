@@ -10,12 +10,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from numpy.typing import NDArray
 
 from kdtransfer.exceptions import SessionFormatError
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.io.format import CONFIDENCE_LEVELS
-
-FloatArray = NDArray[np.float64]
 
 
 def fail(where: str, message: str, column: str | None = None, row: int | None = None) -> None:

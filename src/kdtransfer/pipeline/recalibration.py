@@ -23,16 +23,15 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from kdtransfer.datasets.session import Demonstration
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.io import align_session
 from kdtransfer.synergy import ForceCalibration, ForceCommand
 from kdtransfer.synergy.donning import ARMBAND_SIZE, RotationReport, find_rotation
 from kdtransfer.synergy.monitor import channel_gains
 from kdtransfer.synergy.vaf import vaf
 
-FloatArray = NDArray[np.float64]
 GAIN_ROUNDS = 100
 
 

@@ -36,10 +36,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from kdtransfer.datasets.session import Demonstration
 from kdtransfer.exceptions import NotFittedError, ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.io import AlignedSession, align_session
 from kdtransfer.pipeline import recalibration
 from kdtransfer.pipeline.model_file import read_model, write_model
@@ -69,7 +70,6 @@ from kdtransfer.tracking.joint_speed import (
     joint_speed_cap,
 )
 
-FloatArray = NDArray[np.float64]
 SCALINGS = SCALING_LAWS
 CALIBRATIONS = ("fit", "session")
 SELECTIONS = ("dot", "pearson")

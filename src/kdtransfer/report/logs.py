@@ -24,9 +24,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from kdtransfer.exceptions import SessionFormatError
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.io.atomic import atomic_file
 
-FloatArray = NDArray[np.float64]
 LOG_FORMAT = "kdtransfer.runlog"
 LOG_VERSION = 1
 

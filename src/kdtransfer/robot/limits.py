@@ -10,9 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
-FloatArray = NDArray[np.float64]
+from kdtransfer.interface.arrays import FloatArray
 
 # Actuator sheets (Kinova "KA-75+" and "KA-58" actuator specifications): peak torque, N·m.
 KA75_PEAK_TORQUE_NM = 30.5  # joints 1-3

@@ -19,17 +19,16 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
 
 from kdtransfer.exceptions import NonFiniteError, ShapeError, UnknownNameError
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.robot.limits import JointLimits
 from kdtransfer.robot.pen import PenTool
 from kdtransfer.robot.tool import ToolBody
 
 if TYPE_CHECKING:
-    from kdtransfer.control.surface import SurfaceFrame
+    from kdtransfer.interface.surface import SurfaceFrame
 
-FloatArray = NDArray[np.float64]
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 # default_surface() without a given origin: this fraction of the summed joint-to-joint and
 # last-joint-to-tip distances ahead of the base (0.34 puts the Gen2's at its 0.45 m).
@@ -210,7 +209,7 @@ class RobotModel:
         ``SURFACE_REACH_FRACTION`` × (Σ of the joint-to-joint distances + last joint to tip)
         ahead of the base along world x (an estimate; check it with ``start_posture``).
         """
-        from kdtransfer.control.surface import SurfaceFrame
+        from kdtransfer.interface.surface import SurfaceFrame
 
         if self.surface_origin is not None:
             return SurfaceFrame(origin=np.array(self.surface_origin, dtype=float))

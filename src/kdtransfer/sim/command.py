@@ -24,14 +24,10 @@ violations stay visible.
 
 from __future__ import annotations
 
-import numpy as np
-from numpy.typing import NDArray
-
-from kdtransfer.control.types import ControlOutput
 from kdtransfer.exceptions import ParameterError, SimulationError
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.messages import ControlOutput
 from kdtransfer.robot.model import RobotModel
-
-FloatArray = NDArray[np.float64]
 
 
 class TorqueCommand:

@@ -33,10 +33,10 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
-from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.surface import SurfaceFrame
 
-FloatArray = NDArray[np.float64]
 ENGINES = ("mujoco", "drake")
 
 

@@ -15,7 +15,7 @@ import warnings
 
 import numpy as np
 
-from kdtransfer.control.surface import SurfaceFrame
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.model import RobotModel
 from kdtransfer.tracking.joint_speed import DEFAULT_MARGIN, max_feasible_speed
 from kdtransfer.tracking.limits import DRAWING_MAX_SPEED

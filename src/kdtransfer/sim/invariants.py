@@ -48,12 +48,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from kdtransfer.control.types import ContactPhase, ControlFlag, ControllerStatus
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.messages import ContactPhase, ControlFlag, ControllerStatus
 from kdtransfer.robot.limits import JointLimits
 from kdtransfer.sim.result import PHASE_CODE, STATUS_CODE
 from kdtransfer.tracking.limits import GEN2_MAX_LINEAR_SPEED
 
-FloatArray = NDArray[np.float64]
 SKIP_S = 0.020  # s, checks start this long after the first tick
 SPEED_TOLERANCE = 1.05  # joint speed may reach 1.05 × its limit
 FORCE_TOLERANCE_N = 0.5  # true contact force may exceed the cap by this much

@@ -47,8 +47,8 @@ from typing import Any
 
 import numpy as np
 
-from kdtransfer.control.types import ContactPhase, RobotState, Setpoint
 from kdtransfer.exceptions import SimulationError
+from kdtransfer.interface.messages import ContactPhase, RobotState, Setpoint
 from kdtransfer.sim.command import TorqueCommand
 from kdtransfer.sim.engine import SimEngine
 from kdtransfer.sim.result import NO_PHASE, PHASE_CODE, STATUS_CODE

@@ -32,11 +32,11 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from kdtransfer.exceptions import ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 
-FloatArray = NDArray[np.float64]
 SPREAD_MODES = ("bilinear", "point")
 NOISE_BLOCK = 4096  # gain-noise draws taken from the generator at a time
 SLOT_SIZE = 7  # numbers per contact of the surface contact sensor: found, force (3), pos (3)

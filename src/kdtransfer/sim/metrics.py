@@ -57,14 +57,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from kdtransfer.control.types import ContactPhase, ControllerStatus
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.messages import ContactPhase, ControllerStatus
 from kdtransfer.sim.chatter import chatter_metrics
 
 if TYPE_CHECKING:
     from kdtransfer.robot.limits import JointLimits
     from kdtransfer.sim.result import TrialResult
 
-FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 CONTACT_EPS_N = 0.01  # N, above this the pen counts as touching
 LOSS_MIN_S = 0.003  # s, shortest gap counted as a contact loss

@@ -23,12 +23,11 @@ from functools import partial
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
 
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.sim.mat import MatSpec, SimulatedMat
 from kdtransfer.sim.scene import Scene
 
-FloatArray = NDArray[np.float64]
 WARNING_NAMES = tuple(
     sorted(
         (k for k in mujoco.mjtWarning.__members__ if k != "mjNWARNING"),

@@ -43,7 +43,7 @@ stays the MJCF's 0.02 s, ζ = 1): the sink at 6 N is interpolated in :data:`MJ_S
 over the point ``start_xy`` of the controller's frame, with the pen axis tilted
 ``pen_tilt_deg`` from the controller's normal about the in-plane axis at
 ``pen_tilt_azimuth_deg``; the joint angles come from the mink IK of
-:func:`kdtransfer.control.start_posture`. If that IK fails (no convergence, or a start closer
+:func:`kdtransfer.control.shared.start_posture`. If that IK fails (no convergence, or a start closer
 to a singularity than it accepts) the azimuth is turned by 90° (up to four times), then the
 tilt is halved, then 5°, 10° and 15° are tried (a pen perpendicular to some told tilts puts the
 Gen2's wrist near a singularity).
@@ -56,13 +56,13 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
-from kdtransfer.control.admittance import AdmittanceController
-from kdtransfer.control.hybrid import HybridForcePositionController
-from kdtransfer.control.start_posture import start_posture
-from kdtransfer.control.surface import SurfaceFrame
+from kdtransfer.control.admittance.controller import AdmittanceController
+from kdtransfer.control.hybrid.controller import HybridForcePositionController
+from kdtransfer.control.shared.start_posture import start_posture
 from kdtransfer.exceptions import KdTransferError, ParameterError
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.mjcf import SURFACE_CENTRE
 from kdtransfer.robot.model import RobotModel
 from kdtransfer.sim.invariants import EpisodeTrace, HonestyThresholds
@@ -75,7 +75,6 @@ from kdtransfer.sim.scene import true_surface
 from kdtransfer.sim.sensor_faults import FaultySensor
 from kdtransfer.tracking.reference import Reference
 
-FloatArray = NDArray[np.float64]
 FAMILIES = ("hybrid_1khz", "hybrid_100hz", "admittance_100hz", "rigid_1khz")
 CASES = (
     "nominal",

@@ -17,11 +17,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from kdtransfer.control.surface import SurfaceFrame
-from kdtransfer.control.types import ContactPhase, ControllerStatus
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.messages import ContactPhase, ControllerStatus
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.sim.surfaces import SurfaceShape
 
-FloatArray = NDArray[np.float64]
 STATUSES: tuple[ControllerStatus, ...] = tuple(ControllerStatus)
 PHASES: tuple[ContactPhase, ...] = tuple(ContactPhase)
 STATUS_CODE = {s: i for i, s in enumerate(STATUSES)}

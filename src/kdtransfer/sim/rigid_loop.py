@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from kdtransfer.control.surface import SurfaceFrame
-from kdtransfer.control.types import ContactPhase, RobotState, Setpoint
+from kdtransfer.interface.messages import ContactPhase, RobotState, Setpoint
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.sim.result import NO_PHASE, PHASE_CODE, STATUS_CODE
 from kdtransfer.sim.rigid_plant import RigidPlant
 from kdtransfer.sim.runner import reference_grid

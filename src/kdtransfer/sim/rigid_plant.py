@@ -27,13 +27,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
 
-from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.model import RobotModel
 
-FloatArray = NDArray[np.float64]
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 V_EPS_MIN = 5e-3  # m/s, friction regularisation speed floor
 

@@ -33,11 +33,11 @@ from functools import cache
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
-from kdtransfer.control.start_posture import start_posture
-from kdtransfer.control.surface import SurfaceFrame
+from kdtransfer.control.shared.start_posture import start_posture
 from kdtransfer.exceptions import ParameterError, UnsupportedScenarioError
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.model import RobotModel
 from kdtransfer.sim.command import make_command
 from kdtransfer.sim.engine import SimEngine, check_engine
@@ -51,8 +51,6 @@ from kdtransfer.sim.sensors import make_source
 from kdtransfer.sim.surfaces import SurfaceShape
 from kdtransfer.tracking.reference import Reference
 
-FloatArray = NDArray[np.float64]
-
 
 @cache
 def default_robot() -> RobotModel:
@@ -64,7 +62,7 @@ def default_robot() -> RobotModel:
 
 def default_controller(robot: RobotModel, rate_hz: float, surface: SurfaceFrame) -> Any:
     """The hybrid force/position controller at ``rate_hz``, told only the nominal surface."""
-    from kdtransfer.control.hybrid import HybridForcePositionController
+    from kdtransfer.control.hybrid.controller import HybridForcePositionController
 
     return HybridForcePositionController(robot, dt=1.0 / rate_hz, surface=surface)
 

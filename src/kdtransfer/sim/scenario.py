@@ -33,10 +33,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.mjcf import PEN_FRICTION
 from kdtransfer.robot.model import RobotModel
 from kdtransfer.sim.mat import MatSpec
@@ -44,7 +45,6 @@ from kdtransfer.sim.sensors import FORCE_SOURCES, SensorSpec
 from kdtransfer.sim.surfaces import SurfaceShape, true_frame
 from kdtransfer.tracking.reference import Reference
 
-FloatArray = NDArray[np.float64]
 PHYSICS_RATE_HZ = 1000.0  # MuJoCo step 1 ms (robot/mjcf.py TIMESTEP_S)
 DROPOUT_MODES = ("nan", "frozen")
 ForceProfile = float | Callable[[FloatArray], ArrayLike]

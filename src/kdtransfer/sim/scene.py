@@ -43,10 +43,10 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
 
-from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.mjcf import (
     PEN_CONTACT_SENSOR,
     PEN_FRICTION,
@@ -61,8 +61,6 @@ from kdtransfer.robot.mjcf import (
 from kdtransfer.robot.model import RobotModel
 from kdtransfer.robot.mujoco_model import robot_xml_of, surface_contact_slots
 from kdtransfer.sim.surfaces import SurfaceShape
-
-FloatArray = NDArray[np.float64]
 
 PEN_BODY = "pen"
 PEN_TIP_GEOM = "pen_tip"

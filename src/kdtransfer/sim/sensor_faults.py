@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from kdtransfer.control.types import ContactPhase, ControlOutput, RobotState, Setpoint
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.interface.messages import ContactPhase, ControlOutput, RobotState, Setpoint
 
 SENSOR_FAULTS = ("sign_flip", "frozen")
 

@@ -39,16 +39,15 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
 
-from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.model import RobotModel
 from kdtransfer.robot.pen import PenTool
 from kdtransfer.sim.engine import SimEngine
 from kdtransfer.sim.mat import SimulatedMat
 
-FloatArray = NDArray[np.float64]
 FORCE_SOURCES = ("wrist", "joint_torque", "mat")
 
 

@@ -31,13 +31,12 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
 
-from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.mjcf import SURFACE_CENTRE, SURFACE_HALF_SIZE
 
-FloatArray = NDArray[np.float64]
 SHAPES = ("plane", "cylinder", "sphere")
 MIN_RADIUS_M = 0.1  # m: gentler than the pen's reach over the mat (a 16 × 10 cm mat on r)
 

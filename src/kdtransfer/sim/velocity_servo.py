@@ -43,13 +43,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
 
-from kdtransfer.control.types import ControlOutput
 from kdtransfer.exceptions import ParameterError, SimulationError
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.messages import ControlOutput
 from kdtransfer.robot.model import RobotModel
-
-FloatArray = NDArray[np.float64]
 
 # Diagonal of M(q) at the drawing posture, kg·m², rounded up (see the module docstring).
 NOMINAL_INERTIA = (0.40, 0.50, 0.36, 0.015, 0.04, 0.006)

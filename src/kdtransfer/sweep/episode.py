@@ -51,10 +51,10 @@ def hybrid_factory(params: Mapping[str, Any], robot: Any, scenario: Any) -> Any:
     """
     import dataclasses
 
-    from kdtransfer.control.gains import HybridGains
-    from kdtransfer.control.hybrid import HybridForcePositionController
-    from kdtransfer.control.phases import PhaseSettings
-    from kdtransfer.control.surface import SurfaceFrame
+    from kdtransfer.control.hybrid.controller import HybridForcePositionController
+    from kdtransfer.control.hybrid.gains import HybridGains
+    from kdtransfer.control.shared.phases import PhaseSettings
+    from kdtransfer.interface.surface import SurfaceFrame
 
     dt = 1.0 / scenario.controller_rate
     gains: dict[str, Any] = {}
@@ -170,7 +170,7 @@ def warm_up(factory: ControllerFactory | None, episode: Episode | None) -> None:
 
 def kernel_bundle() -> dict[str, bytes]:
     """The compiled kernel libraries this process has loaded, file name → bytes."""
-    from kdtransfer.control.codegen import loaded_libraries
+    from kdtransfer.control.shared.codegen import loaded_libraries
 
     out = {}
     for path in loaded_libraries().values():
@@ -184,7 +184,7 @@ def kernel_bundle() -> dict[str, bytes]:
 def install_kernels(bundle: Mapping[str, bytes]) -> list[Path]:
     """Write a :func:`kernel_bundle` into this process's kernel cache (files missing there
     only, atomically); returns the files written. Done once per process and file."""
-    from kdtransfer.control.codegen import cache_dir
+    from kdtransfer.control.shared.codegen import cache_dir
 
     written = []
     folder = cache_dir()

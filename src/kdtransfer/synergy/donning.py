@@ -30,7 +30,6 @@ from kdtransfer.exceptions import KdTransferError, ParameterError, ShapeError
 from kdtransfer.synergy.nnls import FixedNNLS
 from kdtransfer.synergy.vaf import vaf
 
-FloatArray = NDArray[np.float64]
 ARMBAND_SIZE = 8  # electrodes of a Myo armband
 MIN_VAF = 0.85  # below this no rotation is accepted
 AMBIGUITY_MARGIN = 0.01  # runner-up within this VAF of the best: reported as ambiguous

@@ -32,6 +32,7 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils import check_random_state
 
 from kdtransfer.exceptions import NonFiniteError, NotFittedError, ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.synergy.nnls import FixedNNLS
 from kdtransfer.synergy.rank_rules import (
     CENTRED_THRESHOLD,
@@ -45,8 +46,6 @@ from kdtransfer.synergy.rank_rules import (
     rank_decision,
 )
 from kdtransfer.synergy.vaf import centred_vaf, muscle_vaf, vaf
-
-FloatArray = NDArray[np.float64]
 
 
 def check_envelopes(M: ArrayLike, name: str = "M") -> FloatArray:

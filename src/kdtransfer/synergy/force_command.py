@@ -28,11 +28,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from kdtransfer.exceptions import NonFiniteError, ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 
-FloatArray = NDArray[np.float64]
 DEFAULT_ALPHA = 20.0  # the paper's gain, N per unit activation
 DEFAULT_MAX_FORCE = 10.0  # N, upper saturation of F̂ unless another finite value is given
 

@@ -36,15 +36,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from threadpoolctl import threadpool_limits
 
 from kdtransfer.emg.envelope import check_rate
 from kdtransfer.exceptions import ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.synergy.nnls import FixedNNLS
 from kdtransfer.synergy.vaf import vaf
 
-FloatArray = NDArray[np.float64]
 MAX_RATE = 50.0  # samples per second kept in the monitor's window
 VAF_FLOOR = 0.85
 GAIN_TOLERANCE = 0.2

@@ -26,12 +26,12 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.optimize import nnls as _scipy_nnls
 
 from kdtransfer.exceptions import NonFiniteError, ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 
-FloatArray = NDArray[np.float64]
 MAX_ENUM = 8  # largest n solved by enumeration (2^8 = 256 candidate subsets)
 _RTOL = 1e-9  # KKT tolerance relative to the scale of Wᵀm
 

@@ -19,13 +19,12 @@ already normalised.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from kdtransfer.emg.streaming import CausalEnvelope
 from kdtransfer.exceptions import NonFiniteError, ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.synergy.nnls import FixedNNLS
-
-FloatArray = NDArray[np.float64]
 
 
 class OnlineActivation:

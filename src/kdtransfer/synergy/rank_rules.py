@@ -42,11 +42,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.interface.arrays import FloatArray
 
-FloatArray = NDArray[np.float64]
 RANK_RULES = ("noise_floor", "linear_fit", "vaf", "vaf_muscle", "centred", "elbow")
 DEFAULT_RANK_RULE = "noise_floor"
 MUSCLE_FLOOR = 0.9  # per-muscle VAF floor of "vaf_muscle" when none is given

@@ -26,11 +26,11 @@ new session's activations are on the demonstration's scale.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from kdtransfer.exceptions import NonFiniteError, ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 
-FloatArray = NDArray[np.float64]
 PAPER_SAMPLES = 939  # columns of the paper's session matrix M (16 × 939)
 SCALING_LAWS = ("paper", "max", "none")
 

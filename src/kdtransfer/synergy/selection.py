@@ -18,11 +18,11 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from kdtransfer.exceptions import NonFiniteError, ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 
-FloatArray = NDArray[np.float64]
 Method = Literal["dot", "pearson"]
 METHODS = ("dot", "pearson")
 

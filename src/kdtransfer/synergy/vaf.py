@@ -17,9 +17,8 @@ model gets no credit for the baseline alone.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
-FloatArray = NDArray[np.float64]
+from kdtransfer.interface.arrays import FloatArray
 
 
 def vaf(M: FloatArray, R: FloatArray) -> float:

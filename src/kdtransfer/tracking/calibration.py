@@ -28,12 +28,12 @@ from collections.abc import Sequence
 from typing import cast
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from kdtransfer.exceptions import NonFiniteError, NotFittedError, ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.tracking.workspace import DrawingArea
 
-FloatArray = NDArray[np.float64]
 _X_AXES = ("stroke", "principal", "camera")
 
 

@@ -33,17 +33,17 @@ import math
 import numpy as np
 from filterpy.common import Q_continuous_white_noise
 from filterpy.kalman import KalmanFilter
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.stats import chi2
 
 from kdtransfer.datasets.session import Trial
 from kdtransfer.exceptions import NonFiniteError, ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.tracking.smoothing import DIM as _DIM
 from kdtransfer.tracking.smoothing import FrameRecord as _Record
 from kdtransfer.tracking.smoothing import assemble_track
 from kdtransfer.tracking.track import FilterStep, FingertipTrack, FrameStatus
 
-FloatArray = NDArray[np.float64]
 _MODELS = {"cv": 2, "ca": 3}  # derivatives per axis
 
 

@@ -16,7 +16,8 @@ so the largest feasible speed is
     s_max(p, d) = 1 / max_i (|q̇_i(s = 1)| / q̇̄_i)    (m/s).
 
 The posture at each point is found by Newton steps on the tip pose (pen perpendicular, the
-given yaw), starting from :func:`kdtransfer.control.start_posture` at the first point and from
+given yaw), starting from :func:`kdtransfer.control.shared.start_posture` at the first point and
+from
 the previous point's solution after that. :func:`joint_speed_cap` wraps this as the
 ``speed_cap`` of :func:`kdtransfer.tracking.retime`, with a safety ``margin`` (the controller
 needs headroom to correct errors).
@@ -26,13 +27,13 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import KdTransferError, ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.model import RobotModel
 
-FloatArray = NDArray[np.float64]
 NEWTON_STEPS = 20  # at most, per point
 NEWTON_TOL = 1e-9  # m / rad
 DEFAULT_MARGIN = 0.9  # fraction of the joint speed limits a planned stroke may use
@@ -50,7 +51,7 @@ def posture_along(
     Raises:
         KdTransferError: the Newton steps do not reach ``NEWTON_TOL`` at some point.
     """
-    from kdtransfer.control.start_posture import start_posture
+    from kdtransfer.control.shared.start_posture import start_posture
 
     pts = np.asarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 2:

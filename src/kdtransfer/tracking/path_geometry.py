@@ -34,7 +34,8 @@ from scipy.interpolate import CubicSpline
 from scipy.ndimage import gaussian_filter1d
 from scipy.spatial import cKDTree
 
-FloatArray = NDArray[np.float64]
+from kdtransfer.interface.arrays import FloatArray
+
 DENSE_SPACING_M = 2e-5  # m, point spacing of polyline_distance (error <= 5 µm at 10 µm away)
 POINT_EPS_M = 1e-6  # m, consecutive input samples closer than this do not move
 ROUND_WIDTHS_M = (4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4)  # Gaussian σ along arc length, widest first

@@ -36,7 +36,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-FloatArray = NDArray[np.float64]
+from kdtransfer.interface.arrays import FloatArray
+
 V_FLOOR = 1e-4  # m/s, slowest speed the passes accept (a lower cap is infeasible)
 
 

@@ -8,7 +8,7 @@ A :class:`Reference` is a table of samples ``(t_i, p_i, v_i, a_i, f_i)``:
 * ``a`` (k, 2) in-plane acceleration, m/s²;
 * ``force`` (k,) desired normal pressing force, N, >= 0.
 
-The surface frame is the one of :mod:`kdtransfer.control.types`: x, y in the drawing plane
+The surface frame is the one of :mod:`kdtransfer.interface.messages`: x, y in the drawing plane
 (origin at the mat centre, x along the drawing direction), z along the outward normal.
 
 Between samples every channel is interpolated linearly,
@@ -23,12 +23,11 @@ import bisect
 import math
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from kdtransfer.control.types import Setpoint
 from kdtransfer.exceptions import NonFiniteError, ParameterError, ShapeError
-
-FloatArray = NDArray[np.float64]
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.messages import Setpoint
 
 # Relative tolerance under which a time grid counts as uniform (index found by arithmetic).
 _UNIFORM_RTOL = 1e-9

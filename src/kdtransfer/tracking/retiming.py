@@ -40,9 +40,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from kdtransfer.exceptions import NonFiniteError, ParameterError, RetimingError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.tracking.limits import CartesianLimits
 from kdtransfer.tracking.path_geometry import (
     PathPiece,
@@ -61,7 +62,6 @@ from kdtransfer.tracking.path_timing import (
 )
 from kdtransfer.tracking.reference import Reference
 
-FloatArray = NDArray[np.float64]
 SpeedCap = Callable[[FloatArray, FloatArray], FloatArray]
 SPEED_SHARE = 0.995
 ACC_SHARE = 0.7

@@ -16,11 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
-from numpy.typing import NDArray
 
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.tracking.track import FingertipTrack, FrameStatus
 
-FloatArray = NDArray[np.float64]
 DIM = 3  # camera-frame axes
 
 

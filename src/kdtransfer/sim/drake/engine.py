@@ -49,10 +49,10 @@ import logging
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
-from kdtransfer.control.surface import SurfaceFrame
 from kdtransfer.exceptions import ParameterError, SimulationError, UnsupportedScenarioError
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.kinova import KinovaGen2
 from kdtransfer.robot.mjcf import SURFACE_THICKNESS, robot_xml
 from kdtransfer.robot.model import RobotModel
@@ -61,7 +61,6 @@ from kdtransfer.sim.mat import MatSpec, SimulatedMat
 from kdtransfer.sim.scene import PEN_BODY, check_facing_up
 from kdtransfer.sim.surfaces import SurfaceShape
 
-FloatArray = NDArray[np.float64]
 TIMESTEP_S = 0.001  # the loop's physics step (robot/mjcf.py TIMESTEP_S)
 LINK_BODIES = tuple(f"j2s6s200_link_{i}" for i in range(1, 7))  # the Gen2 MJCF's links
 PEN_TIP_GEOM = "pen_tip"

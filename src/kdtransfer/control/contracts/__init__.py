@@ -1,0 +1,1 @@
+"""The contracts every task and limit of the controllers fulfils."""

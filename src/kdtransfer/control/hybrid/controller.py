@@ -1,0 +1,481 @@
+"""The hybrid force/position whole-arm QP controller (torque level, one QP per tick).
+
+Decision vector x = [q̈, τ, f_n] (see :class:`~kdtransfer.control.hybrid.kernel.qp_layout.QPLayout`).
+Every tick solves
+
+    min_x  Σ_k w_k ‖A_k x − b_k‖² + ε ‖x‖²
+    s.t.   M(q) q̈ − τ − J_cᵀ f_n = −h(q, v) + J_tᵀ f_t          (dynamics, exact)
+           q̈⁻ ≤ q̈ ≤ q̈⁺                                         (joint position/velocity)
+           max(−τ̄, τ_prev − ρ dt) ≤ τ ≤ min(τ̄, τ_prev + ρ dt)   (torque and torque rate)
+           0 ≤ f_n ≤ f_cap  (contact phases)   /   f_n = 0  (free space)
+
+with J_n = n̂ᵀ J_lin the normal row of the tip Jacobian and J_t its in-plane rows. Friction of
+the sliding pen is handled one of two ways. By default (``friction_compensation="model"``)
+Coulomb's law along the *reference* velocity is part of the contact model: the surface pushes
+with f_n (n̂ − μ̂ û), û = v_ref/max(|v_ref|, ε), so J_c = J_n − μ̂ ûᵀ J_t and f_t = 0; the QP knows
+friction grows with the force it asks for (so under torque saturation it can lower both).
+Using the measured velocity for û would close a high-gain positive velocity loop near stiction.
+With ``"measured"`` the state's tangential force enters as a known disturbance f_t and J_c = J_n.
+The controller is built from a list of tasks and limits (:mod:`kdtransfer.control.contracts`;
+:func:`~.defaults.default_tasks` and :func:`~.defaults.default_limits` are today's set: in-plane
+PD tracking, normal motion by phase, pen axis perpendicular to the surface, posture, normal
+force; joint, torque and force-cap limits). Where no joint-acceleration or torque bound is
+active at the optimum the kernel's closed form solves the QP exactly (:mod:`.kernel.closed_form`);
+the other ticks go to one persistent, warm-started QP backend (:mod:`.solvers`, ProxSuite by
+default): torque or rate saturation, joint limits, faults.
+
+All of the tick's arithmetic — value checks, contact phases, force PI, height target,
+friction, task rows, dynamics and bounds — runs in one compiled CasADi function
+(:mod:`.kernel.graph`) that reads Pinocchio's data in place and writes the QP buffers. The
+contact laws' state lives in the kernel's parameter vector only; ``phase``, ``f_ref``,
+``contact_height``, ``lost`` and ``force_integral`` read it there.
+
+A tick reads: load (state and setpoint into the kernel's inputs) → dynamics (one Pinocchio
+call) → kernel → validate (the checks the kernel's values decide) → solve (closed form, the
+backend, the relaxed problem) → emit (:mod:`.outputs`).
+
+``step`` never raises. Invalid input, stale references, QP failures and contact loss all end
+in a defined output: the relaxed problem (:mod:`.solvers.soft_limits`: joint limits as soft
+bounds, the torque, rate and force boxes hard), the last torque for at most
+``max_qp_failures`` ticks, or the *safe hold* (:mod:`.safe_hold`): gravity compensation, joint
+damping without its push on the surface, tip damping along the normal and − J_nᵀ f_hold with
+f_hold ramped to zero at the force rate, faded in from the last torque over 50 ms — or, for a
+joint above 1.05 × its speed limit in free space, proportional braking at the boxes' limit.
+An approach timeout and an implausible force sensor
+(:mod:`~kdtransfer.control.shared.tick_monitor`) end in the hold too.
+Every output passes the torque and torque-rate clip last, so |τ| ≤ τ̄ always holds, and
+carries its :class:`~kdtransfer.interface.messages.ControlFlag` set (``ControlOutput.flags``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+
+import pinocchio as pin
+
+from kdtransfer.control.contracts.limit import Limit
+from kdtransfer.control.contracts.parameters import check_gain
+from kdtransfer.control.contracts.task import Task
+from kdtransfer.control.hybrid.arguments import check_arguments
+from kdtransfer.control.hybrid.defaults import default_limits, default_tasks, law_settings
+from kdtransfer.control.hybrid.gains import HybridGains
+from kdtransfer.control.hybrid.kernel.bound import TickKernel
+from kdtransfer.control.hybrid.kernel.graph import ACTIVE_LIMITS
+from kdtransfer.control.hybrid.kernel.qp_layout import QPLayout
+from kdtransfer.control.hybrid.kernel.task_set import TaskSet
+from kdtransfer.control.hybrid.limits import ForceLimit, JointLimit, TorqueLimit
+from kdtransfer.control.hybrid.outputs import NAN, TorqueOutput
+from kdtransfer.control.hybrid.safe_hold import SafeHold
+from kdtransfer.control.hybrid.solvers import ProxSuiteBackend, QPBackend, QPSolution
+from kdtransfer.control.hybrid.solvers.soft_limits import SoftJointLimitQP
+from kdtransfer.control.hybrid.tasks import PlanePositionTask, PostureTask
+from kdtransfer.control.hybrid.tick_output import CLOSED_FORM, OUT, STATE_AT, STATE_INDEX
+from kdtransfer.control.shared.contact_laws import PHASES
+from kdtransfer.control.shared.input_checks import V_SLACK, InputChecker, _invalid
+from kdtransfer.control.shared.phases import PhaseSettings
+from kdtransfer.control.shared.setpoint_clock import SetpointClock
+from kdtransfer.control.shared.tick_monitor import TARE_HEIGHT_M, TickMonitor, as_flag
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.controller import CommandKind
+from kdtransfer.interface.messages import (
+    ContactPhase,
+    ControlFlag,
+    ControllerStatus,
+    ControlOutput,
+    RobotState,
+    Setpoint,
+)
+from kdtransfer.interface.surface import SurfaceFrame
+from kdtransfer.robot.model import RobotModel
+
+REGULARISATION = 1e-8  # ε on the whole decision vector
+_SOFT, _TIMEOUT = int(ControlFlag.JOINT_LIMIT_SOFT), int(ControlFlag.APPROACH_TIMEOUT)
+_IXY = slice(STATE_INDEX.ix, STATE_INDEX.iy + 1)  # the in-plane integral in the state
+_NO_FLAGS = ControlFlag.NONE
+
+
+class HybridForcePositionController:
+    """Torque-level hybrid position/force controller for a pen on a surface.
+
+    Args:
+        robot: the arm (Pinocchio model with a tip frame and limits).
+        dt: control period, s, in [1e-4, 0.05] (1e-3 for 1 kHz, 1e-2 for the Gen2's 100 Hz).
+        surface: the plane as the controller believes it (default: the scene's mat).
+        force_cap: the most normal force ever requested, N, in [0.1, 50] (the
+            :class:`ForceLimit` of the default limits; with ``limits`` given, theirs).
+        gains: :class:`HybridGains` (default: ``HybridGains.for_period(dt)``) of the default
+            tasks and of the force PI.
+        phases: :class:`PhaseSettings` of the contact laws.
+        friction_coefficient: μ̂ of the Coulomb friction model, in [0, 2].
+        friction_compensation: "model" (default), "measured" or "none".
+        posture: reference posture (default: the first valid state's q).
+        backend: QP backend (default: persistent warm-started ProxSuite).
+        stale_timeout: s without a new setpoint time before holding (``STALE_SETPOINT``).
+        latch_timeout: s without a new setpoint time before ``FAULT_LATCHED`` (needs ``reset``).
+        max_qp_failures: ticks the last torque is reused after QP failures before safe hold.
+        closed_form: take the kernel's closed-form solution of the QP on ticks where no
+            joint-acceleration or torque bound is active (exact; :mod:`.kernel.closed_form`)
+            and call the backend only on the others. ``False``: the backend solves every QP.
+        approach_timeout: s in APPROACH without contact before ``APPROACH_TIMEOUT`` and the
+            safe hold (``math.inf``: never), > 0.
+        tasks: the objective's tasks (default :func:`~.defaults.default_tasks`), in the order
+            their rows are stacked; must contain one :class:`PlanePositionTask` and one
+            :class:`PenAxisTask` (the contact laws read them).
+        limits: the bounds (default :func:`~.defaults.default_limits`); must contain one
+            :class:`JointLimit`, :class:`TorqueLimit` and :class:`ForceLimit`.
+    """
+
+    command: CommandKind = "torque"
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        dt: float = 1e-3,
+        surface: SurfaceFrame | None = None,
+        force_cap: float = 15.0,
+        gains: HybridGains | None = None,
+        phases: PhaseSettings | None = None,
+        friction_coefficient: float = 0.3,
+        friction_compensation: str = "model",
+        posture: FloatArray | None = None,
+        backend: QPBackend | None = None,
+        stale_timeout: float = 0.05,
+        latch_timeout: float = 0.25,
+        max_qp_failures: int = 5,
+        closed_form: bool = True,
+        approach_timeout: float = 10.0,
+        tasks: Sequence[Task] | None = None,
+        limits: Sequence[Limit] | None = None,
+    ) -> None:
+        posture = check_arguments(
+            robot, dt, surface, gains, phases, friction_coefficient, friction_compensation,
+            posture, backend, max_qp_failures, closed_form, approach_timeout,
+        )  # fmt: skip
+        self.robot, self.dt, self.nv = robot, float(dt), robot.nv
+        self.layout = QPLayout(self.nv)  # the decision vector x = [q̈, τ, f_n]
+        self.surface = SurfaceFrame() if surface is None else surface
+        self.gains = g = HybridGains.for_period(dt) if gains is None else gains
+        for name, value, hi in (("kp_force", g.kp_force, 100.0), ("ki_force", g.ki_force, 1e4)):
+            check_gain(name, value, 0.0, hi)
+        check_gain("force_leak", g.force_leak, 0.0, 1e3)
+        self.phase_settings = phases or PhaseSettings()
+        self.friction_compensation, self.mu = friction_compensation, float(friction_coefficient)
+        self.clock = SetpointClock(dt, stale_timeout, latch_timeout)
+        self.stale_timeout, self.latch_timeout = self.clock.stale_timeout, self.clock.latch_timeout
+        self.max_qp_failures, self.closed_form = max_qp_failures, closed_form
+        self.approach_timeout = float(approach_timeout)
+        self.checker = InputChecker(robot.limits)
+        task_list = default_tasks(robot, self.dt, g) if tasks is None else list(tasks)
+        limit_list = default_limits(robot, self.dt, force_cap) if limits is None else list(limits)
+        self.task_set = ts = TaskSet(self.checker, tuple(task_list), tuple(limit_list))
+        self.tasks, self.limits = ts.tasks, ts.limits
+        self.plane = ts.first(PlanePositionTask)
+        self.joint_limit, self.torque_limit = ts.first(JointLimit), ts.first(TorqueLimit)
+        self.force_limit = ts.first(ForceLimit)
+        self.force_cap = self.force_limit.f_cap
+        self._posture_given = posture is not None
+        self.backend = (
+            backend if backend is not None else ProxSuiteBackend(2 * self.nv + 1, self.nv)
+        )
+        self._soft = SoftJointLimitQP(self.nv)
+        self.monitor = TickMonitor(self.dt, self.force_cap, self.approach_timeout)
+        safe_hold = SafeHold(
+            robot,
+            self.surface.normal,
+            g.joint_damping_hold,
+            g.kc_normal,
+            V_SLACK * robot.limits.velocity,
+            self.dt,
+            speed_limit=robot.limits.velocity,
+            joint_bounds=self.joint_limit.numeric_bounds,
+            torque_box=self.torque_limit.box,
+        )
+        settings = law_settings(
+            self.phase_settings, g, self.dt, self.force_cap, self.mu, friction_compensation
+        )
+        self.kernel = k = TickKernel(ts, robot, self.surface, settings, REGULARISATION)
+        # the first posture task's reference (a view of the kernel's input, bound above)
+        posture_tasks = [t for t in ts.tasks if isinstance(t, PostureTask)]
+        self._posture = posture_tasks[0].q_ref if posture_tasks else None
+        if posture is not None and self._posture is not None:
+            self._posture[:] = posture
+        self.params, self._state, self._load = k.params, k.state, k.load
+        self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub = (
+            k.H,
+            k.g,
+            k.A_eq,
+            k.b_eq,
+            k.lb,
+            k.ub,
+        )
+        self._lb_tau, self._ub_tau = k.lb[self.nv : 2 * self.nv], k.ub[self.nv : 2 * self.nv]
+        self._tick_out, self._x_ok, self._active, self._x = k.tick_out, k.x_ok, k.active, k.x
+        self._closed = QPSolution(self._x, True, 0, 0.0, CLOSED_FORM)
+        self._eval_tick, self._eval_output = k.eval_tick, k.eval_output
+        self._i_force = k.i_force
+        self.output = TorqueOutput(
+            self.torque_limit, safe_hold, k.tau, self.phase_settings.force_rate, self.dt
+        )
+        self.reset()
+
+    # ------------------------------------------------------------------ lifecycle
+    def reset(self) -> None:
+        """Back to the state right after construction (phases, integrators, faults, warm start)."""
+        self.backend.reset()
+        self._soft.reset()
+        self.monitor.reset()
+        self.output.reset()
+        self._state[:] = 0.0  # APPROACH, no reference, no contact height, integral 0, …
+        self.clock.reset()
+        self._last_state_t: float | None = None
+        self._qp_failures = 0
+        self._posture_set = self._posture_given or self._posture is None
+        self._tip_z = -math.inf  # tip height of the last valid tick (none yet: no tare)
+        self._t_start = time.perf_counter()
+
+    @property
+    def phase(self) -> ContactPhase:
+        """The contact phase (the kernel's law state)."""
+        return PHASES[int(self._state[STATE_INDEX.phase])]
+
+    @property
+    def f_ref(self) -> float:
+        """The rate-limited force reference, N."""
+        return float(self._state[STATE_INDEX.f_ref])
+
+    @property
+    def lost(self) -> bool:
+        """Contact lost or surface not found (latched until the requested force is 0)."""
+        return bool(self._state[STATE_INDEX.lost] > 0.5)
+
+    @property
+    def contact_height(self) -> float | None:
+        """Tip height above the believed plane where contact was found (tracked), m."""
+        s = self._state
+        return float(s[STATE_INDEX.contact_height]) if s[STATE_INDEX.has_contact_height] else None
+
+    @property
+    def force_integral(self) -> float:
+        """The force PI's integral, N·s."""
+        return float(self._state[STATE_INDEX.integral])
+
+    @property
+    def tau_prev(self) -> FloatArray | None:
+        """The last torque sent (the rate box's centre), N·m; None before the first."""
+        return self.output.tau_prev
+
+    @property
+    def latched(self) -> bool:
+        """A latched fault (references stale for ``latch_timeout``): holds until ``reset()``."""
+        return self.clock.latched
+
+    @property
+    def solution(self) -> FloatArray:
+        """The last solved tick's QP solution x = [q̈ (rad/s²), τ (N·m), f_n (N)], from the
+        closed form or the backend (a live view: copy it to keep it)."""
+        return self._x
+
+    # ------------------------------------------------------------------ the tick
+    def step(self, state: RobotState, setpoint: Setpoint) -> ControlOutput:
+        """One control tick. Never raises; see the module docstring for the fallbacks.
+
+        Driving it from a loop of your own (``examples/own_loop.py``): start with the pen
+        perpendicular to the surface (``start_posture``); hold the reference at its first
+        contact sample until ``phase`` is DRAW, stamping each setpoint with the current time;
+        give ``state.force`` as the surface's normal force on the pen (≥ 0) in this
+        controller's surface frame; and compute your plant's dynamics on a ``pin.Data`` of its
+        own: this method calls ``pin.computeAllTerms`` on ``robot.data``.
+        """
+        try:
+            return self._step(state, setpoint)
+        except Exception as exc:  # last line of defence: a bug must not reach the robot
+            return self._hold(ControllerStatus.SAFE_HOLD, None, None, f"internal error: {exc!r}")
+
+    def _step(self, state: RobotState, setpoint: Setpoint) -> ControlOutput:
+        # load: the state and setpoint into the kernel's inputs (fast path: no conversion)
+        self._t_start = t_start = time.perf_counter()
+        loaded = self._load(state, setpoint)
+        if isinstance(loaded, str):
+            return self._hold(
+                ControllerStatus.INVALID_STATE,
+                getattr(loaded, "q", None),
+                getattr(loaded, "v", None),
+                loaded,
+            )
+        q, v, f_raw, f_des, sp_error = loaded
+        mon = self.monitor
+        f_meas = f_raw
+        # tare in free space (kdtransfer.control.shared.tick_monitor); NaN is rejected below
+        if (mon.bias != 0.0 or mon.tare_outlier or self._tip_z > TARE_HEIGHT_M) and math.isfinite(
+            f_raw
+        ):
+            f_meas = mon.tare(f_raw, self.phase, self._tip_z)
+            if f_meas != f_raw:
+                self.params[self._i_force] = f_meas
+        if not self._posture_set and self._posture is not None:
+            self._posture[:] = q  # (an invalid state's q is replaced by the next valid one's)
+
+        # dynamics (one Pinocchio call), then the kernel: checks, contact laws, QP data
+        pin.computeAllTerms(self.robot.model, self.robot.data, q, v)
+        t_dyn = time.perf_counter()
+        self._eval_tick()
+        vals = self._tick_out.tolist()
+
+        # validate what the kernel decided, then the time stamps and latched faults
+        rejected = self._validate(vals, state, setpoint, q, v, sp_error, f_meas)
+        if rejected is not None:
+            return rejected
+        self._state[:] = self._tick_out[STATE_AT:]  # a valid tick: the laws advance
+        code, f_ref = vals[STATE_AT + STATE_INDEX.phase], vals[STATE_AT + STATE_INDEX.f_ref]
+        u = vals[OUT.u]
+        self._tip_z = z_s = vals[OUT.z_s]
+        phase = PHASES[int(code)]
+        in_contact = 1.0 <= code <= 3.0
+        t_build = time.perf_counter()
+
+        # solve: the closed form where exact, else the backend, else the relaxed problem
+        status = (
+            ControllerStatus.CONTACT_LOST
+            if vals[STATE_AT + STATE_INDEX.lost] > 0.5
+            else ControllerStatus.OK
+        )
+        relaxed, slack = False, 0.0
+        if vals[OUT.closed_form] == 1.0 and self.closed_form:
+            sol = self._closed  # x is self._x, written by the kernel: exact, no bound active
+        else:
+            sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
+        if not sol.success:  # the joint limits become soft bounds (τ and f boxes stay hard)
+            relaxed = True
+            sol = self._soft.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
+            slack = self._soft.max_slack
+        t_solve = time.perf_counter()
+        solved = sol.success and sol.x is not None
+        if solved:
+            if sol.x is not self._x:
+                self._x[:] = sol.x
+            self._eval_output()  # τ rounded and clipped to this tick's box; x finite?
+            solved = self._x_ok[0] == 1.0  # not a backend claiming success with a non-finite x
+        if not solved:
+            self._qp_failures += 1
+            if self._qp_failures > self.max_qp_failures or self.output.tau_prev is None:
+                return self._hold(ControllerStatus.SAFE_HOLD, q, v, "QP failed repeatedly")
+
+        # emit: flags, the torque, info
+        active = self._active.tolist() if solved else [NAN] * len(ACTIVE_LIMITS)
+        x_s, y_s = vals[OUT.x_s], vals[OUT.y_s]
+        flags = mon.flags(
+            phase, f_des, f_meas, f_ref, vals[OUT.ref_distance], vals[OUT.ref_speed],
+            vals[OUT.ref_accel], x_s, y_s, z_s, active[0] > 0.0 or active[1] > 0.0,
+        )  # fmt: skip
+        if relaxed and self._soft.slack_active:
+            flags |= _SOFT
+        if flags & _TIMEOUT or mon.sensor_fault:  # decided before this tick's torque is kept
+            why = "approach timeout" if flags & _TIMEOUT else "force sensor"
+            return self._hold(ControllerStatus.SAFE_HOLD, q, v, why, as_flag(flags))
+        output = self.output
+        if not solved:  # the last torque, clipped to this tick's box
+            out = output.emit(output.tau_prev, self._lb_tau, self._ub_tau)  # type: ignore[arg-type]
+            status = ControllerStatus.QP_RELAXED
+        else:
+            self._qp_failures = 0
+            out = output.remember(output.out)
+            if relaxed:
+                status = ControllerStatus.QP_RELAXED
+        f_cmd = max(u, 0.0)
+        output.f_hold = f_cmd if in_contact else 0.0
+        t_end = time.perf_counter()
+        info = {
+            "phase": phase,
+            "f_ref": f_ref,
+            "f_cmd": f_cmd,
+            "force_error": f_ref - f_meas if in_contact else 0.0,
+            "qp_force": float(self._x[-1]) if solved else NAN,
+            "iterations": sol.iterations,
+            "solve_us": sol.solve_us,
+            "qp_status": sol.status,
+            "relaxed": relaxed,
+            "joint_slack": slack,
+            "active_limits": dict(zip(ACTIVE_LIMITS, active, strict=True)),
+            "dynamics_us": (t_dyn - t_start) * 1e6,
+            "build_us": (t_build - t_dyn) * 1e6,
+            "tick_us": (t_end - t_start) * 1e6,
+            "safety_us": (t_end - t_solve) * 1e6,
+            "tip": [x_s, y_s, z_s],
+            "force_bias": mon.bias,
+            "braking": False,
+            "reason": "",
+            "f_hold": NAN,
+        }
+        return ControlOutput(out, status, info, None, as_flag(flags) if flags else _NO_FLAGS)
+
+    def _validate(
+        self,
+        vals: list[float],
+        state: RobotState,
+        setpoint: Setpoint,
+        q: FloatArray,
+        v: FloatArray,
+        sp_error: str | None,
+        f_meas: float,
+    ) -> ControlOutput | None:
+        """The hold this tick ends in, or None for a valid tick (then q is the last valid q)."""
+        if vals[OUT.state_ok] != 1.0:
+            reason = self.checker.state(state)
+            if not isinstance(reason, str):
+                reason = _invalid("state rejected by the value check", q, v)
+            return self._hold(
+                ControllerStatus.INVALID_STATE,
+                getattr(reason, "q", None),
+                getattr(reason, "v", None),
+                reason,
+            )
+        st = state.t
+        if st is not None:
+            if not isinstance(st, (int, float)) or isinstance(st, bool) or not math.isfinite(st):
+                return self._hold(ControllerStatus.INVALID_STATE, q, v, "state time not finite")
+            if self._last_state_t is not None and st < self._last_state_t:
+                return self._hold(ControllerStatus.INVALID_STATE, q, v, "state time went back")
+            self._last_state_t = st
+        self._posture_set = True
+        last = self.output.last_q
+        if last is None:
+            self.output.last_q = q.copy()
+        else:
+            last[:] = q
+        if self.latched:
+            return self._hold(ControllerStatus.FAULT_LATCHED, q, v, "latched fault: call reset()")
+        if sp_error is not None or vals[OUT.setpoint_ok] != 1.0:
+            why = sp_error if sp_error is not None else self.checker.setpoint(setpoint)
+            if not isinstance(why, str):
+                why = "setpoint rejected by the value check"
+            return self._hold(ControllerStatus.INVALID_SETPOINT, q, v, why)
+        stale = self.clock.check(setpoint.t)
+        if stale is not None:
+            return self._hold(stale[0], q, v, stale[1])
+        if self.monitor.sensor_fault:
+            return self._hold(ControllerStatus.SAFE_HOLD, q, v, "force sensor implausible")
+        if vals[OUT.overspeed] == 1.0 and f_meas < self.phase_settings.contact_threshold:
+            # a joint above 1.05 × its speed limit in free space: brake first. In contact the
+            # motion may be the surface's push (a step of the table), which braking would
+            # fight with the whole torque box: there the QP's soft joint limits act instead.
+            return self._hold(ControllerStatus.SAFE_HOLD, q, v, "joint speed above its limit")
+        return None
+
+    def _hold(
+        self,
+        status: ControllerStatus,
+        q: FloatArray | None,
+        v: FloatArray | None,
+        reason: str,
+        flags: ControlFlag = ControlFlag.NONE,
+    ) -> ControlOutput:
+        """The safe hold (:meth:`.outputs.TorqueOutput.hold`); the in-plane path integral is
+        cleared: it belongs to the tracking the hold interrupts."""
+        self._state[_IXY] = 0.0
+        if self.monitor.sensor_fault:
+            flags |= ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
+        return self.output.hold(
+            status, q, v, reason, flags, self.phase, self.monitor.bias, self._t_start
+        )

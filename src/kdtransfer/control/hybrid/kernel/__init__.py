@@ -1,0 +1,1 @@
+"""The compiled tick kernel of the hybrid controller: its graph, its inputs and its binding."""

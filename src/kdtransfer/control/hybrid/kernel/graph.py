@@ -1,0 +1,321 @@
+"""The hybrid controller's per-tick arithmetic as two compiled CasADi functions.
+
+Everything the tick computes between Pinocchio's dynamics and ProxSuite's solve — input value
+checks, the tip quantities in the surface frame, the contact-phase machine, the force PI, the
+height target and friction model (:mod:`.tick_logic`), every task row, the dynamics equality,
+every bound — is one CasADi graph, written by the tasks and limits themselves (their
+``expressions``), generated to C and compiled once per machine (:mod:`.codegen`). At run time
+the controller calls, through CasADi's zero-copy ``Function.buffer`` interface:
+
+1. ``tick(P, *pin) → tick, H, g, Aᵀ, b, lb, ub, x``: ``tick`` = [state_ok, setpoint_ok,
+   closed_form, p_s (3), u, the reference's distance, speed and acceleration, the overspeed
+   flag, next state of the laws (:data:`~.tick_logic.STATE`)]
+   (:data:`TICK_OUTPUT`); the QP data are written straight into the QP buffers; ``x`` is the
+   QP's solution in closed form (:mod:`.closed_form`), valid where ``closed_form`` is 1 (no
+   joint-acceleration or torque bound active), else ProxSuite solves the QP;
+2. ``output(x, lb, ub, τ̄) → τ, x_ok, active``: τ = clip(round(x_τ, 1e-9 N·m), lb_τ, ub_τ),
+   x_ok = x finite, active = how many joint-acceleration, torque (at ±τ̄) and torque-rate bounds
+   the solution sits on, and whether the force is at its cap (:data:`ACTIVE_LIMITS`)
+
+``P`` is the flat parameter vector (:class:`~.parameters.ParameterLayout`); ``pin`` are
+Pinocchio's own arrays after ``computeAllTerms`` (``data.M``, ``data.nle``, ``data.J``, the tip
+joint's placement, velocity and acceleration; see :mod:`.symbols`), read in place: the tick
+makes one Pinocchio call and copies nothing out of it.
+
+The QP (x = [q̈, τ, f_n], see :mod:`.hybrid`)::
+
+    H = blkdiag(Jtᵀ W Jt + (w_p + ε) I, ε I, w_f + ε),   g = [−Jtᵀ W r − w_p q̈*_p ; 0 ; −w_f f*]
+    A = [M, −I, −J_c],   b = −h + J_s,xᵀ f_t,x + J_s,yᵀ f_t,y,
+    J_c = J_s,n − μ̂ (û_x J_s,x + û_y J_s,y)
+
+with Jt = S J the stacked tip-task rows, r = a* − S J̇v, W their weights, J_s the surface-frame
+linear Jacobian (rows x, y, n).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import casadi as ca
+
+from kdtransfer.control.contracts.parameters import ParameterLayout, Shape
+from kdtransfer.control.hybrid.kernel.closed_form import closed_form_solution
+from kdtransfer.control.hybrid.kernel.symbols import (
+    TickSymbols,
+    tick_parameter_spec,
+)
+from kdtransfer.control.hybrid.kernel.task_set import TaskSet
+from kdtransfer.control.hybrid.limits import ForceLimit, JointLimit
+from kdtransfer.control.hybrid.limits.joint_limits import SPEED_MARGIN
+from kdtransfer.control.hybrid.tasks import PenAxisTask, PlanePositionTask
+from kdtransfer.control.shared.codegen import compile_functions
+from kdtransfer.control.shared.contact_laws import (
+    MOTION_SETTINGS,
+    PHASE_SETTINGS,
+    PI_SETTINGS,
+    STATE,
+    force_pi_step,
+    height_target,
+    in_contact,
+    phase_step,
+)
+
+INPUT_PARAMETERS: dict[str, int | Shape] = {
+    "force": 1,  # measured normal force, N
+    "tangential": 2,  # measured tangential force (surface x, y), N
+    "has_tangential": 1,  # 1 when the state carries a tangential force
+    "sp_force": 1,  # requested normal force of the setpoint, N
+}
+QP_PARAMETERS: dict[str, int | Shape] = {
+    "eps": 1,  # regularisation ε on the whole decision vector
+    "mu_u": 2,  # μ̂ û of the friction model (surface x, y)
+    "f_t": 2,  # measured tangential force used as a known disturbance, N
+}
+TORQUE_DECIMALS = 9  # τ is rounded to 1e-9 N·m before the clip (bit-reproducible runs)
+ACTIVE_TOL = 1e-7  # a bound is active when the solution is this close to it (rad/s², N·m, N)
+OVERSPEED_FACTOR = 1.05  # joint speed / its limit above which the tick goes to the braking hold
+ACTIVE_LIMITS = ("joint", "torque", "torque_rate", "force_cap")  # the output's ``active``
+TICK_OUTPUT = (
+    "state_ok",
+    "setpoint_ok",
+    "closed_form",
+    "x_s",
+    "y_s",
+    "z_s",
+    "u",
+    "ref_distance",  # m, in-plane distance from the tip to the reference
+    "ref_speed",  # m/s, |v_ref| as given
+    "ref_accel",  # m/s², |a_ref| as given
+    "overspeed",  # 1: some |v_i| > OVERSPEED_FACTOR × its speed limit (the safe hold brakes)
+    *STATE,
+)
+
+
+FIXED_GROUPS: dict[str, Mapping[str, int | Shape]] = {
+    "input": INPUT_PARAMETERS,
+    "qp": QP_PARAMETERS,
+    "state": dict.fromkeys(STATE, 1),
+    "phases": dict.fromkeys(PHASE_SETTINGS, 1),
+    "pi": dict.fromkeys(PI_SETTINGS, 1),
+    "motion": dict.fromkeys(MOTION_SETTINGS, 1),
+}
+
+
+def layout_for(parts: TaskSet, nv: int) -> ParameterLayout:
+    """The kernel's parameter vector: the tick's robot inputs, the inputs and law groups, the
+    checker's bounds, then every task's and limit's declared parameters (``task0``, …)."""
+    layout = ParameterLayout()
+    layout.add_all("tick", tick_parameter_spec(nv))
+    for group, spec in FIXED_GROUPS.items():
+        layout.add_all(group, spec)
+    layout.add_all("checker", {k: nv for k in parts.checker.bounds})
+    for role, spec in parts.specs().items():
+        layout.add_all(role, spec)
+    return layout
+
+
+def _intersect(bounds: list[tuple[ca.SX, ca.SX]]) -> tuple[ca.SX, ca.SX]:
+    """Element-wise intersection of a block's bounds (one bound: itself); ub wins on lb > ub."""
+    lo, hi = bounds[0]
+    if len(bounds) == 1:
+        return lo, hi
+    for lo_k, hi_k in bounds[1:]:
+        lo, hi = ca.fmax(lo, lo_k), ca.fmin(hi, hi_k)
+    return ca.fmin(lo, hi), hi
+
+
+def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]:
+    layout = layout_for(parts, nv)
+    P = ca.SX.sym("P", layout.size)
+    sym = layout.symbols(P)
+
+    def group(role: str) -> dict[str, ca.SX]:
+        return layout.scoped(sym, role)
+
+    params = {role: group(role) for role, _ in parts.roles()}
+    plane, axis = parts.first(PlanePositionTask), parts.first(PenAxisTask)
+    plane_p, axis_p = params[parts.role_of(plane)], params[parts.role_of(axis)]
+    jl_p = params[parts.role_of(parts.first(JointLimit))]
+    fl = params[parts.role_of(parts.first(ForceLimit))]
+    s = TickSymbols.create(nv, group("tick"))
+    inputs = group("input")
+    state_ok, setpoint_ok = parts.checker.expressions(s.q, s.v, inputs, plane_p, group("checker"))
+
+    # this tick's decisions: contact phase, force PI, height target, friction
+    st, ph_s, pi_s, mo = group("state"), group("phases"), group("pi"), group("motion")
+    dt = ph_s["dt"]
+    f_des = ca.fmin(inputs["sp_force"], fl["cap"])
+    f_meas, height = inputs["force"], s.p_s[2]
+    new = phase_step(st, f_des, f_meas, height, ph_s)
+    contact = in_contact(new["phase"])
+    u, integral = force_pi_step(st["integral"], new["f_ref"], f_meas, contact, pi_s, dt)
+    lift_height = ca.if_else(new["has_contact_height"] > 0.5, new["contact_height"], 0.0)
+    lift_height = lift_height + ph_s["hover"]
+    decisions = s.decisions
+    decisions["integral"] = ca.vertcat(st["ix"], st["iy"])
+    axis_error = ca.norm_2(axis.error_expression(s, axis_p))
+    plane_error = ca.norm_2(plane.error_expression(s, plane_p))
+    ready = ca.logic_and(axis_error <= mo["ready_axis"], plane_error <= mo["ready_dist"])
+    free, z_ref, zdot_ref = height_target(
+        new["phase"], height, st["z_target"], st["free"], lift_height, mo, dt, ready
+    )
+    i_xy = plane.integral_next(s, plane_p, dt)
+    new.update(integral=integral, z_target=z_ref, free=free, ix=i_xy[0], iy=i_xy[1])
+    state_next = ca.vertcat(*(new[k] for k in STATE))
+    decisions.update(
+        contact=contact,
+        free=free,
+        z_ref=z_ref,
+        zdot_ref=zdot_ref,
+        a_bias=ca.if_else(ca.logic_and(contact, u < 0.0), mo["excess_to_accel"] * -u, 0.0),
+        f_target=ca.if_else(contact, ca.fmax(u, 0.0), 0.0),
+    )
+    qp = group("qp")
+    v_ref = plane_p["v_ref"]
+    model_on = ca.if_else(ca.logic_and(contact, mo["friction_model"] > 0.5), 1.0, 0.0)
+    qp["mu_u"] = v_ref * (model_on * mo["mu"] / ca.fmax(ca.norm_2(v_ref), mo["speed_eps"]))
+    measured_on = ca.logic_and(
+        ca.logic_and(contact, mo["friction_measured"] > 0.5), inputs["has_tangential"] > 0.5
+    )
+    qp["f_t"] = inputs["tangential"] * ca.if_else(measured_on, 1.0, 0.0)
+
+    # the objective: tip rows S J q̈ = a* − S J̇v and joint rows A q̈ = q̈* stacked with their
+    # weights; identity joint tasks add w I, force tasks w (f_n − f*)²
+    rows_A, rows_r, rows_w = [], [], []
+    identity_terms, force_terms = [], []
+    for task in parts.tasks:
+        p = params[parts.role_of(task)]
+        A_k, b_k = task.expressions(s, p)
+        if task.space == "tip":
+            rows_A.append(ca.mtimes(A_k, s.J))
+            rows_r.append(b_k - ca.mtimes(A_k, s.drift))
+        elif task.space == "joint" and getattr(task, "identity", False):
+            identity_terms.append((p["weight"], b_k))
+            continue
+        elif task.space == "joint":
+            rows_A.append(A_k)
+            rows_r.append(b_k)
+        else:
+            force_terms.append((p["weight"], b_k))
+            continue
+        rows_w.append(ca.repmat(p["weight"], task.rows, 1))
+    eps = qp["eps"]
+    eye = ca.SX.eye(nv)
+    w_p = _sum([w for w, _ in identity_terms])
+    if rows_A:
+        Jt, r, w = ca.vertcat(*rows_A), ca.vertcat(*rows_r), ca.vertcat(*rows_w)
+        JtW = Jt * ca.repmat(w, 1, nv)
+        H_qq = ca.mtimes(JtW.T, Jt) + (w_p + eps) * eye
+        g_q = -ca.mtimes(JtW.T, r)
+    else:
+        H_qq, g_q = (w_p + eps) * eye, ca.SX.zeros(nv)
+    for w_k, qdd_k in identity_terms:
+        g_q = g_q - w_k * qdd_k
+    w_f = _sum([w for w, _ in force_terms])
+    g_f = _sum([-w * f for w, f in force_terms])
+    H = ca.diagcat(H_qq, eps * eye, w_f + eps)
+    g = ca.vertcat(g_q, ca.SX.zeros(nv), g_f)
+
+    # dynamics: M q̈ − τ − J_cᵀ f_n = −h + J_tᵀ f_t
+    Js = s.J_s
+    mu_u, f_t = qp["mu_u"], qp["f_t"]
+    j_c = Js[2, :] - mu_u[0] * Js[0, :] - mu_u[1] * Js[1, :]
+    A = ca.horzcat(s.M, -eye, -j_c.T)
+    b = -s.h + Js[0, :].T * f_t[0] + Js[1, :].T * f_t[1]
+
+    # bounds: every limit of a block, intersected
+    blocks: dict[str, list[tuple[ca.SX, ca.SX]]] = {"qdd": [], "tau": [], "force": []}
+    for lim in parts.limits:
+        blocks[lim.block].append(lim.bounds(s, params[parts.role_of(lim)]))
+    (qdd_lo, qdd_hi), (tau_lo, tau_hi), (f_lo, f_hi) = (
+        _intersect(blocks[k]) for k in ("qdd", "tau", "force")
+    )
+    lb = ca.vertcat(qdd_lo, tau_lo, f_lo)
+    ub = ca.vertcat(qdd_hi, tau_hi, f_hi)
+    x_closed, closed_ok = closed_form_solution(H_qq, g_q, w_f + eps, g_f, s.M, j_c, b, eps, lb, ub)
+    ref_speed, ref_accel = ca.norm_2(plane_p["v_ref"]), ca.norm_2(plane_p["a_ref"])
+    overspeed = ca.mmax(ca.fabs(s.v) - (OVERSPEED_FACTOR / SPEED_MARGIN) * jl_p["v_max"]) > 0.0
+    tick_out = ca.vertcat(
+        state_ok,
+        setpoint_ok,
+        closed_ok,
+        s.p_s,
+        u,
+        plane_error,
+        ref_speed,
+        ref_accel,
+        overspeed,
+        state_next,
+    )
+
+    # outputs are written into dense NumPy buffers: no structural zeros may be left out
+    H, g, A, b, lb, ub, tick_out, x_closed = (
+        ca.densify(e) for e in (H, g, A, b, lb, ub, tick_out, x_closed)
+    )
+    args = [P, *s.inputs]
+    names = ["P", "M", "h", "J_world", "oR_j", "op_j", "v_j", "a_j"]
+    tick_fn = ca.Function(
+        "kd_tick",
+        args,
+        [tick_out, H, g, A.T, b, lb, ub, x_closed],
+        names,
+        ["tick", "H", "g", "At", "b", "lb", "ub", "x"],
+    )
+
+    n = 2 * nv + 1
+    x, xl, xu = ca.SX.sym("x", n), ca.SX.sym("lb", n), ca.SX.sym("ub", n)
+    scale = 10.0**TORQUE_DECIMALS
+    tau = ca.floor(x[nv : 2 * nv] * scale + 0.5) / scale
+    tau = ca.fmin(ca.fmax(tau, xl[nv : 2 * nv]), xu[nv : 2 * nv])
+    x_ok = ca.mmin(ca.fabs(x) <= 1e300)  # false for NaN and ±inf
+    # active limits: counts of bounds the solution sits on (within ACTIVE_TOL)
+    tau_max = ca.SX.sym("tau_max", nv)
+    at_lo = x <= xl + ACTIVE_TOL
+    at_hi = x >= xu - ACTIVE_TOL
+    on_box = ca.logic_or(at_lo, at_hi)
+    qdd_active = ca.sum1(on_box[:nv])
+    tau_x = x[nv : 2 * nv]
+    at_peak = ca.fabs(tau_x) >= tau_max - ACTIVE_TOL
+    torque_active = ca.sum1(ca.logic_and(on_box[nv : 2 * nv], at_peak))
+    rate_active = ca.sum1(ca.logic_and(on_box[nv : 2 * nv], ca.logic_not(at_peak)))
+    f = 2 * nv
+    cap_active = ca.logic_and(at_hi[f], xu[f] > 0.0)
+    active = ca.vertcat(qdd_active, torque_active, rate_active, cap_active)
+    tau, x_ok, active = ca.densify(tau), ca.densify(x_ok), ca.densify(active)
+    out_fn = ca.Function(
+        "kd_output",
+        [x, xl, xu, tau_max],
+        [tau, x_ok, active],
+        ["x", "lb", "ub", "tau_max"],
+        ["tau", "ok", "active"],
+    )
+    return layout, [tick_fn, out_fn]
+
+
+def _sum(terms: list) -> ca.SX:
+    """Σ terms (0 for none; the one term itself for one, so a single task is unchanged)."""
+    if not terms:
+        return ca.SX(0.0)
+    total = terms[0]
+    for t in terms[1:]:
+        total = total + t
+    return total
+
+
+_CACHE: dict[tuple, tuple[ParameterLayout, list[ca.Function]]] = {}
+
+
+def tick_functions(parts: TaskSet, nv: int) -> tuple[ParameterLayout, Sequence[ca.Function]]:
+    """(layout, [tick, output]) for controllers made of parts like ``parts``.
+    Built and compiled once per process and part structure (cached), whatever the values."""
+    key = parts.signature(nv, ())
+    hit = _CACHE.get(key)
+    if hit is None:
+        layout, functions = _graph(parts, nv)
+        hit = _CACHE[key] = (layout, compile_functions(f"kdtransfer_tick_nv{nv}", functions))
+    return hit
+
+
+def interpreted_functions(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]:
+    """The same functions, not compiled (for tests that compare both)."""
+    return _graph(parts, nv)

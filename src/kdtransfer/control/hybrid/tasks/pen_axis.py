@@ -1,0 +1,54 @@
+"""Keep the pen perpendicular to the surface (2 rows: rotation about the pen axis is free).
+
+With z_t the pen axis (tip frame z, world) and z* = −n̂ the desired axis, the orientation error
+is the rotation vector e = z_t × z* (|e| = sin θ). Desired angular acceleration (rad/s²)::
+
+    ω̇* = Kp sat(e) − Kd ω,   sat(e) = e · e_max / max(|e|, e_max)
+
+The saturation (``max_error`` = e_max, on sin θ) bounds the demand of a pen started far off the
+normal: the axis turns at most at ≈ Kp e_max / Kd rad/s (the PD's steady rate), a smooth
+re-alignment within the joint-speed limits instead of a burst that the limits must stop.
+
+projected on the tip frame's x and y axes: selection rows [0 x_tᵀ; 0 y_tᵀ] (they change with
+the pose, so they are part of the tick's expressions).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
+
+import casadi as ca
+
+from kdtransfer.control.contracts.parameters import check_gain
+from kdtransfer.control.contracts.task import TipTask
+
+if TYPE_CHECKING:
+    from kdtransfer.control.hybrid.kernel.symbols import TickSymbols
+
+
+MAX_AXIS_ERROR = 0.03  # e_max, sin θ (≈ 1.7°)
+
+
+class PenAxisTask(TipTask):
+    rows = 2
+
+    def __init__(
+        self, kp: float, kd: float, weight: float = 0.3, max_error: float = MAX_AXIS_ERROR
+    ) -> None:
+        super().__init__(weight, {"kp": 1, "kd": 1, "max_error": 1})
+        self.set("kp", check_gain("kp_axis", kp))
+        self.set("kd", check_gain("kd_axis", kd))
+        self.set("max_error", check_gain("max_error_axis", max_error, 1e-4, 1.0))
+
+    def error_expression(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> ca.SX:
+        return ca.cross(s.R[:, 2], -s.normal)
+
+    def expressions(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
+        e = self.error_expression(s, p)
+        e_max = p["max_error"]
+        e_sat = e * (e_max / ca.fmax(ca.norm_2(e), e_max))
+        accel = p["kp"] * e_sat - p["kd"] * s.omega
+        axes = s.R[:, :2].T  # rows x_tᵀ, y_tᵀ
+        S = ca.horzcat(ca.SX.zeros(2, 3), axes)
+        return S, ca.mtimes(axes, accel)

@@ -1,7 +1,0 @@
-"""Controller limits: each turns a physical limit into bounds on the QP's decision vector."""
-
-from kdtransfer.control.limits.force_limits import ForceLimit
-from kdtransfer.control.limits.joint_limits import JointLimit
-from kdtransfer.control.limits.torque_limits import TorqueLimit
-
-__all__ = ["ForceLimit", "JointLimit", "TorqueLimit"]
