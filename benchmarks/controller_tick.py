@@ -18,8 +18,10 @@ Its states and setpoints are then replayed, open loop and in order, through
   fresh NumPy arrays (separate Pinocchio calls for M, h, J, J̇v; ``np.block``/``vstack``), solved
   by ``qpsolvers.solve_qp(..., solver="proxqp")`` at the same tolerance (eps_abs 1e-9).
 
-All variants are interleaved over repetitions; per tick the repetition with the smallest wall
-time is kept (the machine is shared with other jobs). The tick is split with the controller's
+All variants are interleaved over repetitions; each repetition is one pass of consecutive
+ticks through a fresh controller, and every statistic pools all ticks of all passes (median,
+p99, p99.9, max: a slow tick counts; nothing is best-of). The load average is printed with
+the machine's description. The tick is split with the controller's
 own ``info`` timers: dynamics (input type checks, copies into the kernel input, Pinocchio),
 build (the compiled tick kernel — value checks, phases, force PI, tasks, QP assembly — and the
 time-stamp checks), solve (ProxSuite update + solve; 0 on a closed-form tick, whose solve is
@@ -41,6 +43,7 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+import casadi as ca
 import numpy as np
 import pinocchio as pin
 import qpsolvers
@@ -66,8 +69,10 @@ from kdtransfer.control import (
     ControllerStatus,
     ControlOutput,
     HybridGains,
+    JointTask,
     PhaseSettings,
     SurfaceFrame,
+    default_tasks,
 )
 from kdtransfer.control.hybrid import controller as hybrid
 from kdtransfer.control.hybrid import defaults as _D
@@ -92,6 +97,8 @@ PROXQP_OPTIONS = {"eps_abs": 1e-9, "eps_rel": 0.0}  # the controller's backend t
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 OURS = "ours (closed form, else ProxSuite warm)"  # as shipped
 OURS_QP = "ours, ProxSuite warm on every tick"  # closed_form=False
+USER_1 = "ours + 1 user joint task"
+USER_3 = "ours + 3 user joint tasks"
 NO_ITERATIONS = {"ours + qpsolvers proxqp"}  # QpSolversBackend does not report iterations
 
 # the controller's constants, from its module (not re-typed here)
@@ -330,11 +337,61 @@ def make_variants(robot: kd.robot.RobotModel) -> dict[str, Any]:
             closed_form=False,
         ),
         "naive baseline": lambda: NaiveController(robot),
+        USER_1: lambda: Ctrl(robot, tasks=[*default_tasks(robot, 1e-3), *_user_tasks(robot, 1)]),
+        USER_3: lambda: Ctrl(robot, tasks=[*default_tasks(robot, 1e-3), *_user_tasks(robot, 3)]),
     }
 
 
+class _JointHold(JointTask):
+    """A user task (as a user would write one): q̈_j* = kp (q_ref − q_j) − kd q̇_j, tiny weight."""
+
+    rows = 1
+
+    def __init__(self, joint: int, q_ref: float) -> None:
+        super().__init__(1e-6, {"kp": 1, "kd": 1, "q_ref": 1})
+        self.joint = joint
+        self.set("kp", 25.0)
+        self.set("kd", 10.0)
+        self.set("q_ref", q_ref)
+
+    def expressions(self, s: Any, p: Any) -> Any:
+        A = ca.SX.zeros(1, s.nv)
+        A[0, self.joint] = 1.0
+        return A, p["kp"] * (p["q_ref"] - s.q[self.joint]) - p["kd"] * s.v[self.joint]
+
+
+def _user_tasks(robot: kd.robot.RobotModel, k: int, first_joint: int = 0) -> list[JointTask]:
+    q0 = kd.control.start_posture(robot)
+    return [_JointHold(j, float(q0[j])) for j in range(first_joint, first_joint + k)]
+
+
+def compile_time(robot: kd.robot.RobotModel) -> dict[str, float]:
+    """Seconds to build a controller whose task set is new to this machine (graph, C code,
+    compiler, load; an empty kernel cache directory), and again once it is cached."""
+    import os
+    import tempfile
+
+    old = os.environ.get("KDTRANSFER_CACHE_DIR")
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ["KDTRANSFER_CACHE_DIR"] = tmp
+        try:
+            tasks = lambda: [*default_tasks(robot, 1e-3), *_user_tasks(robot, 2, first_joint=4)]  # noqa: E731
+            t0 = time.perf_counter()
+            kd.control.HybridForcePositionController(robot, tasks=tasks())
+            t1 = time.perf_counter()
+            kd.control.HybridForcePositionController(robot, tasks=tasks())
+            t2 = time.perf_counter()
+        finally:
+            if old is None:
+                os.environ.pop("KDTRANSFER_CACHE_DIR", None)
+            else:
+                os.environ["KDTRANSFER_CACHE_DIR"] = old
+    return {"first": t1 - t0, "cached": t2 - t1}
+
+
 def measure(run: DrawingRun, factories: dict[str, Any], reps: int) -> dict[str, dict]:
-    """Interleaved replays; per tick keep the repetition with the smallest wall time."""
+    """Interleaved replays (each a fresh controller and one pass of consecutive ticks); the
+    statistics pool every tick of every pass (no best-of selection: a slow tick counts)."""
     walls = {k: [] for k in factories}
     infos = {k: [] for k in factories}
     cpu = {k: [] for k in factories}
@@ -351,22 +408,19 @@ def measure(run: DrawingRun, factories: dict[str, Any], reps: int) -> dict[str, 
                 c1 = time.thread_time()
                 gc.enable()
             cpu[name].append((c1 - c0) / len(w) * 1e6)
-            walls[name].append(w)
-            infos[name].append(inf)
+            walls[name].append(np.asarray(w))
+            infos[name].extend(inf)
     out = {}
     for name in names:
-        W = np.array(walls[name])
-        best = np.argmin(W, axis=0)
-        ticks = range(W.shape[1])
-        chosen = [infos[name][best[k]][k] for k in ticks]
+        chosen = infos[name]
         comp = {
             key: info_array(chosen, key)
             for key in ("dynamics_us", "build_us", "solve_us", "safety_us", "tick_us", "iterations")
         }
         comp["closed_form"] = np.array([i.get("qp_status") == CLOSED_FORM for i in chosen])
-        comp["wall_us"] = W[best, np.arange(W.shape[1])]
+        comp["wall_us"] = np.concatenate(walls[name])
         comp["core_us"] = comp["dynamics_us"] + comp["build_us"] + comp["solve_us"]
-        comp["cpu_mean_us"] = float(min(cpu[name]))  # CPU time of the replay / ticks, best rep
+        comp["cpu_mean_us"] = float(np.median(cpu[name]))  # CPU time of a replay / ticks
         out[name] = comp
     return out
 
@@ -550,7 +604,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"DRAW ticks {s['draw_ticks']}, mean force in DRAW {fmt(s['force_mean'], 2)} N, "
         f"x-tracking RMSE {fmt(s.get('path_rmse', math.nan) * 1e3, 3)} mm. QP: "
         f"{run.qps.n} variables, {run.qps.n_eq} equalities, {run.qps.n} bounds. "
-        f"Best of {reps} interleaved repetitions per tick."
+        f"{reps} interleaved passes of consecutive ticks per variant, pooled."
     )
     agree = naive_agreement(robot, run)
     report.note(
@@ -577,13 +631,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                 label,
                 fmt(pct(x, 50)),
                 fmt(pct(x, 99)),
+                fmt(pct(x, 99.9)),
+                fmt(float(np.nanmax(x))),
                 fmt(float(np.mean(x))),
                 fmt(100 * np.mean(x) / np.mean(ours["tick_us"])),
             ]
         )
     report.table(
-        "Tick breakdown of the shipped controller (µs)",
-        ["part", "p50", "p99", "mean", "share of tick %"],
+        "Tick breakdown of the shipped controller (µs, all consecutive ticks of all passes)",
+        ["part", "p50", "p99", "p99.9", "max", "mean", "share of tick %"],
         rows,
     )
 
@@ -689,6 +745,24 @@ def main(argv: Sequence[str] | None = None) -> int:
             ],
         ],
     )
+    ours_p50 = pct(ours["wall_us"], 50)
+    per_task = [
+        (pct(res[name]["wall_us"], 50) - ours_p50) / k for name, k in ((USER_1, 1), (USER_3, 3))
+    ]
+    comp = compile_time(robot)
+    report.table(
+        "User tasks (issue 18): extra step() wall time per added joint task (p50 difference "
+        "over the shipped controller in the same passes, divided by the number of tasks) and "
+        "the construction time of a controller with a task set new to this machine",
+        ["measure", "value", "target", "verdict"],
+        [
+            ["per task, 1 user task (µs)", fmt(per_task[0], 2), "≤ 2", verdict(per_task[0] <= 2)],
+            ["per task, 3 user tasks (µs)", fmt(per_task[1], 2), "≤ 2", verdict(per_task[1] <= 2)],
+            ["first build: graph, C, compile, load (s)", fmt(comp["first"], 2), "≤ 2",
+             verdict(comp["first"] <= 2)],
+            ["second build, cached (s)", fmt(comp["cached"], 3), "–", "–"],
+        ],
+    )  # fmt: skip
     report.table(
         "Pieces of the tick timed alone (median µs over 2000 calls, first DRAW tick; in_contact)",
         ["piece", "median µs"],

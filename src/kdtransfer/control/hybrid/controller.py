@@ -65,6 +65,7 @@ from kdtransfer.control.hybrid.kernel.bound import TickKernel
 from kdtransfer.control.hybrid.kernel.graph import ACTIVE_LIMITS
 from kdtransfer.control.hybrid.kernel.qp_layout import QPLayout
 from kdtransfer.control.hybrid.kernel.task_set import TaskSet
+from kdtransfer.control.hybrid.law_state import LawStateReadout
 from kdtransfer.control.hybrid.limits import ForceLimit, JointLimit, TorqueLimit
 from kdtransfer.control.hybrid.outputs import NAN, TorqueOutput
 from kdtransfer.control.hybrid.safe_hold import SafeHold
@@ -72,15 +73,15 @@ from kdtransfer.control.hybrid.solvers import ProxSuiteBackend, QPBackend, QPSol
 from kdtransfer.control.hybrid.solvers.soft_limits import SoftJointLimitQP
 from kdtransfer.control.hybrid.tasks import PlanePositionTask, PostureTask
 from kdtransfer.control.hybrid.tick_output import CLOSED_FORM, OUT, STATE_AT, STATE_INDEX
+from kdtransfer.control.hybrid.validation import TickValidator
 from kdtransfer.control.shared.contact_laws import PHASES
-from kdtransfer.control.shared.input_checks import V_SLACK, InputChecker, _invalid
+from kdtransfer.control.shared.input_checks import V_SLACK, InputChecker
 from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.control.shared.setpoint_clock import SetpointClock
 from kdtransfer.control.shared.tick_monitor import TARE_HEIGHT_M, TickMonitor, as_flag
 from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.interface.controller import CommandKind
 from kdtransfer.interface.messages import (
-    ContactPhase,
     ControlFlag,
     ControllerStatus,
     ControlOutput,
@@ -96,7 +97,7 @@ _IXY = slice(STATE_INDEX.ix, STATE_INDEX.iy + 1)  # the in-plane integral in the
 _NO_FLAGS = ControlFlag.NONE
 
 
-class HybridForcePositionController:
+class HybridForcePositionController(LawStateReadout):
     """Torque-level hybrid position/force controller for a pen on a surface.
 
     Args:
@@ -157,9 +158,8 @@ class HybridForcePositionController:
         self.layout = QPLayout(self.nv)  # the decision vector x = [q̈, τ, f_n]
         self.surface = SurfaceFrame() if surface is None else surface
         self.gains = g = HybridGains.for_period(dt) if gains is None else gains
-        for name, value, hi in (("kp_force", g.kp_force, 100.0), ("ki_force", g.ki_force, 1e4)):
-            check_gain(name, value, 0.0, hi)
-        check_gain("force_leak", g.force_leak, 0.0, 1e3)
+        for name, hi in (("kp_force", 100.0), ("ki_force", 1e4), ("force_leak", 1e3)):
+            check_gain(name, getattr(g, name), 0.0, hi)
         self.phase_settings = phases or PhaseSettings()
         self.friction_compensation, self.mu = friction_compensation, float(friction_coefficient)
         self.clock = SetpointClock(dt, stale_timeout, latch_timeout)
@@ -182,16 +182,10 @@ class HybridForcePositionController:
         self._soft = SoftJointLimitQP(self.nv)
         self.monitor = TickMonitor(self.dt, self.force_cap, self.approach_timeout)
         safe_hold = SafeHold(
-            robot,
-            self.surface.normal,
-            g.joint_damping_hold,
-            g.kc_normal,
-            V_SLACK * robot.limits.velocity,
-            self.dt,
-            speed_limit=robot.limits.velocity,
-            joint_bounds=self.joint_limit.numeric_bounds,
-            torque_box=self.torque_limit.box,
-        )
+            robot, self.surface.normal, g.joint_damping_hold, g.kc_normal,
+            V_SLACK * robot.limits.velocity, self.dt, speed_limit=robot.limits.velocity,
+            joint_bounds=self.joint_limit.numeric_bounds, torque_box=self.torque_limit.box,
+        )  # fmt: skip
         settings = law_settings(
             self.phase_settings, g, self.dt, self.force_cap, self.mu, friction_compensation
         )
@@ -202,14 +196,7 @@ class HybridForcePositionController:
         if posture is not None and self._posture is not None:
             self._posture[:] = posture
         self.params, self._state, self._load = k.params, k.state, k.load
-        self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub = (
-            k.H,
-            k.g,
-            k.A_eq,
-            k.b_eq,
-            k.lb,
-            k.ub,
-        )
+        self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub = k.H, k.g, k.A_eq, k.b_eq, k.lb, k.ub  # fmt: skip  # noqa: E501
         self._lb_tau, self._ub_tau = k.lb[self.nv : 2 * self.nv], k.ub[self.nv : 2 * self.nv]
         self._tick_out, self._x_ok, self._active, self._x = k.tick_out, k.x_ok, k.active, k.x
         self._closed = QPSolution(self._x, True, 0, 0.0, CLOSED_FORM)
@@ -217,6 +204,9 @@ class HybridForcePositionController:
         self._i_force = k.i_force
         self.output = TorqueOutput(
             self.torque_limit, safe_hold, k.tau, self.phase_settings.force_rate, self.dt
+        )
+        self._validator = TickValidator(
+            self.checker, self.clock, self.monitor, self.phase_settings, self.output
         )
         self.reset()
 
@@ -229,37 +219,11 @@ class HybridForcePositionController:
         self.output.reset()
         self._state[:] = 0.0  # APPROACH, no reference, no contact height, integral 0, …
         self.clock.reset()
-        self._last_state_t: float | None = None
+        self._validator.reset()
         self._qp_failures = 0
         self._posture_set = self._posture_given or self._posture is None
         self._tip_z = -math.inf  # tip height of the last valid tick (none yet: no tare)
         self._t_start = time.perf_counter()
-
-    @property
-    def phase(self) -> ContactPhase:
-        """The contact phase (the kernel's law state)."""
-        return PHASES[int(self._state[STATE_INDEX.phase])]
-
-    @property
-    def f_ref(self) -> float:
-        """The rate-limited force reference, N."""
-        return float(self._state[STATE_INDEX.f_ref])
-
-    @property
-    def lost(self) -> bool:
-        """Contact lost or surface not found (latched until the requested force is 0)."""
-        return bool(self._state[STATE_INDEX.lost] > 0.5)
-
-    @property
-    def contact_height(self) -> float | None:
-        """Tip height above the believed plane where contact was found (tracked), m."""
-        s = self._state
-        return float(s[STATE_INDEX.contact_height]) if s[STATE_INDEX.has_contact_height] else None
-
-    @property
-    def force_integral(self) -> float:
-        """The force PI's integral, N·s."""
-        return float(self._state[STATE_INDEX.integral])
 
     @property
     def tau_prev(self) -> FloatArray | None:
@@ -324,9 +288,12 @@ class HybridForcePositionController:
         vals = self._tick_out.tolist()
 
         # validate what the kernel decided, then the time stamps and latched faults
-        rejected = self._validate(vals, state, setpoint, q, v, sp_error, f_meas)
+        validator = self._validator
+        rejected = validator.check(vals, state, setpoint, q, v, sp_error, f_meas)
+        if validator.state_accepted:
+            self._posture_set = True
         if rejected is not None:
-            return rejected
+            return self._hold(rejected.status, rejected.q, rejected.v, rejected.reason)
         self._state[:] = self._tick_out[STATE_AT:]  # a valid tick: the laws advance
         code, f_ref = vals[STATE_AT + STATE_INDEX.phase], vals[STATE_AT + STATE_INDEX.f_ref]
         u = vals[OUT.u]
@@ -409,59 +376,6 @@ class HybridForcePositionController:
             "f_hold": NAN,
         }
         return ControlOutput(out, status, info, None, as_flag(flags) if flags else _NO_FLAGS)
-
-    def _validate(
-        self,
-        vals: list[float],
-        state: RobotState,
-        setpoint: Setpoint,
-        q: FloatArray,
-        v: FloatArray,
-        sp_error: str | None,
-        f_meas: float,
-    ) -> ControlOutput | None:
-        """The hold this tick ends in, or None for a valid tick (then q is the last valid q)."""
-        if vals[OUT.state_ok] != 1.0:
-            reason = self.checker.state(state)
-            if not isinstance(reason, str):
-                reason = _invalid("state rejected by the value check", q, v)
-            return self._hold(
-                ControllerStatus.INVALID_STATE,
-                getattr(reason, "q", None),
-                getattr(reason, "v", None),
-                reason,
-            )
-        st = state.t
-        if st is not None:
-            if not isinstance(st, (int, float)) or isinstance(st, bool) or not math.isfinite(st):
-                return self._hold(ControllerStatus.INVALID_STATE, q, v, "state time not finite")
-            if self._last_state_t is not None and st < self._last_state_t:
-                return self._hold(ControllerStatus.INVALID_STATE, q, v, "state time went back")
-            self._last_state_t = st
-        self._posture_set = True
-        last = self.output.last_q
-        if last is None:
-            self.output.last_q = q.copy()
-        else:
-            last[:] = q
-        if self.latched:
-            return self._hold(ControllerStatus.FAULT_LATCHED, q, v, "latched fault: call reset()")
-        if sp_error is not None or vals[OUT.setpoint_ok] != 1.0:
-            why = sp_error if sp_error is not None else self.checker.setpoint(setpoint)
-            if not isinstance(why, str):
-                why = "setpoint rejected by the value check"
-            return self._hold(ControllerStatus.INVALID_SETPOINT, q, v, why)
-        stale = self.clock.check(setpoint.t)
-        if stale is not None:
-            return self._hold(stale[0], q, v, stale[1])
-        if self.monitor.sensor_fault:
-            return self._hold(ControllerStatus.SAFE_HOLD, q, v, "force sensor implausible")
-        if vals[OUT.overspeed] == 1.0 and f_meas < self.phase_settings.contact_threshold:
-            # a joint above 1.05 × its speed limit in free space: brake first. In contact the
-            # motion may be the surface's push (a step of the table), which braking would
-            # fight with the whole torque box: there the QP's soft joint limits act instead.
-            return self._hold(ControllerStatus.SAFE_HOLD, q, v, "joint speed above its limit")
-        return None
 
     def _hold(
         self,

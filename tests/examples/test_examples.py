@@ -1,0 +1,43 @@
+"""The examples in examples/ run, and do what their docstrings say."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def _load(name: str):
+    spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.slow
+def test_elbow_posture_task_holds_the_elbow_swivel_without_hurting_the_stroke():
+    res = _load("elbow_posture_task").main(["--duration", "2", "--weight", "0.05"])
+    plain, held = res["default tasks"], res["+ elbow task"]
+    assert held["elbow_deviation_rad"] < 0.5 * plain["elbow_deviation_rad"]
+    assert held["force_rel_rmse"] <= 1.1 * plain["force_rel_rmse"] + 1e-3
+    assert held["path_rmse_mm"] <= 1.1 * plain["path_rmse_mm"] + 0.01
+
+
+@pytest.mark.slow
+def test_joint_centering_limit_keeps_the_joint_in_its_band():
+    res = _load("joint_centering_limit").main(["--duration", "2", "--band", "0.3"])
+    assert res["default limits"]["beyond_band_rad"] > 0.05  # the stroke would leave the band
+    assert res["+ band limit"]["beyond_band_rad"] < 1e-3
+    assert res["+ band limit"]["draw_completion"] >= 0.99
+
+
+@pytest.mark.slow
+def test_whiteboard_pen_yaw_task_turns_the_pen_about_its_axis():
+    res = _load("whiteboard_pen_yaw").main(["--duration", "2", "--turn", "20"])
+    assert abs(res["default tasks"]["yaw_error_deg"]) > 3.0
+    assert abs(res["+ pen-yaw task"]["yaw_error_deg"]) < 1.0
+    assert res["+ pen-yaw task"]["path_rmse_mm"] < 1.0
