@@ -8,21 +8,52 @@ calibration, retiming), ``robot`` (the Gen2 model), ``control`` (QP controllers)
 
 from __future__ import annotations
 
-from kdtransfer import (
-    control,
-    datasets,
-    emg,
-    exceptions,
-    io,
-    pipeline,
-    report,
-    robot,
-    sim,
-    synergy,
-    tracking,
-)
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from kdtransfer.exceptions import KdTransferError
-from kdtransfer.pipeline import KinodynamicTransfer
+
+_SUBPACKAGES = (
+    "control",
+    "datasets",
+    "emg",
+    "exceptions",
+    "interface",
+    "io",
+    "pipeline",
+    "report",
+    "robot",
+    "sim",
+    "synergy",
+    "tracking",
+)
+
+if TYPE_CHECKING:  # the names, for type checkers and IDEs; at run time they load on first use
+    from kdtransfer import (
+        control,
+        datasets,
+        emg,
+        interface,
+        io,
+        pipeline,
+        report,
+        robot,
+        sim,
+        synergy,
+        tracking,
+    )
+    from kdtransfer.pipeline import KinodynamicTransfer
+
+
+def __getattr__(name: str) -> Any:
+    """Subpackages load on first use (``kd.sim`` imports MuJoCo, ``kd.control`` Pinocchio and
+    CasADi; ``import kdtransfer.interface`` alone needs only NumPy)."""
+    if name in _SUBPACKAGES:
+        return importlib.import_module(f"kdtransfer.{name}")
+    if name == "KinodynamicTransfer":
+        return importlib.import_module("kdtransfer.pipeline").KinodynamicTransfer
+    raise AttributeError(f"module 'kdtransfer' has no attribute {name!r}")
+
 
 __version__ = "0.1.0"
 
@@ -34,6 +65,7 @@ __all__ = [
     "datasets",
     "emg",
     "exceptions",
+    "interface",
     "io",
     "pipeline",
     "report",

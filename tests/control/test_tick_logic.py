@@ -1,6 +1,6 @@
 """The compiled per-tick laws take the same decisions as their Python references.
 
-``control/tick_logic.py`` writes the contact-phase machine and the leaky force PI as CasADi
+``control/shared/contact_laws.py`` writes the contact-phase machine and the leaky force PI as CasADi
 expressions for the tick kernel; ``ContactPhaseMachine`` and ``LeakyForcePI`` are the
 documented, readable references. Random input sequences that visit every phase (contact
 found, ramps, draw, loss by low force and by sinking, search give-up, latched loss, restart)

@@ -144,9 +144,15 @@ def test_the_kernel_cache_is_keyed_by_the_task_structure(robot, q_draw):
     """The same task classes and structure share one compiled kernel; a task on another
     joint (a structural attribute) gets its own."""
     dt = 1e-3
-    c1 = HybridForcePositionController(robot, dt, tasks=[*default_tasks(robot, dt), JointPD(3, 0.0)])
-    c2 = HybridForcePositionController(robot, dt, tasks=[*default_tasks(robot, dt), JointPD(3, 1.0)])
-    c3 = HybridForcePositionController(robot, dt, tasks=[*default_tasks(robot, dt), JointPD(4, 0.0)])
+    c1 = HybridForcePositionController(
+        robot, dt, tasks=[*default_tasks(robot, dt), JointPD(3, 0.0)]
+    )
+    c2 = HybridForcePositionController(
+        robot, dt, tasks=[*default_tasks(robot, dt), JointPD(3, 1.0)]
+    )
+    c3 = HybridForcePositionController(
+        robot, dt, tasks=[*default_tasks(robot, dt), JointPD(4, 0.0)]
+    )
     f1 = tick_functions(c1.task_set, robot.nv)[1][0]
     assert tick_functions(c2.task_set, robot.nv)[1][0] is f1
     assert tick_functions(c3.task_set, robot.nv)[1][0] is not f1

@@ -34,7 +34,7 @@ _CELL = re.compile(r"^r\d+c\d+$")
 def write_folder(session: Demonstration, root: Path) -> None:
     """Write ``session`` into the (empty, temporary) folder ``root``."""
     entries = []
-    cells = mat_columns(tuple(session.trials[0].mat.shape[1:]))  # type: ignore[arg-type]
+    cells = mat_columns(tuple(session.trials[0].mat.shape[1:]))
     for j, tr in enumerate(session.trials, start=1):
         sub = f"trial_{j:02d}"
         (root / sub).mkdir()

@@ -37,6 +37,7 @@ import numpy as np
 from kdtransfer.control.shared.start_posture import start_posture
 from kdtransfer.exceptions import ParameterError, UnsupportedScenarioError
 from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.controller import command_kind
 from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.model import RobotModel
 from kdtransfer.sim.command import make_command
@@ -348,9 +349,9 @@ def reference_grid(
 
 
 def _command_mode(controller: Any, mode: str, robot: RobotModel, dt: float) -> Any:
-    """The velocity servo for a controller whose ``command`` attribute is ``"velocity"``, else
-    :func:`make_command`'s ``mode``."""
-    if getattr(controller, "command", None) == "velocity":
+    """The velocity servo for a controller whose ``command`` kind is ``"velocity"``
+    (:func:`kdtransfer.interface.command_kind`), else :func:`make_command`'s ``mode``."""
+    if command_kind(controller) == "velocity":
         mode = "velocity"
     return make_command(mode, robot, dt)
 

@@ -325,7 +325,7 @@ def _force(force, force_t, tt: FloatArray, tau: FloatArray) -> FloatArray:
     if force is None:
         return np.zeros(tau.size)
     if np.ndim(force) == 0:
-        return np.full(tau.size, max(0.0, float(force)))  # type: ignore[arg-type]
+        return np.full(tau.size, max(0.0, float(force)))
     fv = np.asarray(force, dtype=float)
     ft = tt if force_t is None else np.asarray(force_t, dtype=float)
     if fv.ndim != 1 or ft.shape != fv.shape:
