@@ -9,7 +9,8 @@ is recorded in closed loop on the rigid-contact plant of ``tests/control/rigid_c
 Its states and setpoints are then replayed, open loop and in order, through
 
 * ``HybridForcePositionController`` as shipped: the QP in closed form inside the kernel where
-  no joint-acceleration or torque bound is active (``control/hybrid/kernel/closed_form.py``), the persistent
+  no joint-acceleration or torque bound is active (``control/hybrid/kernel/closed_form.py``), the
+  persistent
   warm-started ProxSuite object on the other ticks,
 * the same controller with ``closed_form=False`` (ProxSuite on every tick), and with
   ``ProxSuiteRebuiltBackend`` and ``QpSolversBackend("proxqp")`` on every tick (what the
@@ -26,8 +27,10 @@ own ``info`` timers: dynamics (input type checks, copies into the kernel input, 
 build (the compiled tick kernel — value checks, phases, force PI, tasks, QP assembly — and the
 time-stamp checks), solve (ProxSuite update + solve; 0 on a closed-form tick, whose solve is
 part of the kernel), safety (output kernel, info). The share spent in the Python interpreter is
-1 − (time of the compiled kernels alone) / (tick); the kernels of a closed-form tick are
-``pin.computeAllTerms`` and the controller's two CasADi functions (``control/hybrid/kernel/graph.py``),
+1 − (time of the compiled kernels alone) / (tick); the kernels of a closed-form tick
+are
+``pin.computeAllTerms`` and the controller's two CasADi functions
+(``control/hybrid/kernel/graph.py``),
 timed on the recorded inputs; ProxSuite's ``update`` + ``solve`` are timed too.
 """
 
@@ -106,8 +109,10 @@ _H = _D
 REG = hybrid.REGULARISATION
 UNBOUNDED = 1e5  # rad/s², the naive baseline relaxes by dropping the joint bounds
 APPROACH, LIFT = _H.APPROACH_SPEED_M_S, _H.LIFT_SPEED_M_S
-FRICTION_EPS = _H.FRICTION_SPEED_EPS_M_S
-HEIGHT_LEAD, EXCESS_TO_ACCEL = _H.MAX_HEIGHT_LEAD_M, _H.EXCESS_FORCE_TO_ACCEL
+FRICTION_EPS =
+_H.FRICTION_SPEED_EPS_M_S
+HEIGHT_LEAD, EXCESS_TO_ACCEL = _H.MAX_HEIGHT_LEAD_M,
+_H.EXCESS_FORCE_TO_ACCEL
 # the controller's saturations and approach law (control/hybrid/controller.py, control/shared/contact_laws.py)
 MAX_XY_ERROR = min(0.02, 2.0 * _H.APPROACH_PLANE_SPEED_M_S / 30.0)  # m, at ω_xy = 30 rad/s
 V_REF_MAX, A_REF_MAX = _M.CARTESIAN_SPEED_LIMIT_M_S, _M.CARTESIAN_ACCEL_LIMIT_M_S2

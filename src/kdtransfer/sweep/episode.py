@@ -14,7 +14,8 @@ Derived columns (computed here from the metrics and the scenario):
 * ``limit_violations`` = torque_violations + position_violations + velocity_violations (ticks).
 
 Each worker process builds the robot model (``kd.sim.default_robot``, cached per process) and
-compiles the controller's kernels once (``control/hybrid/kernel/graph.py`` caches them per process); later
+compiles the controller's kernels once (``control/hybrid/kernel/graph.py`` caches them per
+process); later
 episodes on the worker only build a controller from the cached parts. Workers that share no
 disk with the driver get the driver's compiled kernel libraries as bytes
 (:func:`kernel_bundle` → :func:`install_kernels`), written into their own kernel cache before

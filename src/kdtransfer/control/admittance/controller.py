@@ -11,7 +11,8 @@ For arms driven through joint-velocity commands (the real Gen2's 100 Hz interfac
    :mod:`~kdtransfer.control.admittance.limits`), then ``"approach"`` (``"timeout"`` after
    ``approach_timeout``); from contact on
    the
-   :class:`~kdtransfer.control.shared.phases.ContactPhaseMachine` decides (``"contact"``, ``"lift"``)
+   :class:`~kdtransfer.control.shared.phases.ContactPhaseMachine` decides (``"contact"``,
+   ``"lift"``)
    and turns the desired and measured forces into a phase and a rate-limited force reference;
 3. the tip velocity wanted in the surface frame is, in the plane,
    v_xy = sat(v_ref) + k_xy·sat(p_ref − p_xy) (errors and feed-forward saturated, the sum bounded

@@ -1,7 +1,8 @@
 """Controller tasks (mink style: each gives objective rows from an error, a Jacobian, gains).
 
 Tasks are written as CasADi expressions of the tick's robot quantities and their own
-parameters; the controller compiles all of them into one kernel (``control/hybrid/kernel/graph.py``).
+parameters; the controller compiles all of them into one kernel
+(``control/hybrid/kernel/graph.py``).
 """
 
 from kdtransfer.control.contracts.parameters import Parametrised
