@@ -27,8 +27,7 @@ own ``info`` timers: dynamics (input type checks, copies into the kernel input, 
 build (the compiled tick kernel — value checks, phases, force PI, tasks, QP assembly — and the
 time-stamp checks), solve (ProxSuite update + solve; 0 on a closed-form tick, whose solve is
 part of the kernel), safety (output kernel, info). The share spent in the Python interpreter is
-1 − (time of the compiled kernels alone) / (tick); the kernels of a closed-form tick
-are
+1 − (time of the compiled kernels alone) / (tick); the kernels of a closed-form tick are
 ``pin.computeAllTerms`` and the controller's two CasADi functions
 (``control/hybrid/kernel/graph.py``),
 timed on the recorded inputs; ProxSuite's ``update`` + ``solve`` are timed too.
@@ -109,11 +108,10 @@ _H = _D
 REG = hybrid.REGULARISATION
 UNBOUNDED = 1e5  # rad/s², the naive baseline relaxes by dropping the joint bounds
 APPROACH, LIFT = _H.APPROACH_SPEED_M_S, _H.LIFT_SPEED_M_S
-FRICTION_EPS =
-_H.FRICTION_SPEED_EPS_M_S
-HEIGHT_LEAD, EXCESS_TO_ACCEL = _H.MAX_HEIGHT_LEAD_M,
-_H.EXCESS_FORCE_TO_ACCEL
-# the controller's saturations and approach law (control/hybrid/controller.py, control/shared/contact_laws.py)
+FRICTION_EPS = _H.FRICTION_SPEED_EPS_M_S
+HEIGHT_LEAD, EXCESS_TO_ACCEL = _H.MAX_HEIGHT_LEAD_M, _H.EXCESS_FORCE_TO_ACCEL
+# the controller's saturations and approach law (control/hybrid/defaults.py,
+# control/shared/contact_laws.py)
 MAX_XY_ERROR = min(0.02, 2.0 * _H.APPROACH_PLANE_SPEED_M_S / 30.0)  # m, at ω_xy = 30 rad/s
 V_REF_MAX, A_REF_MAX = _M.CARTESIAN_SPEED_LIMIT_M_S, _M.CARTESIAN_ACCEL_LIMIT_M_S2
 MAX_AXIS_ERROR = 0.03  # sin θ, PenAxisTask's default saturation
