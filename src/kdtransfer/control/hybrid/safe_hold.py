@@ -19,10 +19,11 @@ joint, the bound of plain saturated joint damping. Without v the law is g(q) −
 Bumpless transfer: on the first held tick the difference Δ = τ_prev − τ_hold between the last
 output and the law is kept, and the output is τ_hold + β Δ with β falling linearly from 1 to 0
 over ``fade`` seconds. Switching at once (τ_prev → τ_hold in one tick) drops the tangential
-drive that balanced friction; in MuJoCo's soft contact that takes the normal force from 8.0 to
-6.3 N within 3 ms (NaN force dropout at 8 N, logged contact force), the pen sinks into the
-compliant surface and the force overshoots to 8.3 N. The price: the last output's drive goes
-on, fading, for ``fade`` seconds (the arm brakes a little later).
+drive that balanced friction: on a compliant surface the normal force dips, the pen sinks and
+the force then overshoots the value at the fault
+(``tests/reliability/test_closed_loop_faults.py`` checks that the hold never presses harder).
+The price: the last output's drive goes on, fading, for ``fade`` seconds (the arm brakes a
+little later).
 
 Braking with authority: when a joint is faster than its speed limit v̄, or when the law above
 would accelerate a joint past its discrete-time joint-limit bounds q̈⁻(q, v) ≤ q̈ ≤ q̈⁺(q, v)

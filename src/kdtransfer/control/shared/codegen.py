@@ -10,9 +10,8 @@ the first one on a machine costs no compilation.
 * compiler: ``$CC`` or ``cc``; flags ``-O2 -ffp-contract=off`` (no fused multiply-add, so the
   compiled kernel computes bit for bit what CasADi's interpreter computes);
 * ``KDTRANSFER_KERNELS=interpreted`` skips compilation; so does a missing or failing compiler
-  (with one logged warning). The interpreted functions give the same numbers, about 10× slower
-  (the Gen2's tick kernel with the closed-form QP: 2.3 µs compiled, 24 µs interpreted, median
-  per call; 3,635 nodes).
+  (with one logged warning). The interpreted functions give the same numbers, about an order
+  of magnitude slower (README gives the measured times).
 * an unloadable library in the cache (truncated, foreign) is rebuilt.
 """
 

@@ -10,10 +10,8 @@ DAQP's simple bounds and the dynamics as equality rows (sense 5)::
     lb ≤ x ≤ ub,   b ≤ A x ≤ b.
 
 An active-set method ends with the exact solution of the active set's KKT system, and decides
-infeasibility in a few iterations. On the 86 infeasible QPs of ``benchmarks/qp_solvers.py``'s
-stressed run it said "infeasible" in 24 µs median (32 µs max), where the warm ProxSuite backend
-ran to its iteration limit (5.6 ms median, 21 ms max); its feasible QPs took 21.7 µs median
-(ProxSuite 37.3 µs) with errors ≤ 1.3e-11 against the KKT reference.
+infeasibility in a few iterations, where an interior or proximal method runs to its iteration
+limit (``benchmarks/qp_solvers.py`` compares both; README gives the numbers).
 """
 
 from __future__ import annotations

@@ -1,12 +1,11 @@
 """ProxSuite dense backend: one persistent ``proxqp.dense.QP``, warm-started every tick.
 
-Following what we measured on ProxSuite 0.8 (it can crash if warm starting is switched on
-before the first solve; its closest-feasible mode can run for seconds): the QP object is created and
-``init``-ed once; every later tick calls ``update`` (without recomputing the preconditioner)
-and ``solve``. Warm starting from the previous primal-dual solution
-(``WARM_START_WITH_PREVIOUS_RESULT``) is switched on only *after* the first successful solve
-(setting it before can crash). ``max_iter`` is explicit and small: the controller must answer
-within its tick, and a slow solve is treated as a failure by the caller.
+ProxSuite 0.8 can crash if warm starting is switched on before the first solve, and its
+closest-feasible mode can run for seconds: the QP object is created and ``init``-ed once;
+every later tick calls ``update`` (without recomputing the preconditioner) and ``solve``.
+Warm starting from the previous primal-dual solution (``WARM_START_WITH_PREVIOUS_RESULT``) is
+switched on only *after* the first successful solve. ``max_iter`` is explicit and small: the
+controller must answer within its tick, and a slow solve is treated as a failure by the caller.
 """
 
 from __future__ import annotations
@@ -23,20 +22,15 @@ from kdtransfer.interface.arrays import FloatArray
 
 SOLVED = proxqp.QPSolverOutput.PROXQP_SOLVED
 # Proximal parameter ρ (ProxSuite's default is 1e-6). Our H is positive definite (ε = 1e-8 on
-# every variable). Measured on the QPs of benchmarks/qp_solvers.py's runs: at ρ = 3e-8 the
-# nominal run needs fewer iterations (mean 2.25 → 1.70) and update + solve falls from 33.0 to
-# 27.1 µs median (1800 QPs, solutions within 8e-8 relative of ρ = 1e-6's); at 1e-8 and below it
-# is faster still (24 µs) but ProxSuite then reported a few QPs of the stressed run "solved"
-# with solutions up to 0.78 away from the KKT reference (at 1e-9 even nondeterministically).
-# At 3e-8 every repetition matched the reference (≤ 2.6e-7), as at 1e-6.
+# every variable), so a smaller ρ takes fewer iterations; below about 1e-8 ProxSuite reported
+# QPs of a stressed run "solved" far from the KKT solution, so we keep a margin above it
+# (benchmarks/qp_solvers.py measures both; its results are in benchmarks/results/).
 DEFAULT_RHO = 3e-8
 # Iteration limits (outer, inner per outer). A QP with no solution (joint-limit acceleration
-# bounds the torque box cannot meet) runs to the limits before ProxSuite gives up (it never
-# certified infeasibility on these QPs, whatever eps_primal_inf): with 50/10 the 86 infeasible
-# QPs of the last stressed run took 5.6 ms median (max 21 ms), against 8.0 ms (max 17-20 ms)
-# with 200/50 and ρ = 1e-6 in an earlier run; every feasible QP of both runs is still solved.
-# 15/5 would be the lowest limits that kept every feasible QP (1.4 ms median), 10/5 loses
-# some. DaqpBackend reports the same QPs infeasible in 24 µs.
+# bounds the torque box cannot meet) runs to the limits before ProxSuite gives up (it does not
+# certify infeasibility on these QPs), so the limits bound the time of a failing tick; they are
+# the smallest that kept every feasible QP of benchmarks/qp_solvers.py's stressed run solved,
+# with a margin. DaqpBackend decides the same infeasibility in a few active-set iterations.
 MAX_ITER = 50
 MAX_ITER_IN = 10
 _SOLVED_NAME = str(SOLVED)
@@ -56,10 +50,9 @@ def new_qp(
     st.max_iter_in = max_iter_in
     st.verbose = False
     st.compute_timings = False
-    # Stop on the duality gap too: the residual tests alone (checked in the space scaled by the
-    # preconditioner computed at init, which we do not refresh every tick) accepted points
-    # ~2e-5 above the optimum in cost on random ticks (q̈ about the pen axis off by 0.2 rad/s²),
-    # measured against DAQP.
+    # Stop on the duality gap too: the residual tests alone are checked in the space scaled by
+    # the preconditioner computed at init (not refreshed every tick) and accepted points above
+    # the optimum in cost on random ticks (tests/control/test_qp.py compares with DAQP).
     st.check_duality_gap = True
     st.eps_duality_gap_abs = eps_abs
     st.eps_duality_gap_rel = 0.0
