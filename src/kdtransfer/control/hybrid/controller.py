@@ -9,13 +9,7 @@ Every tick solves
            max(−τ̄, τ_prev − ρ dt) ≤ τ ≤ min(τ̄, τ_prev + ρ dt)   (torque and torque rate)
            0 ≤ f_n ≤ f_cap  (contact phases)   /   f_n = 0  (free space)
 
-with J_n = n̂ᵀ J_lin the normal row of the tip Jacobian and J_t its in-plane rows. Friction of
-the sliding pen is handled one of two ways. By default (``friction_compensation="model"``)
-Coulomb's law along the *reference* velocity is part of the contact model: the surface pushes
-with f_n (n̂ − μ̂ û), û = v_ref/max(|v_ref|, ε), so J_c = J_n − μ̂ ûᵀ J_t and f_t = 0; the QP knows
-friction grows with the force it asks for (so under torque saturation it can lower both).
-Using the measured velocity for û would close a high-gain positive velocity loop near stiction.
-With ``"measured"`` the state's tangential force enters as a known disturbance f_t and J_c = J_n.
+with J_c the contact row and f_t the friction model (:mod:`.kernel.graph`).
 The controller is built from a list of tasks and limits (:mod:`kdtransfer.control.contracts`;
 :func:`~.defaults.default_tasks` and :func:`~.defaults.default_limits` are today's set: in-plane
 PD tracking, normal motion by phase, pen axis perpendicular to the surface, posture, normal
@@ -37,10 +31,9 @@ backend, the relaxed problem) → emit (:mod:`.outputs`).
 ``step`` never raises. Invalid input, stale references, QP failures and contact loss all end
 in a defined output: the relaxed problem (:mod:`.solvers.soft_limits`: joint limits as soft
 bounds, the torque, rate and force boxes hard), the last torque for at most
-``max_qp_failures`` ticks, or the *safe hold* (:mod:`.safe_hold`): gravity compensation, joint
-damping without its push on the surface, tip damping along the normal and − J_nᵀ f_hold with
-f_hold ramped to zero at the force rate, faded in from the last torque over 50 ms — or, for a
-joint above 1.05 × its speed limit in free space, proportional braking at the boxes' limit.
+``max_qp_failures`` ticks, or the *safe hold* (:mod:`.safe_hold`: gravity compensation and
+damping, the pressing force ramped to zero, faded in from the last torque; proportional
+braking for a joint above 1.05 × its speed limit in free space).
 An approach timeout and an implausible force sensor
 (:mod:`~kdtransfer.control.shared.tick_monitor`) end in the hold too.
 Every output passes the torque and torque-rate clip last, so |τ| ≤ τ̄ always holds, and
@@ -72,7 +65,13 @@ from kdtransfer.control.hybrid.safe_hold import SafeHold
 from kdtransfer.control.hybrid.solvers import ProxSuiteBackend, QPBackend, QPSolution
 from kdtransfer.control.hybrid.solvers.soft_limits import SoftJointLimitQP
 from kdtransfer.control.hybrid.tasks import PlanePositionTask, PostureTask
-from kdtransfer.control.hybrid.tick_output import CLOSED_FORM, OUT, STATE_AT, STATE_INDEX
+from kdtransfer.control.hybrid.tick_output import (
+    CLOSED_FORM,
+    OUT,
+    STATE_AT,
+    STATE_INDEX,
+    solved_info,
+)
 from kdtransfer.control.hybrid.validation import TickValidator
 from kdtransfer.control.shared.contact_laws import PHASES
 from kdtransfer.control.shared.input_checks import V_SLACK, InputChecker
@@ -303,11 +302,8 @@ class HybridForcePositionController(LawStateReadout):
         t_build = time.perf_counter()
 
         # solve: the closed form where exact, else the backend, else the relaxed problem
-        status = (
-            ControllerStatus.CONTACT_LOST
-            if vals[STATE_AT + STATE_INDEX.lost] > 0.5
-            else ControllerStatus.OK
-        )
+        lost = vals[STATE_AT + STATE_INDEX.lost] > 0.5
+        status = ControllerStatus.CONTACT_LOST if lost else ControllerStatus.OK
         relaxed, slack = False, 0.0
         if vals[OUT.closed_form] == 1.0 and self.closed_form:
             sol = self._closed  # x is self._x, written by the kernel: exact, no bound active
@@ -352,29 +348,11 @@ class HybridForcePositionController(LawStateReadout):
                 status = ControllerStatus.QP_RELAXED
         f_cmd = max(u, 0.0)
         output.f_hold = f_cmd if in_contact else 0.0
-        t_end = time.perf_counter()
-        info = {
-            "phase": phase,
-            "f_ref": f_ref,
-            "f_cmd": f_cmd,
-            "force_error": f_ref - f_meas if in_contact else 0.0,
-            "qp_force": float(self._x[-1]) if solved else NAN,
-            "iterations": sol.iterations,
-            "solve_us": sol.solve_us,
-            "qp_status": sol.status,
-            "relaxed": relaxed,
-            "joint_slack": slack,
-            "active_limits": dict(zip(ACTIVE_LIMITS, active, strict=True)),
-            "dynamics_us": (t_dyn - t_start) * 1e6,
-            "build_us": (t_build - t_dyn) * 1e6,
-            "tick_us": (t_end - t_start) * 1e6,
-            "safety_us": (t_end - t_solve) * 1e6,
-            "tip": [x_s, y_s, z_s],
-            "force_bias": mon.bias,
-            "braking": False,
-            "reason": "",
-            "f_hold": NAN,
-        }
+        info = solved_info(
+            phase, f_ref, f_cmd, f_ref - f_meas if in_contact else 0.0,
+            float(self._x[-1]) if solved else NAN, sol, relaxed, slack, active,
+            (t_start, t_dyn, t_build, t_solve, time.perf_counter()), [x_s, y_s, z_s], mon.bias,
+        )  # fmt: skip
         return ControlOutput(out, status, info, None, as_flag(flags) if flags else _NO_FLAGS)
 
     def _hold(

@@ -10,9 +10,12 @@ instead of unpacking positions by hand, and :data:`STATE_AT` is where the next s
 from __future__ import annotations
 
 from types import SimpleNamespace
+from typing import Any
 
 from kdtransfer.control.hybrid.kernel.graph import ACTIVE_LIMITS, TICK_OUTPUT
+from kdtransfer.control.hybrid.solvers.base import QPSolution
 from kdtransfer.control.shared.contact_laws import STATE
+from kdtransfer.interface.messages import ContactPhase
 
 OUT = SimpleNamespace(**{name: i for i, name in enumerate(TICK_OUTPUT)})
 """Index of each tick-output entry by name (``OUT.u``, ``OUT.phase``, …)."""
@@ -45,3 +48,45 @@ INFO_KEYS = (
     "f_hold",
 )
 """The keys of every tick's ``info`` (NaN, "" or None where a value does not apply)."""
+
+
+def solved_info(
+    phase: ContactPhase,
+    f_ref: float,
+    f_cmd: float,
+    force_error: float,
+    qp_force: float,
+    sol: QPSolution,
+    relaxed: bool,
+    slack: float,
+    active: list[float],
+    times: tuple[float, float, float, float, float],
+    tip: list[float],
+    force_bias: float,
+) -> dict[str, Any]:
+    """The ``info`` of a tick that reached the QP (the keys of :data:`INFO_KEYS`, in order);
+    ``times`` are perf_counter stamps at the start, after dynamics, kernel, solve and at the
+    end (s); the durations are reported in µs."""
+    t_start, t_dyn, t_build, t_solve, t_end = times
+    return {
+        "phase": phase,
+        "f_ref": f_ref,
+        "f_cmd": f_cmd,
+        "force_error": force_error,
+        "qp_force": qp_force,
+        "iterations": sol.iterations,
+        "solve_us": sol.solve_us,
+        "qp_status": sol.status,
+        "relaxed": relaxed,
+        "joint_slack": slack,
+        "active_limits": dict(zip(ACTIVE_LIMITS, active, strict=True)),
+        "dynamics_us": (t_dyn - t_start) * 1e6,
+        "build_us": (t_build - t_dyn) * 1e6,
+        "tick_us": (t_end - t_start) * 1e6,
+        "safety_us": (t_end - t_solve) * 1e6,
+        "tip": tip,
+        "force_bias": force_bias,
+        "braking": False,
+        "reason": "",
+        "f_hold": float("nan"),
+    }

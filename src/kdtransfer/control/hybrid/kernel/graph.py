@@ -22,14 +22,24 @@ Pinocchio's own arrays after ``computeAllTerms`` (``data.M``, ``data.nle``, ``da
 joint's placement, velocity and acceleration; see :mod:`.symbols`), read in place: the tick
 makes one Pinocchio call and copies nothing out of it.
 
-The QP (x = [q̈, τ, f_n], see :mod:`.hybrid`)::
+The QP (x = [q̈, τ, f_n], see :mod:`..controller`)::
 
     H = blkdiag(Jtᵀ W Jt + (w_p + ε) I, ε I, w_f + ε),   g = [−Jtᵀ W r − w_p q̈*_p ; 0 ; −w_f f*]
     A = [M, −I, −J_c],   b = −h + J_s,xᵀ f_t,x + J_s,yᵀ f_t,y,
     J_c = J_s,n − μ̂ (û_x J_s,x + û_y J_s,y)
 
-with Jt = S J the stacked tip-task rows, r = a* − S J̇v, W their weights, J_s the surface-frame
-linear Jacobian (rows x, y, n).
+with Jt the stacked rows of the tip tasks (S J, r = a* − S J̇v) and of the joint tasks (A,
+r = q̈*), W their weights, w_p the summed weight of the identity joint tasks (the posture:
+w_p q̈*_p their weighted sum), w_f f* the force tasks' weighted targets, J_s the surface-frame
+linear Jacobian (rows x, y, n). Every limit of a block (q̈, τ, f_n) is intersected into lb, ub.
+
+Friction of the sliding pen is handled one of two ways. By default
+(``friction_compensation="model"``) Coulomb's law along the *reference* velocity is part of
+the contact model: the surface pushes with f_n (n̂ − μ̂ û), û = v_ref/max(|v_ref|, ε), so
+J_c = J_n − μ̂ ûᵀ J_t and f_t = 0; the QP knows friction grows with the force it asks for (so
+under torque saturation it can lower both). Using the measured velocity for û would close a
+high-gain positive velocity loop near stiction. With ``"measured"`` the state's tangential
+force enters as a known disturbance f_t and J_c = J_n.
 """
 
 from __future__ import annotations
