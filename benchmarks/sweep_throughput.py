@@ -2,38 +2,42 @@
 once warm and its start-up; the cost of a video frame; the demo with and without video.
 
 Usage:
-    python benchmarks/sweep_throughput.py                 # 200 episodes per configuration
-    python benchmarks/sweep_throughput.py --quick         # 16 episodes, no demo
+    python benchmarks/sweep_throughput.py                 # 5 interleaved repetitions of 100
+                                                          # episodes per configuration
+    python benchmarks/sweep_throughput.py --quick         # 1 repetition of 16 episodes, no demo
     python benchmarks/sweep_throughput.py --demo          # also time `kdtransfer demo --quick`
                                                           # with and without --video
 
 Episodes: a random design over friction [0.1, 1.0] and surface tilt [−10°, 10°] on a 4 cm,
-2 N, 0.5 s line starting 3 mm above the mat (≈ 1 s of simulated time each), seed 0. Every
-configuration runs the *same* episodes; the tables are compared (timing columns excluded).
+2 N, 0.5 s line starting 3 mm above the mat (≈ 1 s of simulated time each), seed 0, in chunks
+of ``--chunk-size`` (10) episodes. Every sweep runs the *same* episodes; every table is
+compared with the inline one (timing columns excluded).
 
-Per configuration (all in this process, one after the other; the machine is shared, see the
-load line):
+Configurations: ``inline`` (``executor="inline"`` in this process, once, the baseline),
+``local × w`` (the spawned process pool with w = 1, 2 workers, a new pool per sweep) and
+``ray × w`` (one Ray task per chunk, at most w in flight, on a local Ray with 2 CPUs started
+once by this script). Ray's start-up is reported apart: ``ray.init`` and a first, untimed Ray
+sweep that starts Ray's worker processes and loads the kernels into them.
 
-* ``inline``: ``executor="inline"`` in this process, the baseline;
-* ``local × w``: the spawned process pool with w workers (w = 1, 2);
-* ``ray × w``: one Ray task per chunk on a local Ray with w CPUs, started by this script once
-  (``ray.init`` time reported separately as Ray's start-up); Ray keeps its worker processes
-  between the sweeps of one ``ray.init``, so the first Ray sweep also starts them.
+*Repetitions*: the four pool/Ray configurations run ``--reps`` times, interleaved (the order
+reversed every other repetition), so a change of the machine's load hits all of them alike;
+tables give the median and the range over the repetitions, and each repetition's load average.
 
-*Warm* throughput leaves out the start-up: with t_k the time of the k-th chunk delivered, it
-is (episodes after the first w chunks) / (t_last − t_w). Ray's per-episode overhead once warm
-is 1/warm rate of Ray minus that of the local pool at the same w, relative to the local pool's.
-On a shared machine with Linux's autogroup scheduling that also measures how much CPU each
-gets: Ray's workers run in their own sessions, the pool's in this one. So the *dispatch*
-overhead is also reported: w / warm rate − the episode's own wall time inside the worker
-(which contains the scheduling), i.e. what dispatch, pickling, result transfer and the table
-add per episode.
+*Warm* time per episode leaves out each sweep's start-up: with t_k the time the k-th chunk
+was delivered, it is (t_last − t_w) / (episodes after the first w chunks). Ray's per-episode
+overhead once warm, at w workers, is (warm time of Ray) / (warm time of the local pool) − 1
+within the same repetition (paired); its median and range are the result. Linux's autogroup
+scheduling gives each session its share of the CPU, so on a loaded machine that ratio also
+measures how much CPU each executor's workers get; the *dispatch* cost is therefore also
+reported: w × warm time − the episode's own wall time inside the worker (which contains the
+scheduling), i.e. what dispatch, pickling, result transfer and the table add per episode.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import subprocess
 import sys
 import tempfile
@@ -42,6 +46,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np
+
 import kdtransfer as kd
 from common import RESULTS_DIR, load_average, machine_description, markdown_table
 
@@ -50,8 +56,11 @@ DESIGN = {"friction": ("uniform", 0.1, 1.0), "surface_tilt_deg": ("uniform", -10
 TARGET_OVERHEAD = 0.10
 
 
+CONFIGS = (("local", 1), ("ray", 1), ("local", 2), ("ray", 2))
+
+
 def timed_sweep(n: int, executor: str, workers: int, chunk: int | None) -> dict:
-    """Run the design; the table and the delivery times (s after the call)."""
+    """Run the design; the table, the delivery times (s after the call) and the timings."""
     times: list[tuple[float, int]] = []
     start = time.perf_counter()
 
@@ -73,25 +82,66 @@ def timed_sweep(n: int, executor: str, workers: int, chunk: int | None) -> dict:
     k = min(workers, len(times) - 1)
     t_k = times[k - 1][0] if k >= 1 else 0.0
     after = sum(c for _, c in times[k:])
-    warm = after / (times[-1][0] - t_k) if after and times[-1][0] > t_k else math.nan
+    warm = (times[-1][0] - t_k) / after if after and times[-1][0] > t_k else math.nan
+    episode_s = float(sum(r["wall_time"] for r in table.rows) / len(table))
     return {
         "table": table,
         "total": total,
         "first": times[0][0],
         "rate": n / total,
-        "warm": warm,
-        "episode_s": float(sum(r["wall_time"] for r in table.rows) / len(table)),
+        "warm_s": warm,
+        "episode_s": episode_s,
+        "dispatch_s": workers * warm - episode_s,
+        "load": os.getloadavg()[0],
     }
 
 
-def workers_of(name: str) -> int:
-    return int(name.split("×")[1]) if "×" in name else 1
+def name_of(executor: str, workers: int) -> str:
+    return executor if executor == "inline" else f"{executor} × {workers}"
 
 
-def overhead_ms(r: dict, name: str) -> float:
-    """Warm time per episode per worker minus the episode's own time inside the worker, ms:
-    what dispatching, pickling, result transfer and writing the table add to each episode."""
-    return (workers_of(name) / r["warm"] - r["episode_s"]) * 1e3
+def repeated_sweeps(n: int, reps: int, chunk: int | None, ray: bool) -> dict[str, list[dict]]:
+    """The pool/Ray configurations ``reps`` times, interleaved (order reversed every other
+    repetition); one list of :func:`timed_sweep` results per configuration."""
+    configs = [c for c in CONFIGS if ray or c[0] != "ray"]
+    runs: dict[str, list[dict]] = {name_of(*c): [] for c in configs}
+    for r in range(reps):
+        order = configs if r % 2 == 0 else configs[::-1]
+        for executor, w in order:
+            res = timed_sweep(n, executor, w, chunk)
+            runs[name_of(executor, w)].append(res)
+            print(
+                f"  rep {r + 1}/{reps} {name_of(executor, w):9s} warm "
+                f"{1e3 * res['warm_s']:6.1f} ms/episode, in worker "
+                f"{1e3 * res['episode_s']:6.1f} ms, load {res['load']:.2f}",
+                flush=True,
+            )
+    return runs
+
+
+def spread(values: Sequence[float], scale: float = 1.0, fmt: str = ".1f") -> str:
+    """``median (min … max)`` of the values times ``scale``."""
+    v = np.asarray(values, dtype=float) * scale
+    if v.size == 1:
+        return f"{v[0]:{fmt}}"
+    return f"{np.median(v):{fmt}} ({v.min():{fmt}} … {v.max():{fmt}})"
+
+
+def paired_overhead(runs: dict[str, list[dict]], w: int) -> dict[str, np.ndarray]:
+    """Per repetition: Ray's warm time per episode relative to the pool's, minus 1, and the
+    difference of their dispatch costs relative to the pool's in-worker episode time."""
+    loc, ray_r = runs[f"local × {w}"], runs[f"ray × {w}"]
+    return {
+        "time": np.array(
+            [r["warm_s"] / lo["warm_s"] - 1 for lo, r in zip(loc, ray_r, strict=True)]
+        ),
+        "dispatch": np.array(
+            [
+                (r["dispatch_s"] - lo["dispatch_s"]) / lo["episode_s"]
+                for lo, r in zip(loc, ray_r, strict=True)
+            ]
+        ),
+    }
 
 
 def frame_costs(frames: int) -> list[list[str]]:
@@ -153,79 +203,93 @@ def demo_times() -> list[list[str]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--quick", action="store_true", help="16 episodes, 10 frames, no demo")
-    p.add_argument("--episodes", type=int, default=None, help="episodes per configuration")
-    p.add_argument("--chunk-size", type=int, default=None, help="episodes per task")
+    p.add_argument("--quick", action="store_true", help="1 × 16 episodes, 10 frames, no demo")
+    p.add_argument("--episodes", type=int, default=None, help="episodes per sweep")
+    p.add_argument("--reps", type=int, default=None, help="interleaved repetitions")
+    p.add_argument("--chunk-size", type=int, default=10, help="episodes per task")
     p.add_argument("--no-ray", action="store_true", help="skip the Ray rows")
     p.add_argument("--demo", action="store_true", help="also time the demo with/without video")
     p.add_argument("--out", default=None, help="results file (default benchmarks/results/...)")
     args = p.parse_args(argv)
-    n = args.episodes or (16 if args.quick else 200)
-    print(f"sweep throughput: {n} episodes per configuration; {load_average()}")
-    runs: dict[str, dict] = {"inline": timed_sweep(n, "inline", 1, args.chunk_size)}
-    for w in (1, 2):
-        runs[f"local × {w}"] = timed_sweep(n, "local", w, args.chunk_size)
-    ray_start = math.nan
+    n = args.episodes or (16 if args.quick else 100)
+    reps = args.reps or (1 if args.quick else 5)
+    chunk = args.chunk_size
+    load_start = load_average()
+    print(f"sweep throughput: {reps} × {n} episodes per configuration; {load_start}")
+    inline = timed_sweep(n, "inline", 1, chunk)
+    ray_start = first_ray = math.nan
+    ray_mod = None
     if not args.no_ray:
-        import ray
+        import ray as ray_mod
 
         t = time.perf_counter()
-        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+        ray_mod.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
         ray_start = time.perf_counter() - t
-        try:
-            for w in (1, 2):
-                runs[f"ray × {w}"] = timed_sweep(n, "ray", w, args.chunk_size)
-        finally:
-            ray.shutdown()
-    ref = runs["inline"]["table"].comparable()
+        t = time.perf_counter()
+        timed_sweep(2 * chunk, "ray", 2, chunk)  # starts Ray's workers, loads their kernels
+        first_ray = time.perf_counter() - t
+    try:
+        runs = repeated_sweeps(n, reps, chunk, ray=not args.no_ray)
+    finally:
+        if ray_mod is not None:
+            ray_mod.shutdown()
+    load_end = load_average()
+    ref = inline["table"].comparable()
+    everything = {"inline": [inline], **runs}
     rows = []
-    for name, r in runs.items():
-        same = "yes" if r["table"].comparable() == ref else "NO"
+    for name, rs in everything.items():
+        same = "yes" if all(r["table"].comparable() == ref for r in rs) else "NO"
         rows.append(
             [
                 name,
-                f"{r['total']:.1f}",
-                f"{r['first']:.2f}",
-                f"{r['rate']:.2f}",
-                f"{r['warm']:.2f}",
-                f"{r['warm'] / runs['inline']['warm']:.2f}",
-                f"{r['episode_s'] * 1e3:.0f}",
-                f"{overhead_ms(r, name):+.1f}",
+                str(len(rs)),
+                spread([r["first"] for r in rs], fmt=".2f"),
+                spread([r["rate"] for r in rs], fmt=".2f"),
+                spread([r["warm_s"] for r in rs], 1e3),
+                spread([r["episode_s"] for r in rs], 1e3),
+                spread([r["dispatch_s"] for r in rs], 1e3, "+.1f"),
+                spread([r["load"] for r in rs], fmt=".1f"),
                 same,
             ]
         )
     headers = [
         "executor",
-        "wall s",
+        "sweeps",
         "first chunk s",
         "episodes/s",
-        "warm episodes/s",
-        "warm × inline",
-        "ms / episode (in worker)",
+        "warm ms / episode",
+        "ms / episode in worker",
         "dispatch ms / episode",
+        "load (1 min)",
         "table = inline",
     ]
     table = markdown_table(headers, rows)
     print()
     print(table)
-    lines = [table, ""]
+    lines = [
+        f"Load at the start: {load_start}; at the end: {load_end}. Median (min … max) over the "
+        "repetitions.",
+        "",
+        table,
+        "",
+    ]
     if not args.no_ray:
         for w in (1, 2):
-            loc, ray_r = runs[f"local × {w}"], runs[f"ray × {w}"]
-            over = (1 / ray_r["warm"] - 1 / loc["warm"]) / (1 / loc["warm"])
-            extra = (overhead_ms(ray_r, f"ray × {w}") - overhead_ms(loc, f"local × {w}")) / (
-                loc["episode_s"] * 1e3
-            )
-            verdict = "met" if max(over, extra) <= TARGET_OVERHEAD else "NOT met"
+            o = paired_overhead(runs, w)
+            worst = float(np.median(np.maximum(o["time"], o["dispatch"])))
+            verdict = "met" if worst <= TARGET_OVERHEAD else "NOT met"
             line = (
-                f"Ray vs local pool once warm at {w} worker(s): time per episode "
-                f"{100 * over:+.1f} %; dispatch overhead beyond the episode's own time "
-                f"{100 * extra:+.1f} % of a local episode"
+                f"Ray vs local pool once warm at {w} worker(s), paired per repetition: time per "
+                f"episode {spread(o['time'], 100, '+.1f')} %; dispatch cost beyond the "
+                f"episode's own time {spread(o['dispatch'], 100, '+.1f')} % of a local episode"
                 + (f" (target ≤ {100 * TARGET_OVERHEAD:.0f} %: {verdict})" if w == 2 else "")
             )
             print(line)
             lines.append(line + "  ")
-        line = f"Ray start-up (ray.init, local, 2 CPUs): {ray_start:.2f} s"
+        line = (
+            f"Ray start-up (local, 2 CPUs): ray.init {ray_start:.2f} s; the first Ray sweep of "
+            f"{2 * chunk} episodes (starts the workers and loads their kernels) {first_ray:.2f} s"
+        )
         print(line)
         lines.append(line)
     frows = frame_costs(10 if args.quick else 40)
@@ -247,12 +311,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     command = " ".join(["python benchmarks/sweep_throughput.py", *(argv or sys.argv[1:])])
     out.write_text(
-        f"# sweep_throughput\n\n`{command}`\n\n{meta}\n\n{n} episodes per configuration.\n\n"
-        + "\n".join(lines)
-        + "\n"
+        f"# sweep_throughput\n\n`{command}`\n\n{meta}\n\n{reps} × {n} episodes per "
+        "configuration.\n\n" + "\n".join(lines) + "\n"
     )
     print(f"\nresults: {out}")
-    same_all = all(r["table"].comparable() == ref for r in runs.values())
+    same_all = all(r["table"].comparable() == ref for rs in runs.values() for r in rs)
     return 0 if same_all else 1
 
 

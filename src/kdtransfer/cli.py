@@ -99,6 +99,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         video_dir=str(out / "videos") if args.video else None,
         video_format=args.video or "mp4",
+        frames_dir=None if args.video or args.no_frames else str(out / "frames"),
     )
     run = run_experiment(transfer, config, session=desc)
     out.mkdir(parents=True, exist_ok=True)
@@ -117,6 +118,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(f"report: {paths['markdown']}" + (f", {paths['html']}" if "html" in paths else ""))
     if run.meta.get("videos"):
         print(f"videos: {len(run.meta['videos'])} in {out / 'videos'}")
+    elif run.meta.get("frames"):
+        print(f"first frames: {len(run.meta['frames'])} in {out / 'frames'}")
+    elif run.meta.get("frames_unavailable"):
+        print(f"no first frames: {run.meta['frames_unavailable']}", file=sys.stderr)
     print(
         f"wall time: {run.meta['total_wall_s']:.1f} s (fit {fit_s:.1f} s, retime "
         f"{run.meta['retime_wall_s']:.1f} s, simulate {run.meta['simulate_wall_s']:.1f} s "
@@ -311,6 +316,11 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("mp4", "gif"),
         default=None,
         help="also render every trial to OUT/videos/ (mp4 default, or gif; needs the video extra)",
+    )
+    p.add_argument(
+        "--no-frames",
+        action="store_true",
+        help="without --video: no first frame of each trial in OUT/frames/ and the report",
     )
     _add_fit_options(p)
     p.set_defaults(func=cmd_demo)

@@ -116,3 +116,28 @@ def test_demo_video_writes_a_playable_video_per_trial(tmp_path):
     report = (out / "report.md").read_text()
     assert report.count("_paper.mp4)") == len(run.trials["paper"])  # linked, with its poster
     assert report.count("_paper.png)") == len(run.trials["paper"])
+
+
+def test_a_png_is_a_still_of_the_video_s_first_frame_and_the_run_is_unchanged(tmp_path):
+    from matplotlib.image import imread
+
+    size = {"width": 96, "height": 64}
+    video = VideoSpec(tmp_path / "v.mp4", poster=tmp_path / "poster.png", **size)
+    filmed = kd.sim.simulate(SCN, seed=2, video=video)
+    seen = []
+    close = VideoRecorder.close
+
+    def keep(self):
+        seen.append(self)
+        close(self)
+
+    still = VideoSpec(tmp_path / "still.png", **size)
+    assert still.still and not video.still
+    try:
+        VideoRecorder.close = keep
+        shot = kd.sim.simulate(SCN, seed=2, video=still)
+    finally:
+        VideoRecorder.close = close
+    assert np.array_equal(shot.tau, filmed.tau)
+    assert seen[0].frames == 1  # the first frame only
+    np.testing.assert_array_equal(imread(still.path), imread(video.poster))

@@ -149,6 +149,15 @@ def build_blocks(run: RunLog, figures: dict[str, str]) -> list[Block]:
         for key, v in videos.items():
             variant, trial = key.split("/")
             blocks.append(("video", (v["video"], v.get("poster"), f"trial {trial} ({variant})")))
+    frames = meta.get("frames") or {}
+    if frames or meta.get("frames_unavailable"):
+        blocks.append(("h2", "The simulated trials at their first frame"))
+    if meta.get("frames_unavailable"):
+        blocks.append(("p", f"No frames were rendered: {meta['frames_unavailable']}"))
+    for key, path in frames.items():
+        variant, trial = key.split("/")
+        caption = f"trial {trial} ({variant}), first frame: the arm at its start posture"
+        blocks.append(("img", (path, caption)))
     ps = meta.get("phase_settings")
     blocks += [
         ("h2", "Controller settings and notes"),

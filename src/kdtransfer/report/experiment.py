@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from kdtransfer.exceptions import ParameterError
+from kdtransfer.exceptions import ParameterError, RenderError
 from kdtransfer.pipeline import KinodynamicTransfer
 from kdtransfer.report.logs import DemonstrationLog, RunLog, TrialLog
 from kdtransfer.tracking import Reference
@@ -45,6 +45,10 @@ class ExperimentConfig:
         video_dir: folder for a video of every simulated trial (``trial_NN_<variant>.<ext>``
             with its first frame as ``.png``; ``kd.sim.simulate(video=...)``); None: no video.
         video_format: ``"mp4"`` or ``"gif"``.
+        frames_dir: when ``video_dir`` is None, folder for a still of the first frame of every
+            simulated trial (``trial_NN_<variant>.png``, ``kd.sim.simulate(video="x.png")``).
+            Where no OpenGL backend exists the trials run without it and the run's
+            ``meta["frames_unavailable"]`` says why (the report shows that message).
     """
 
     trials: tuple[int, ...] | None = None
@@ -55,6 +59,7 @@ class ExperimentConfig:
     progress: bool = True
     video_dir: str | None = None
     video_format: str = "mp4"
+    frames_dir: str | None = None
 
 
 def demonstration_log(transfer: KinodynamicTransfer, session: str = "") -> DemonstrationLog:
@@ -104,18 +109,26 @@ def simulate_reference(
     video: Any = None,
 ) -> dict[str, Any]:
     """Simulate one reference; returns the compact traces of a TrialLog (picklable).
-    ``video``: a file or ``VideoSpec`` to record the trial into (``kd.sim.simulate``)."""
+    ``video``: a file or ``VideoSpec`` to record the trial into (``kd.sim.simulate``). A still
+    (``.png``) that cannot be rendered (no OpenGL backend) is left out: the trial runs without
+    it and the returned ``"frame_error"`` holds the :class:`RenderError`'s message."""
     from kdtransfer.sim import PHASES, STATUSES, Scenario, simulate
+    from kdtransfer.sim.video import as_video_spec
 
     start = time.perf_counter()
-    res = simulate(
-        Scenario.from_reference(ref, name=name),
-        _controller(phase_settings),
-        seed=seed,
-        progress=progress,
-        video=video,
-    )
+    scenario = Scenario.from_reference(ref, name=name)
+    frame_error = None
+    try:
+        res = simulate(
+            scenario, _controller(phase_settings), seed=seed, progress=progress, video=video
+        )
+    except RenderError as exc:
+        if video is None or not as_video_spec(video).still:
+            raise
+        frame_error = str(exc)
+        res = simulate(scenario, _controller(phase_settings), seed=seed, progress=progress)
     return {
+        "frame_error": frame_error,
         "t": res.t,
         "contact_force": res.contact_force,
         "setpoint_force": res.setpoint_force,
@@ -136,20 +149,24 @@ def simulate_reference(
 
 
 def _video_specs(cfg: ExperimentConfig, keys: list[tuple[str, int]]) -> dict[tuple[str, int], Any]:
-    """The VideoSpec of every trial when ``cfg.video_dir`` is set."""
-    if cfg.video_dir is None:
+    """The VideoSpec of every trial: a video with its poster when ``cfg.video_dir`` is set,
+    else a still of the first frame when ``cfg.frames_dir`` is set, else none."""
+    if cfg.video_dir is None and cfg.frames_dir is None:
         return {}
     from kdtransfer.sim.video import VideoSpec
 
     if cfg.video_format not in ("mp4", "gif"):
         raise ParameterError(f"video_format must be 'mp4' or 'gif', got {cfg.video_format!r}")
-    folder = Path(cfg.video_dir)
+    folder = Path(cfg.video_dir or cfg.frames_dir or "")
     folder.mkdir(parents=True, exist_ok=True)
     out = {}
     for v, j in keys:
         stem = folder / f"trial_{j + 1:02d}_{v}"
-        out[v, j] = VideoSpec(
-            stem.with_suffix(f".{cfg.video_format}"), poster=stem.with_suffix(".png")
+        poster = stem.with_suffix(".png")
+        out[v, j] = (
+            VideoSpec(stem.with_suffix(f".{cfg.video_format}"), poster=poster)
+            if cfg.video_dir is not None
+            else VideoSpec(poster)
         )
     return out
 
@@ -251,6 +268,7 @@ def run_experiment(
     finally:
         bar.close()
     sim_s = time.perf_counter() - t0
+    frame_errors = {sim.pop("frame_error") for sim in sims.values()} - {None}
     logs = {
         v: [_trial_log(transfer, j, v, alphas[v], refs[v, j], sims[v, j]) for j in trials]
         for v in alphas
@@ -268,13 +286,20 @@ def run_experiment(
         "simulated_trials": len(jobs),
         "trial_wall_s": {f"{v}/{j + 1}": sims[v, j]["wall_time"] for v, j in sims},
     }
-    if videos:
-        folder = Path(cfg.video_dir or "").name
+    if videos and cfg.video_dir is not None:
+        folder = Path(cfg.video_dir).name
         meta["videos"] = {
             f"{v}/{j + 1}": {
                 "video": f"{folder}/{spec.path.name}",
                 "poster": f"{folder}/{spec.poster.name}" if spec.poster else None,
             }
             for (v, j), spec in videos.items()
+        }
+    elif videos and frame_errors:
+        meta["frames_unavailable"] = sorted(frame_errors)[0]
+    elif videos:
+        folder = Path(cfg.frames_dir or "").name
+        meta["frames"] = {
+            f"{v}/{j + 1}": f"{folder}/{spec.path.name}" for (v, j), spec in videos.items()
         }
     return RunLog(demonstration_log(transfer, session), logs, meta)

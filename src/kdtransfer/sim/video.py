@@ -11,7 +11,10 @@ force the controller was given), F_r (the mat's sum of cells), the time and the 
 Frames are taken every ``round(1 / (fps · dt))`` physics ticks (dt = 1 ms), so the video
 plays in real time at ``fps``. Files ending in ``.mp4`` are H.264 through imageio with the
 ffmpeg binary of ``imageio-ffmpeg``; ``.gif`` through imageio's Pillow plugin. Both are the
-optional ``video`` extra (``pip install "kdtransfer[video]"``).
+optional ``video`` extra (``pip install "kdtransfer[video]"``). A file ending in ``.png`` is a
+*still*: only the first frame (after the first physics tick: the arm at its start posture
+above the mat) is rendered and saved, through matplotlib (no extra needed); the recorder
+observes no later tick. Posters and stills are written by :func:`write_png`.
 
 Default size and rate (``VideoSpec``): 320 × 240 at 25 frames/s. Software EGL rendering of a
 640 × 480 frame costs about ten times a 320 × 240 one with shadows and reflections off (see
@@ -40,7 +43,7 @@ from kdtransfer.exceptions import ParameterError, RenderError
 from kdtransfer.sim.metrics import CONTACT_EPS_N
 from kdtransfer.sim.render import OffscreenRenderer
 
-FORMATS = (".mp4", ".gif")
+FORMATS = (".mp4", ".gif", ".png")  # .png: the first frame only (a still)
 INK_STEP_M = 0.0005  # m between ink-trail points
 INK_RGBA = np.array([0.05, 0.1, 0.45, 1.0], dtype=np.float32)
 INK_RADIUS_M = 0.0012
@@ -55,7 +58,7 @@ class VideoSpec:
     """Where and how to record (see the module docstring).
 
     Attributes:
-        path: ``.mp4`` or ``.gif`` file.
+        path: ``.mp4`` or ``.gif`` file, or ``.png`` for a still of the first frame only.
         width, height: pixels (MP4 needs both even; 16-multiples avoid rescaling).
         fps: frames per second of simulated time (the video plays in real time).
         distance, azimuth, elevation: camera (m, degrees) looking at ``LOOK_OFFSET`` from the
@@ -88,6 +91,19 @@ class VideoSpec:
                 raise ParameterError(
                     f"video {name} must be an even integer in [16, 1280], got {v!r}"
                 )
+
+    @property
+    def still(self) -> bool:
+        """True when only the first frame is rendered (``path`` ends in ``.png``)."""
+        return self.path.suffix.lower() == ".png"
+
+
+def write_png(path: Path, frame: np.ndarray) -> None:
+    """Save an RGB frame (height, width, 3) uint8 as a PNG file (matplotlib's Pillow writer)."""
+    from matplotlib import image
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    image.imsave(path, frame)
 
 
 def as_video_spec(video: Any) -> VideoSpec:
@@ -161,7 +177,7 @@ class VideoRecorder:
             self.spec.azimuth,
             self.spec.elevation,
         )
-        self._writer = open_writer(self.spec)
+        self._writer = None if self.spec.still else open_writer(self.spec)
         mat = loop.mat
         xs, ys = mat.spec.cell_centres()
         rot = eng.surface.rotation
@@ -232,12 +248,14 @@ class VideoRecorder:
                 f"{_n(f_hat)} N\n{_n(f_r)} N\n{(i + 1) * self.dt:.2f} s\n{phase}",
             )
         frame = r.render(text)
-        self._writer.append_data(frame)
-        if self.frames == 0 and self.spec.poster is not None:
-            import imageio.v2 as imageio
-
-            imageio.imwrite(self.spec.poster, frame)
         self.frames += 1
+        if self.spec.still:
+            write_png(self.spec.path, frame)
+            self.seconds += time.perf_counter() - t0
+            return -1  # a still: no later tick is observed
+        self._writer.append_data(frame)
+        if self.frames == 1 and self.spec.poster is not None:
+            write_png(self.spec.poster, frame)
         self.seconds += time.perf_counter() - t0
         return i + self.every
 
