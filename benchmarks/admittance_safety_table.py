@@ -1,14 +1,15 @@
 """Off-nominal closed loops of the admittance controller (issue 15): README's table.
 
 Each row is ``kd.sim.simulate(scenario, controller=AdmittanceController(robot, **kwargs),
-seed=0)`` at 100 Hz through the velocity servo; a wrapper adds a bias to the force reading or
-flips its sign where the row says so. Columns: the largest |q̇_i| / v̄_i of the simulated arm
-after the first 20 ms, ticks with q out of range, the peak true contact force, the cap + 0.5 N
-bound, whether the stroke was drawn (DRAW for ≥ 95 % of the reference), the flags raised on any
-tick and the statuses seen. Deterministic for the seed (no wall-clock quantity).
+seed=0)`` at 100 Hz through the velocity servo, wrapped in ``kd.sim.recording.OutputRecorder``
+(every output kept) and, where the row says so, in ``kd.sim.sensor_faults.FaultySensor`` (a
+bias on the force reading or its sign flipped). Columns: the largest |q̇_i| / v̄_i of the
+simulated arm after the first 20 ms, ticks with q out of range, the peak true contact force,
+the cap + 0.5 N bound, whether the stroke was drawn (DRAW for ≥ 95 % of the reference), the
+flags raised on any tick and the statuses seen. Deterministic for the seed (no wall-clock quantity).
 
-    python benchmarks/admittance_safety_table.py            # every row
-    python benchmarks/admittance_safety_table.py --quick    # the clean row only (smoke test)
+    python -m benchmarks.admittance_safety_table            # every row
+    python -m benchmarks.admittance_safety_table --quick    # the clean row only (smoke test)
 """
 
 from __future__ import annotations
@@ -20,28 +21,9 @@ from typing import Any
 import numpy as np
 
 import kdtransfer as kd
-from kdtransfer.control import AdmittanceController, ControlFlag, ControlOutput, SurfaceFrame
-
-
-class Distorted(AdmittanceController):
-    """The controller, its force reading ``sign · f + bias``, keeping every output."""
-
-    bias = 0.0
-    sign = 1.0
-
-    def reset(self) -> None:
-        super().reset()
-        self.outs: list[ControlOutput] = []
-
-    def step(self, state: Any, setpoint: Any) -> ControlOutput:
-        f = state.force
-        state.force = self.sign * f + self.bias
-        try:
-            out = super().step(state, setpoint)
-        finally:
-            state.force = f
-        self.outs.append(out)
-        return out
+from kdtransfer.control import AdmittanceController, ControlFlag, SurfaceFrame
+from kdtransfer.sim.recording import OutputRecorder
+from kdtransfer.sim.sensor_faults import FaultySensor
 
 
 def rows() -> list[tuple[str, kd.sim.Scenario, dict[str, Any]]]:
@@ -87,8 +69,12 @@ def rows() -> list[tuple[str, kd.sim.Scenario, dict[str, Any]]]:
             line(force=5, length=0.16, duration=1.0, controller_rate=100),
             {},
         ),
-        ("force sensor bias +1 N", line(force=5, **short), {"bias": 1.0}),
-        ("sign-flipped force sensor", line(force=5, approach_timeout=3, **short), {"sign": -1.0}),
+        ("force sensor bias +1 N", line(force=5, **short), {"fault": ("bias", 1.0)}),
+        (
+            "sign-flipped force sensor",
+            line(force=5, approach_timeout=3, **short),
+            {"fault": ("sign_flip", 0.0)},
+        ),
         (
             "force reading frozen 0.3 s into the stroke",
             line(force=5, sensor_dropout=(0.3, 1.2), sensor_dropout_mode="frozen", **short),
@@ -127,15 +113,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     print("|---|---|---|---|---|---|---|---|")
     for name, scn, kwargs in table:
         kw = dict(kwargs)
-        bias, sign = kw.pop("bias", 0.0), kw.pop("sign", 1.0)
-        ctrl = Distorted(robot, **kw)
-        ctrl.bias, ctrl.sign = bias, sign
+        fault = kw.pop("fault", None)
+        inner: Any = AdmittanceController(robot, **kw)
+        if fault is not None:
+            inner = FaultySensor(inner, fault[0], bias=fault[1])
+        ctrl = OutputRecorder(inner)
         res = kd.sim.simulate(scn, controller=ctrl, raise_on_warning=False)
         m = res.metrics
-        raised = ControlFlag.NONE
-        for o in ctrl.outs:
-            raised |= o.flags
-        statuses = sorted({o.status.name for o in ctrl.outs})
+        raised = ctrl.raised_flags()
+        statuses = sorted(s.name for s in ctrl.statuses())
         speed = float((np.abs(res.v[res.t >= 0.02]) / robot.limits.velocity).max())
         drawn = m["draw_time"] >= 0.95 * scn.resolved_reference().t1
         flags = "/".join(f.name for f in ControlFlag if f and f in raised) or "—"

@@ -1,11 +1,11 @@
 """Shared helpers of the benchmark scripts: machine description, statistics, tables, Markdown
 output, and closed-loop drawing runs that record the controller's states and QPs.
 
-Benchmark scripts import this module as ``common`` (``benchmarks/`` is ``sys.path[0]`` when a
-script is run directly; importers such as ``run_all.py`` and the smoke tests put it there).
+Benchmark scripts import this module as ``benchmarks.common`` (``benchmarks/`` is a package;
+the scripts run from the repository root as ``python -m benchmarks.<name>``).
 
-Drawing runs close the loop on the pure-Pinocchio rigid-contact integrator of the controller
-tests (``tests/control/rigid_contact.py``, imported, not copied), so no MuJoCo is needed.
+Drawing runs close the loop on the pure-Pinocchio rigid-contact integrator
+:mod:`kdtransfer.sim.rigid_contact`, so no MuJoCo is needed.
 """
 
 from __future__ import annotations
@@ -38,7 +38,6 @@ except ImportError:  # older controllers
 BENCH_DIR = Path(__file__).resolve().parent
 REPO = BENCH_DIR.parent
 RESULTS_DIR = BENCH_DIR / "results"
-TESTS_CONTROL = REPO / "tests" / "control"
 SGM_SHIFT_US = 10.0  # shift of the shifted geometric mean, µs
 LOW_FORCE_N = 1.0  # a DRAW tick below this measured force counts as a momentary contact loss
 # the nominal stroke: ticks of the run and duration of the line, full and --quick
@@ -231,12 +230,10 @@ def quiet_native_output() -> Iterator[None]:
 
 # --------------------------------------------------------------------------- rigid contact
 def rigid_contact_sim_class() -> type:
-    """``RigidContactSim`` of ``tests/control/rigid_contact.py`` (imported from the tests)."""
-    if str(TESTS_CONTROL) not in sys.path:
-        sys.path.insert(0, str(TESTS_CONTROL))
-    import rigid_contact
+    """:class:`kdtransfer.sim.rigid_contact.RigidContactSim` (the rigid-contact plant)."""
+    from kdtransfer.sim.rigid_contact import RigidContactSim
 
-    return rigid_contact.RigidContactSim
+    return RigidContactSim
 
 
 # --------------------------------------------------------------------------- recordings

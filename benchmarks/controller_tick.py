@@ -47,7 +47,7 @@ import qpsolvers
 from proxsuite import proxqp
 
 import kdtransfer as kd
-from common import (
+from benchmarks.common import (
     DrawingRun,
     QPSequence,
     Report,

@@ -18,12 +18,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from typing import Any
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 import kdtransfer as kd
-from common import RESULTS_DIR, machine_description
+from benchmarks.common import RESULTS_DIR, machine_description
 from kdtransfer.sim.drake import DrakeContact
 
 RESULTS = RESULTS_DIR

@@ -33,8 +33,6 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
 LOOPBACK_CFG = (
     "[ports]\nIPv6 = disable\n[multicast]\nResolveScope = machine\n"
     "[lab]\nKnownPeers = {127.0.0.1}\n[log]\nlevel = -2\n"
@@ -142,7 +140,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     import pylsl
 
     import kdtransfer as kd
-    from common import load_average, markdown_table
+    from benchmarks.common import load_average, markdown_table
     from kdtransfer.live import LiveConfig, LiveTransfer
 
     session = kd.datasets.pilot_session(0)

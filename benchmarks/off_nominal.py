@@ -27,7 +27,7 @@ import time
 from collections import Counter, defaultdict
 from pathlib import Path
 
-import common
+from benchmarks import common
 from kdtransfer.sim import default_robot
 from kdtransfer.sim.invariants import INVARIANTS, EpisodeReport, check_episode
 from kdtransfer.sim.off_nominal import CASES, FAMILIES, episode, run_episode

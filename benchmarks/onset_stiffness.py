@@ -30,14 +30,10 @@ change of the approach law shows its effect.
 from __future__ import annotations
 
 import argparse
-import sys
-from pathlib import Path
 from typing import Any
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
 import kdtransfer as kd
-from common import RESULTS_DIR, machine_description
+from benchmarks.common import RESULTS_DIR, machine_description
 from kdtransfer.control.start_posture import start_posture
 from kdtransfer.sim.drake import DrakeContact
 

@@ -45,7 +45,7 @@ import qpsolvers
 from proxsuite import proxqp
 
 import kdtransfer as kd
-from common import (
+from benchmarks.common import (
     SGM_SHIFT_US,
     DrawingRun,
     QPSequence,

@@ -12,7 +12,7 @@ Tables, all measured in this process:
    ``SynergyExtractor`` over the same full sweep (``early_stop=False``), with the paper's VAF
    rule and early stop (it stops one rank after the choice), and with the default noise-floor
    rule (which needs the full sweep). Best of 3 interleaved repetitions; identical VAF checked.
-2. the rank rules on the tests' known-rank generator (tests/synergy/rank_data.py; 3, 4 and 5
+2. the rank rules on the tests' known-rank generator (``kdtransfer.datasets.known_rank``; 3, 4 and 5
    synergies, 10 draws each) and on the pilot (true n = 3, seeds 0-19): how often each rule
    picks the true n (sweep to 8, 3 replicates, tol 1e-3).
 """
@@ -20,7 +20,6 @@ Tables, all measured in this process:
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 import warnings
 from collections.abc import Sequence
@@ -31,13 +30,9 @@ from sklearn.decomposition import non_negative_factorization
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils import check_random_state
 
-BENCH_DIR = Path(__file__).resolve().parent
-sys.path.insert(0, str(BENCH_DIR))
-sys.path.insert(0, str(BENCH_DIR.parent / "tests" / "synergy"))
-
-import kdtransfer as kd  # noqa: E402
-from common import Report  # noqa: E402
-from kdtransfer.synergy.rank_rules import (  # noqa: E402
+import kdtransfer as kd
+from benchmarks.common import Report
+from kdtransfer.synergy.rank_rules import (
     RANK_RULES,
     RankRule,
     full_sweep_rank,
@@ -149,7 +144,7 @@ def _curves(m: np.ndarray, seed: int) -> dict[str, np.ndarray]:
 
 
 def bench_rules(report: Report, quick: bool) -> None:
-    from rank_data import known_rank_session
+    from kdtransfer.datasets.known_rank import known_rank_session
 
     draws, pilots = (1, 1) if quick else (10, 20)
     n_values = (4,) if quick else (3, 4, 5)

@@ -5,8 +5,8 @@ For each shape: its input duration, the retimed duration, stops, the peak speed 
 time, best of ``--reps`` runs, and that time as a fraction of the drawing time (planning time /
 retimed duration: < 1 means planned faster than it is drawn).
 
-    python benchmarks/retime_shapes.py
-    python benchmarks/retime_shapes.py --quick      # two shapes, one repetition
+    python -m benchmarks.retime_shapes
+    python -m benchmarks.retime_shapes --quick       # two shapes, one repetition
 """
 
 from __future__ import annotations
@@ -18,34 +18,19 @@ import numpy as np
 
 import kdtransfer as kd
 from kdtransfer.tracking import retime
-
-
-def letter_s(n: int = 200) -> np.ndarray:
-    a = np.linspace(0.0, 1.5 * np.pi, n)
-    top = np.stack([0.015 * np.cos(a), 0.015 + 0.015 * np.sin(a)], 1)
-    b = np.linspace(0.5 * np.pi, -np.pi, n)[1:]
-    bottom = np.stack([0.015 * np.cos(b), -0.015 + 0.015 * np.sin(b)], 1)
-    return np.vstack([top, bottom])
-
-
-def spiral(n: int = 400) -> np.ndarray:
-    th = np.linspace(0, 6 * np.pi, n)
-    r = 0.005 + 0.05 * th / (6 * np.pi)
-    return np.stack([r * np.cos(th), r * np.sin(th)], 1)
+from kdtransfer.tracking.shapes import letter_m, letter_s, polyline, spiral
 
 
 def shapes(quick: bool) -> list[tuple[str, np.ndarray, np.ndarray, str]]:
-    M = np.array([[-0.04, -0.03], [-0.04, 0.03], [0.0, 0.0], [0.04, 0.03], [0.04, -0.03]])
-    poly = np.array([[0.0, 0.0], [0.05, 0.01], [0.07, -0.03], [0.02, -0.05], [-0.03, -0.02]])
     out = [
-        ("letter M (5 points)", np.arange(5.0), M, "fastest"),
-        ("polyline (5 points)", np.arange(5.0), poly, "human"),
+        ("letter M (5 points)", *letter_m(), "fastest"),
+        ("polyline (5 points)", *polyline(), "human"),
     ]
     if quick:
         return out
     out += [
-        ("letter S (399 points, 3 s)", np.linspace(0.0, 3.0, 399), letter_s(), "human"),
-        ("spiral (400 points, 10 s)", np.linspace(0.0, 10.0, 400), spiral(), "human"),
+        ("letter S (399 points, 3 s)", *letter_s(), "human"),
+        ("spiral (400 points, 10 s)", *spiral(), "human"),
     ]
     session = kd.datasets.pilot_session(0)
     cal = kd.tracking.SurfaceCalibration.from_transform(session.meta["camera_to_surface"])

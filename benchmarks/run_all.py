@@ -1,9 +1,9 @@
 """The quick run of every benchmark script that exists, with one Markdown summary.
 
-Usage:
-    /work/venv/bin/python benchmarks/run_all.py            # every script with --quick (~1 min)
-    /work/venv/bin/python benchmarks/run_all.py --full     # every script with its full run
-    /work/venv/bin/python benchmarks/run_all.py --only qp_solvers scaling
+Usage (from the repository root; ``kdtransfer bench ARGS`` does the same):
+    python -m benchmarks.run_all            # every script with --quick (~1 min)
+    python -m benchmarks.run_all --full     # every script with its full run
+    python -m benchmarks.run_all --only qp_solvers scaling
 
 Each script's ``main(argv)`` is called in this process (so a CLI can call :func:`main` too).
 The scripts of this folder write their own ``benchmarks/results/<name>.md`` (``<name>-quick.md``
@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import importlib.util
+import importlib
 import io
 import shlex
 import sys
@@ -26,11 +26,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from types import ModuleType
 
-BENCH_DIR = Path(__file__).resolve().parent
-if str(BENCH_DIR) not in sys.path:  # the scripts import ``common`` and each other
-    sys.path.insert(0, str(BENCH_DIR))
-
-from common import RESULTS_DIR, machine_description, markdown_table  # noqa: E402
+from benchmarks.common import BENCH_DIR, RESULTS_DIR, machine_description, markdown_table
 
 #: known scripts in run order; (name, accepts --out and the pass-through arguments). Any other
 #: ``benchmarks/*.py`` with a ``main`` is run after them, with ``--quick`` only.
@@ -79,16 +75,8 @@ def available() -> list[str]:
 
 
 def load(name: str) -> ModuleType:
-    """Import ``benchmarks/<name>.py`` (under its own name, as the scripts import each other)."""
-    if name in sys.modules and getattr(sys.modules[name], "__file__", None) == str(
-        BENCH_DIR / f"{name}.py"
-    ):
-        return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, BENCH_DIR / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
+    """The module ``benchmarks.<name>`` (imported once, as the scripts import each other)."""
+    return importlib.import_module(f"benchmarks.{name}")
 
 
 def exit_code(result: object) -> int:
@@ -149,7 +137,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     machine = machine_description()
     text = [
         "# Benchmarks: run_all\n",
-        f"Produced by `/work/venv/bin/python benchmarks/run_all.py {' '.join(argv or [])}`.\n",
+        f"Produced by `python -m benchmarks.run_all {' '.join(argv or [])}`.\n",
         markdown_table(["machine", ""], list(machine.items())) + "\n",
         markdown_table(["script", "arguments", "exit code", "seconds"], rows) + "\n",
     ]

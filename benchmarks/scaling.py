@@ -31,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 import kdtransfer as kd
-from common import (
+from benchmarks.common import (
     DrawingRun,
     Report,
     drawing_run,
@@ -41,7 +41,7 @@ from common import (
     recording_controller,
     replay,
 )
-from controller_tick import NaiveController
+from benchmarks.controller_tick import NaiveController
 from kdtransfer.control import SurfaceFrame
 from kdtransfer.exceptions import KdTransferError
 from kdtransfer.robot.generic import panda, ur5

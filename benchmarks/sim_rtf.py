@@ -41,18 +41,15 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 import time
 from collections.abc import Sequence
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pinocchio as pin
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 import kdtransfer as kd
-from common import load_average, markdown_table
+from benchmarks.common import load_average, markdown_table
 from kdtransfer.control.start_posture import start_posture
 from kdtransfer.control.types import ControllerStatus, ControlOutput
 from kdtransfer.sim.result import PHASES

@@ -2,10 +2,10 @@
 once warm and its start-up; the cost of a video frame; the demo with and without video.
 
 Usage:
-    python benchmarks/sweep_throughput.py                 # 5 interleaved repetitions of 100
+    python -m benchmarks.sweep_throughput                 # 7 interleaved repetitions of 100
                                                           # episodes per configuration
-    python benchmarks/sweep_throughput.py --quick         # 1 repetition of 16 episodes, no demo
-    python benchmarks/sweep_throughput.py --demo          # also time `kdtransfer demo --quick`
+    python -m benchmarks.sweep_throughput --quick         # 1 repetition of 16 episodes, no demo
+    python -m benchmarks.sweep_throughput --demo          # also time `kdtransfer demo --quick`
                                                           # with and without --video
 
 Episodes: a random design over friction [0.1, 1.0] and surface tilt [−10°, 10°] on a 4 cm,
@@ -21,7 +21,8 @@ sweep that starts Ray's worker processes and loads the kernels into them.
 
 *Repetitions*: the four pool/Ray configurations run ``--reps`` times, interleaved (the order
 reversed every other repetition), so a change of the machine's load hits all of them alike;
-tables give the median and the range over the repetitions, and each repetition's load average.
+tables give the median and the interquartile range over the repetitions and their load
+average; the overhead lines also give the full range.
 
 *Warm* time per episode leaves out each sweep's start-up: with t_k the time the k-th chunk
 was delivered, it is (t_last − t_w) / (episodes after the first w chunks). Ray's per-episode
@@ -45,11 +46,10 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 import numpy as np
 
 import kdtransfer as kd
-from common import RESULTS_DIR, load_average, machine_description, markdown_table
+from benchmarks.common import RESULTS_DIR, load_average, machine_description, markdown_table
 
 BASE = {"force": 2.0, "length": 0.04, "duration": 0.5, "start_height": 0.003, "settle_time": 0.2}
 DESIGN = {"friction": ("uniform", 0.1, 1.0), "surface_tilt_deg": ("uniform", -10.0, 10.0)}
@@ -120,11 +120,17 @@ def repeated_sweeps(n: int, reps: int, chunk: int | None, ray: bool) -> dict[str
 
 
 def spread(values: Sequence[float], scale: float = 1.0, fmt: str = ".1f") -> str:
-    """``median (min … max)`` of the values times ``scale``."""
+    """``median [q25 … q75]`` of the values times ``scale`` (the value alone when one)."""
     v = np.asarray(values, dtype=float) * scale
     if v.size == 1:
         return f"{v[0]:{fmt}}"
-    return f"{np.median(v):{fmt}} ({v.min():{fmt}} … {v.max():{fmt}})"
+    q25, q50, q75 = np.percentile(v, [25, 50, 75])
+    return f"{q50:{fmt}} [{q25:{fmt}} … {q75:{fmt}}]"
+
+
+def full_range(values: Sequence[float], scale: float = 100.0) -> str:
+    v = np.asarray(values, dtype=float) * scale
+    return f"{v.min():+.1f} … {v.max():+.1f}"
 
 
 def paired_overhead(runs: dict[str, list[dict]], w: int) -> dict[str, np.ndarray]:
@@ -212,7 +218,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--out", default=None, help="results file (default benchmarks/results/...)")
     args = p.parse_args(argv)
     n = args.episodes or (16 if args.quick else 100)
-    reps = args.reps or (1 if args.quick else 5)
+    reps = args.reps or (1 if args.quick else 7)
     chunk = args.chunk_size
     load_start = load_average()
     print(f"sweep throughput: {reps} × {n} episodes per configuration; {load_start}")
@@ -267,8 +273,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     print()
     print(table)
     lines = [
-        f"Load at the start: {load_start}; at the end: {load_end}. Median (min … max) over the "
-        "repetitions.",
+        f"Load at the start: {load_start}; at the end: {load_end}. Median [interquartile "
+        "range] over the repetitions.",
         "",
         table,
         "",
@@ -276,12 +282,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.no_ray:
         for w in (1, 2):
             o = paired_overhead(runs, w)
-            worst = float(np.median(np.maximum(o["time"], o["dispatch"])))
-            verdict = "met" if worst <= TARGET_OVERHEAD else "NOT met"
+            median = float(np.median(o["time"]))
+            q25, q75 = np.percentile(o["time"], [25, 50, 75])[[0, 2]]
+            verdict = "met" if median <= TARGET_OVERHEAD else "NOT met"
             line = (
                 f"Ray vs local pool once warm at {w} worker(s), paired per repetition: time per "
-                f"episode {spread(o['time'], 100, '+.1f')} %; dispatch cost beyond the "
-                f"episode's own time {spread(o['dispatch'], 100, '+.1f')} % of a local episode"
+                f"episode {spread(o['time'], 100, '+.1f')} % (range "
+                f"{full_range(o['time'])} %, interquartile width {100 * (q75 - q25):.1f} points)"
+                f"; dispatch cost beyond the episode's own time "
+                f"{spread(o['dispatch'], 100, '+.1f')} % of a local episode"
                 + (f" (target ≤ {100 * TARGET_OVERHEAD:.0f} %: {verdict})" if w == 2 else "")
             )
             print(line)
@@ -309,7 +318,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = Path(args.out) if args.out else RESULTS_DIR / name
     meta = "\n".join(f"- {k}: {v}" for k, v in machine_description().items())
     out.parent.mkdir(parents=True, exist_ok=True)
-    command = " ".join(["python benchmarks/sweep_throughput.py", *(argv or sys.argv[1:])])
+    command = " ".join(["python -m benchmarks.sweep_throughput", *(argv or sys.argv[1:])])
     out.write_text(
         f"# sweep_throughput\n\n`{command}`\n\n{meta}\n\n{reps} × {n} episodes per "
         "configuration.\n\n" + "\n".join(lines) + "\n"

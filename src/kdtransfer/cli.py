@@ -222,7 +222,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
             "benchmarks/run_all.py not found: benchmarks are not installed with the package; run "
             "from a source checkout or set KDTRANSFER_BENCHMARKS to its benchmarks folder"
         )
-    sys.path.insert(0, str(script.parent))
+    # the checkout's root: run_all.py imports the (uninstalled) ``benchmarks`` package
+    sys.path.insert(0, str(script.parent.parent))
     spec = importlib.util.spec_from_file_location("kdtransfer_bench_run_all", script)
     module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
     spec.loader.exec_module(module)  # type: ignore[union-attr]

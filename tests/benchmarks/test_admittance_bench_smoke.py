@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import re
-from pathlib import Path
 
-BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "admittance_step.py"
 ROWS = (
     "admittance step (mink + daqp)",
     "torque controller step (closed-form QP, else ProxSuite)",
@@ -17,9 +15,7 @@ ROWS = (
 
 
 def test_admittance_benchmark_quick_run(capsys) -> None:
-    spec = importlib.util.spec_from_file_location("bench_admittance_step", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = importlib.import_module("benchmarks.admittance_step")
     assert module.main(["--quick"]) == 0
     out = capsys.readouterr().out
     cells = {}

@@ -2,16 +2,11 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
-BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "admittance_safety_table.py"
+import importlib
 
 
 def test_admittance_safety_table_quick_run(capsys) -> None:
-    spec = importlib.util.spec_from_file_location("bench_admittance_safety_table", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = importlib.import_module("benchmarks.admittance_safety_table")
     assert module.main(["--quick"]) == 0
     lines = [s for s in capsys.readouterr().out.splitlines() if s.startswith("| clean 5 N")]
     assert len(lines) == 1

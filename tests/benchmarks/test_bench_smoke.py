@@ -5,24 +5,13 @@ arms carry their URDF limits and a reachable tool tip). No timing is asserted.""
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pinocchio as pin
 import pytest
 
-BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
-if str(BENCH) not in sys.path:
-    sys.path.insert(0, str(BENCH))
-
-import common  # noqa: E402
-import controller_tick  # noqa: E402
-import kdtransfer as kd  # noqa: E402
-import qp_solvers  # noqa: E402
-import run_all  # noqa: E402
-import scaling  # noqa: E402
-from kdtransfer.robot.generic import TOOL_TIP_FRAME, arm_from_urdf, panda, ur5  # noqa: E402
+import kdtransfer as kd
+from benchmarks import common, controller_tick, qp_solvers, run_all, scaling
+from kdtransfer.robot.generic import TOOL_TIP_FRAME, arm_from_urdf, panda, ur5
 
 TINY = ["--quick", "--reps", "1", "--ticks"]
 

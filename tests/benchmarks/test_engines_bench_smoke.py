@@ -2,15 +2,9 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-
-import engines
-import onset_stiffness
+from benchmarks import engines, onset_stiffness
 
 
 def _rows(text: str) -> list[list[str]]:

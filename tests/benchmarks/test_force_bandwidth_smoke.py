@@ -2,14 +2,9 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-
 import numpy as np
 
-import force_bandwidth
+from benchmarks import force_bandwidth
 
 
 def test_fit_sine_recovers_gain_and_phase():

@@ -2,12 +2,7 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-
-import off_nominal
+from benchmarks import off_nominal
 
 
 def test_quick_run_prints_every_invariant_for_both_families(tmp_path):

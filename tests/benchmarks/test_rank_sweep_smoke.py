@@ -2,16 +2,11 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
-BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "rank_sweep.py"
+import importlib
 
 
 def test_rank_sweep_benchmark_quick_run(capsys, tmp_path) -> None:
-    spec = importlib.util.spec_from_file_location("bench_rank_sweep", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = importlib.import_module("benchmarks.rank_sweep")
     assert module.main(["--quick", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "plain loop (baseline)" in out and "vs plain loop" in out

@@ -2,12 +2,7 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-
-import retime_shapes
+from benchmarks import retime_shapes
 
 
 def test_quick_table_has_two_shapes_within_the_tolerance():

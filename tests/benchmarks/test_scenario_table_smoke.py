@@ -2,12 +2,7 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-
-import scenario_table
+from benchmarks import scenario_table
 
 
 def test_quick_table_has_one_clean_nominal_row():

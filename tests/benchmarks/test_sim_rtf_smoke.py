@@ -2,17 +2,12 @@
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import re
-from pathlib import Path
-
-BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "sim_rtf.py"
 
 
 def test_sim_rtf_benchmark_quick_run(capsys) -> None:
-    spec = importlib.util.spec_from_file_location("bench_sim_rtf", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = importlib.import_module("benchmarks.sim_rtf")
     assert module.main(["--quick"]) == 0
     out = capsys.readouterr().out
     for row in (

@@ -3,19 +3,14 @@ sweep without Ray; every executor gives the inline table."""
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
+import importlib
 
 import pytest
-
-BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "sweep_throughput.py"
 
 
 @pytest.mark.soak
 def test_sweep_throughput_tiny_run(capsys, tmp_path) -> None:
-    spec = importlib.util.spec_from_file_location("bench_sweep_throughput", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = importlib.import_module("benchmarks.sweep_throughput")
     out = tmp_path / "r.md"
     assert module.main(["--quick", "--episodes", "6", "--no-ray", "--out", str(out)]) == 0
     text = capsys.readouterr().out

@@ -2,16 +2,11 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
-BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "synergy.py"
+import importlib
 
 
 def test_synergy_benchmark_quick_run(capsys) -> None:
-    spec = importlib.util.spec_from_file_location("bench_synergy", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = importlib.import_module("benchmarks.synergy")
     assert module.main(["--quick"]) == 0
     out = capsys.readouterr().out
     assert "1. pilot_session generation" in out

@@ -7,13 +7,13 @@ import dataclasses
 
 import numpy as np
 import pytest
-from rigid_contact import RigidContactSim
 
 import kdtransfer as kd
 from kdtransfer.control import RobotState, Setpoint
 from kdtransfer.control.hybrid import CLOSED_FORM
 from kdtransfer.control.solvers import ProxSuiteBackend, QpSolversBackend
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.sim.rigid_contact import RigidContactSim
 
 
 def _weak_wrist(robot):

@@ -7,11 +7,11 @@ import math
 
 import numpy as np
 import pytest
-from rigid_contact import RigidContactSim
 
 import kdtransfer as kd
 from kdtransfer.control import ContactPhase, ControllerStatus, RobotState, Setpoint
 from kdtransfer.sim import min_jerk
+from kdtransfer.sim.rigid_contact import RigidContactSim
 
 DT = 1e-3
 

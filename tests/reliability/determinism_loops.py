@@ -7,11 +7,8 @@ trajectory of one loop to OUT.npy, so a fresh interpreter can be compared with t
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).parent.parent / "control"))
 
 import kdtransfer as kd
 from kdtransfer.control import RobotState, Setpoint
@@ -25,7 +22,7 @@ class RigidLoop:
     with seeded Gaussian noise on the measured force; :meth:`tick` advances one period."""
 
     def __init__(self, seed: int, ctrl=None, robot=None) -> None:
-        from rigid_contact import RigidContactSim
+        from kdtransfer.sim.rigid_contact import RigidContactSim
 
         self.robot = robot or kd.robot.kinova_gen2()
         q0 = kd.control.start_posture(self.robot, xy=(-0.05, 0.0), height=0.003)

@@ -17,10 +17,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from faulty_backend import FaultyBackend, fail_relaxed_with
-from rigid_contact import RigidContactSim
 
 import kdtransfer as kd
 from kdtransfer.control import ContactPhase, ControllerStatus, RobotState, Setpoint
+from kdtransfer.sim.rigid_contact import RigidContactSim
 
 DT = 1e-3
 FORCE = 6.0

@@ -13,44 +13,23 @@ import kdtransfer as kd
 from kdtransfer.control import AdmittanceController, ControlFlag, ControllerStatus
 from kdtransfer.control.admittance_limits import TIP_SPEED_LIMIT
 from kdtransfer.sim import Scenario, simulate
+from kdtransfer.sim.recording import OutputRecorder
+from kdtransfer.sim.sensor_faults import FaultySensor
 
 SHORT = {"length": 0.06, "duration": 1.5, "controller_rate": 100}
 
 
-class Recorder(AdmittanceController):
-    """The controller, keeping every output; ``bias`` / ``sign`` distort the force reading."""
-
-    bias = 0.0
-    sign = 1.0
-
-    def reset(self) -> None:
-        super().reset()
-        self.outs: list = []
-        self.requests: list[float] = []
-
-    def step(self, state, setpoint):
-        f = state.force
-        state.force = self.sign * f + self.bias
-        try:
-            out = super().step(state, setpoint)
-        finally:
-            state.force = f
-        self.outs.append(out)
-        self.requests.append(setpoint.force)
-        return out
-
-
-def run(scenario: Scenario, bias: float = 0.0, sign: float = 1.0, **kwargs):
-    ctrl = Recorder(kd.sim.default_robot(), **kwargs)
-    ctrl.bias, ctrl.sign = bias, sign
+def run(scenario: Scenario, fault: str | None = None, bias: float = 0.0, **kwargs):
+    """The admittance controller (``kwargs``) behind a ``fault``-y force sensor, recorded."""
+    inner = AdmittanceController(kd.sim.default_robot(), **kwargs)
+    if fault is not None:
+        inner = FaultySensor(inner, fault, bias=bias)
+    ctrl = OutputRecorder(inner)
     return simulate(scenario, controller=ctrl), ctrl
 
 
-def flags_of(ctrl) -> ControlFlag:
-    acc = ControlFlag.NONE
-    for o in ctrl.outs:
-        acc |= o.flags
-    return acc
+def flags_of(ctrl: OutputRecorder) -> ControlFlag:
+    return ctrl.raised_flags()
 
 
 def assert_safe(res, ctrl) -> None:
@@ -61,7 +40,7 @@ def assert_safe(res, ctrl) -> None:
     assert res.metrics["position_violations"] == 0
     assert res.metrics["mujoco_warnings"] == 0
     assert res.metrics["peak_force"] <= ctrl.force_cap + 0.5
-    qdot = np.array([o.qdot for o in ctrl.outs])
+    qdot = np.array([o.qdot for o in ctrl.outputs])
     assert np.all(np.abs(qdot) <= lim.velocity + 1e-12)
 
 
@@ -70,9 +49,9 @@ def test_repro_a_20_newton_request_with_the_15_newton_cap():
     res, ctrl = run(Scenario.line_drawing(force=20, controller_rate=100), force_cap=15)
     assert_safe(res, ctrl)
     assert res.metrics["draw_time"] >= 0.95 * 3.0
-    capped = [bool(o.flags & ControlFlag.FORCE_CAPPED) for o in ctrl.outs]
-    assert capped == [r > ctrl.f_max for r in ctrl.requests]
-    assert not any(o.ok for o, r in zip(ctrl.outs, ctrl.requests, strict=True) if r > 15)
+    capped = [bool(o.flags & ControlFlag.FORCE_CAPPED) for o in ctrl.outputs]
+    assert capped == [r > ctrl.f_max for r in ctrl.requested_force]
+    assert not any(o.ok for o, r in zip(ctrl.outputs, ctrl.requested_force, strict=True) if r > 15)
 
 
 def test_repro_a_told_20_degree_plane_from_3_cm_above_the_table():
@@ -90,9 +69,9 @@ def test_repro_a_told_20_degree_plane_from_3_cm_above_the_table():
     assert res.metrics["velocity_violations"] == 0
     assert res.metrics["draw_time"] >= 0.95 * 3.0
     assert res.metrics["force_rel_rmse"] <= 0.1
-    stages = [o.info["stage"] for o in ctrl.outs]
+    stages = [o.info["stage"] for o in ctrl.outputs]
     assert stages[0] == "pre_contact" and "contact" in stages
-    assert all(o.ok for o in ctrl.outs)
+    assert all(o.ok for o in ctrl.outputs)
 
 
 def test_pen_30_degrees_off_and_10_cm_above_is_reposed_then_draws():
@@ -102,15 +81,15 @@ def test_pen_30_degrees_off_and_10_cm_above_is_reposed_then_draws():
     res, ctrl = run(scn, surface=kd.sim.true_surface(0, 30))
     assert_safe(res, ctrl)
     assert res.metrics["draw_time"] >= 0.95 * 1.5
-    assert all(o.ok for o in ctrl.outs)
+    assert all(o.ok for o in ctrl.outputs)
 
 
 def test_clean_short_stroke_raises_no_flag():
     res, ctrl = run(Scenario.line_drawing(force=5, **SHORT))
     assert_safe(res, ctrl)
     assert flags_of(ctrl) == ControlFlag.NONE
-    assert all(o.ok for o in ctrl.outs)
-    assert {o.info["stage"] for o in ctrl.outs} >= {"approach", "contact", "lift"}
+    assert all(o.ok for o in ctrl.outputs)
+    assert {o.info["stage"] for o in ctrl.outputs} >= {"approach", "contact", "lift"}
 
 
 def test_request_three_times_the_cap_holds_the_cap_in_the_world():
@@ -127,13 +106,13 @@ def test_reference_above_the_cartesian_speed_limit_is_flagged_and_followed_at_it
     res, ctrl = run(scn)
     assert_safe(res, ctrl)
     assert flags_of(ctrl) & ControlFlag.REFERENCE_INFEASIBLE
-    assert max(o.info["tip_speed"] for o in ctrl.outs) <= TIP_SPEED_LIMIT + 1e-12
-    fast = [o for o, r in zip(ctrl.outs, ctrl.requests, strict=True) if not o.ok]
+    assert max(o.info["tip_speed"] for o in ctrl.outputs) <= TIP_SPEED_LIMIT + 1e-12
+    fast = [o for o, r in zip(ctrl.outputs, ctrl.requested_force, strict=True) if not o.ok]
     assert fast  # and not OK while it lasts
 
 
 def test_force_sensor_bias_of_1_newton_is_tared():
-    res, ctrl = run(Scenario.line_drawing(force=5, **SHORT), bias=1.0)
+    res, ctrl = run(Scenario.line_drawing(force=5, **SHORT), fault="bias", bias=1.0)
     assert_safe(res, ctrl)
     assert ctrl.tare.bias == pytest.approx(1.0, abs=0.02)
     assert res.metrics["draw_time"] >= 0.95 * 1.5
@@ -142,11 +121,11 @@ def test_force_sensor_bias_of_1_newton_is_tared():
 
 
 def test_sign_flipped_force_sensor_is_flagged_and_does_not_press():
-    res, ctrl = run(Scenario.line_drawing(force=5, approach_timeout=3, **SHORT), sign=-1.0)
+    res, ctrl = run(Scenario.line_drawing(force=5, approach_timeout=3, **SHORT), fault="sign_flip")
     assert_safe(res, ctrl)
     assert res.metrics["peak_force"] <= 2.0
     assert flags_of(ctrl) & ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
-    assert ctrl.outs[-1].status is ControllerStatus.SAFE_HOLD
+    assert ctrl.outputs[-1].status is ControllerStatus.SAFE_HOLD
 
 
 def test_stiff_surface_impact_stays_under_twice_the_cap():
@@ -167,7 +146,7 @@ def test_frozen_force_reading_mid_stroke_is_flagged_and_the_pen_unloads():
     assert_safe(res, ctrl)
     assert flags_of(ctrl) & ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
     t_frozen = res.events["sensor_dropout"]
-    first = next(i for i, o in enumerate(ctrl.outs) if o.flags)
+    first = next(i for i, o in enumerate(ctrl.outputs) if o.flags)
     assert first * 0.01 <= t_frozen + 0.15  # FROZEN_TICKS (0.1 s) after the freeze, + a tick
     force = res.contact_world @ res.true_surface.normal
     assert force[-1] == 0.0

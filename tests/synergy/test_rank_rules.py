@@ -6,9 +6,9 @@ import warnings
 
 import numpy as np
 import pytest
-from rank_data import known_rank_session
 
 import kdtransfer as kd
+from kdtransfer.datasets.known_rank import known_rank_session
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.synergy.rank_rules import (
     RankRule,
@@ -20,7 +20,7 @@ from kdtransfer.synergy.rank_rules import (
 
 SWEEP = {"max_synergies": 8, "n_replicates": 3, "tol": 1e-3}  # what the measurements used
 
-# a curve with a knee at n = 4: big steps, then ~0.4 % a synergy (noise), as in rank_data
+# a curve with a knee at n = 4: big steps, then ~0.4 % a synergy (noise), as in known_rank_session
 KNEE4 = np.array([0.878, 0.914, 0.942, 0.967, 0.971, 0.975, 0.9785, 0.982])
 
 

@@ -11,37 +11,7 @@ import kdtransfer.tracking.retiming as retiming
 from kdtransfer.exceptions import NonFiniteError, ParameterError, RetimingError, ShapeError
 from kdtransfer.tracking import CartesianLimits, retime
 from kdtransfer.tracking.path_geometry import polyline_distance
-
-LETTER_M = np.array([[-0.04, -0.03], [-0.04, 0.03], [0.0, 0.0], [0.04, 0.03], [0.04, -0.03]])
-POLYLINE = np.array([[0.0, 0.0], [0.05, 0.01], [0.07, -0.03], [0.02, -0.05], [-0.03, -0.02]])
-
-
-def letter_z() -> np.ndarray:
-    return np.array([[-0.03, 0.03], [0.03, 0.03], [-0.03, -0.03], [0.03, -0.03]])
-
-
-def letter_s(n: int = 200) -> np.ndarray:
-    """Two half circles of 1.5 cm radius joined smoothly (no corner)."""
-    a = np.linspace(0.0, 1.5 * np.pi, n)
-    top = np.stack([0.015 * np.cos(a), 0.015 + 0.015 * np.sin(a)], 1)
-    b = np.linspace(0.5 * np.pi, -np.pi, n)[1:]
-    bottom = np.stack([0.015 * np.cos(b), -0.015 + 0.015 * np.sin(b)], 1)
-    return np.vstack([top, bottom])
-
-
-def spiral(n: int = 400) -> np.ndarray:
-    th = np.linspace(0, 6 * np.pi, n)
-    r = 0.005 + 0.05 * th / (6 * np.pi)
-    return np.stack([r * np.cos(th), r * np.sin(th)], 1)
-
-
-SHAPES = {
-    "M": (np.arange(5.0), LETTER_M),
-    "polyline": (np.arange(5.0), POLYLINE),
-    "Z": (np.arange(4.0) * 0.5, letter_z()),
-    "S": (np.linspace(0.0, 3.0, 399), letter_s()),
-    "spiral 10 s": (np.linspace(0.0, 10.0, 400), spiral()),
-}
+from kdtransfer.tracking.shapes import SHAPES
 
 
 def stroke(duration: float, length: float = 0.12, rate: float = 30.0):

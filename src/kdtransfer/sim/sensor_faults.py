@@ -5,6 +5,8 @@ measured force before the controller sees it; everything else passes through unc
 
 * ``"sign_flip"`` — the reading's sign is wrong: ``force → −force``, ``tangential →
   −tangential`` (a sensor mounted or calibrated the wrong way round), from the first tick.
+* ``"bias"`` — the normal reading is off by a constant: ``force → force + bias`` (N), from the
+  first tick (a sensor tared under a different load); the tangential force is unchanged.
 * ``"frozen"`` — the reading stops changing: from ``start`` s after the controller first
   reports DRAW (``start=None``: from the first tick) the force and tangential force stay at the
   last value read before that.
@@ -24,15 +26,23 @@ import numpy as np
 from kdtransfer.control.types import ContactPhase, ControlOutput, RobotState, Setpoint
 from kdtransfer.exceptions import ParameterError
 
-SENSOR_FAULTS = ("sign_flip", "frozen")
+SENSOR_FAULTS = ("sign_flip", "bias", "frozen")
 
 
 class FaultySensor:
     """A controller whose force feedback passes through a faulty sensor (module docstring)."""
 
-    def __init__(self, controller: Any, mode: str, start: float | None = None) -> None:
+    def __init__(
+        self, controller: Any, mode: str, start: float | None = None, bias: float = 0.0
+    ) -> None:
         if mode not in SENSOR_FAULTS:
             raise ParameterError(f"sensor fault mode must be one of {SENSOR_FAULTS}, got {mode!r}")
+        if not math.isfinite(bias) or (bias != 0.0 and mode != "bias"):
+            raise ParameterError(
+                f"sensor fault bias must be a finite force (N) and only given with mode 'bias', "
+                f"got bias={bias!r} with mode {mode!r}"
+            )
+        self.bias = float(bias)
         if start is not None and not (math.isfinite(start) and start >= 0.0):
             raise ParameterError(f"sensor fault start must be None or a time >= 0 s, got {start}")
         self.controller = controller
@@ -70,6 +80,8 @@ class FaultySensor:
                 np.negative(tan, out=self._tan)
                 tan = self._tan
             return -f, tan
+        if self.mode == "bias":
+            return f + self.bias, tan
         if self._t_draw == math.inf and self.phase is ContactPhase.DRAW:
             self._t_draw = state.t
         if self._frozen is None and state.t >= self._t_draw + (self.start or 0.0):

@@ -29,7 +29,7 @@ All rules look at the goodness-of-fit curves over n = 1, 2, ... (``RankCurves``)
 
 Choice of the default: measured on the tests' generator of 16-channel envelopes with 3, 4 and 5
 known synergies, Myo-like noise, private drive and a tonic baseline
-(tests/synergy/rank_data.py, 10 draws each): ``noise_floor`` picked the true n in 30 of 30
+(``kdtransfer.datasets.known_rank``, 10 draws each): ``noise_floor`` picked the true n in 30 of 30
 draws and n = 3 on all 20 pilot seeds; ``linear_fit`` in 29 of 30 and 19 of 20; the 90 % VAF
 rule in 0 of 30 (README, "Synergy rank rules", gives every rule's count).
 

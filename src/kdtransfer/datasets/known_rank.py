@@ -1,4 +1,5 @@
-"""Test-side generator of EMG envelopes made of a known number of synergies, with realistic noise.
+"""EMG envelopes made of a known number of synergies, with realistic noise: the ground truth
+for checking a rank rule (``kd.synergy`` picks n without knowing it; here n is known).
 
 ``known_rank_session(n, seed)`` returns (M, W, C): M (16 × ~940) the max-normalised 0.1 s
 envelope on a 30 Hz clock, as ``kd.io.align_session`` makes it, of raw EMG synthesised like a
@@ -28,9 +29,9 @@ from __future__ import annotations
 
 import numpy as np
 
-import kdtransfer as kd
 from kdtransfer.datasets import _synth_emg as synth
 from kdtransfer.datasets._synth_motion import smooth_noise
+from kdtransfer.emg.envelope import envelope
 
 D = 16
 FS = 200.0
@@ -87,7 +88,7 @@ def known_rank_session(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.nd
             mains_phase=np.zeros(D),
             fs=FS,
         )
-        env = kd.emg.envelope(raw, FS, 0.1, normalize=None)
+        env = envelope(raw, FS, 0.1, normalize=None)
         pieces.append(np.vstack([np.interp(clock, emg_t, ch) for ch in env]))
     m = np.concatenate(pieces, axis=1)
     m = m / m.max(axis=1, keepdims=True)

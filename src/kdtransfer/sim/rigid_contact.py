@@ -1,4 +1,8 @@
-"""A pure-Pinocchio rigid-contact integrator for controller tests (no MuJoCo).
+"""A pure-Pinocchio rigid-contact integrator for controller tests and benchmarks (no MuJoCo).
+
+Unlike :mod:`kdtransfer.sim.rigid_plant` (a spring-damper contact, the compliant plant of the
+closed-loop tests), the contact here is a hard constraint: the tip cannot sink into the plane
+except by the Baumgarte drift, so the measured force is the constraint force λ.
 
 The pen tip touches the plane z_s = ``surface_height`` (surface frame). While in contact the
 normal constraint J_n q̈ + (J̇v)_n = −Kb z − Db ż (Baumgarte stabilisation) is solved together
@@ -19,6 +23,14 @@ KB, DB = 400.0, 40.0
 
 
 class RigidContactSim:
+    """The arm touching the plane ``z_s = surface_height`` of ``surface`` (module docstring).
+
+    ``step(tau)`` advances one period ``dt`` (s) under the joint torques ``tau`` (N·m); the
+    state is ``q``, ``v`` (rad, rad/s), the normal contact force ``force`` (N, the constraint
+    force λ ≥ 0) and the in-plane friction force ``tangential`` (N, surface x, y) of that step;
+    ``mu`` is the Coulomb friction coefficient.
+    """
+
     def __init__(
         self,
         robot: RobotModel,
@@ -37,9 +49,11 @@ class RigidContactSim:
         self.tangential = np.zeros(2)
 
     def tip(self) -> np.ndarray:
+        """The pen tip in the surface frame (m)."""
         return self.surface.to_surface(self.robot.tip_pose(self.q).translation)
 
     def step(self, tau: np.ndarray) -> None:
+        """One semi-implicit Euler step under ``tau`` (N·m)."""
         r, q, v, dt = self.robot, self.q, self.v, self.dt
         t = r.update(q, v)
         rt = self.surface.rotation.T
@@ -53,7 +67,7 @@ class RigidContactSim:
         # regularisation speed: keeps the explicit viscous part stable (c dt / m < 0.5 with
         # c = μ λ / v_eps and an effective tip mass of at least 0.5 kg)
         v_eps = max(5e-3, 4.0 * self.mu * self.force * dt)
-        speed = max(np.linalg.norm(vt), v_eps)
+        speed = max(float(np.linalg.norm(vt)), v_eps)
         ft = -self.mu * self.force * vt / speed
         rhs = tau - t.h + js[:2].T @ ft
         qdd = np.linalg.solve(t.M, rhs)
