@@ -1,8 +1,8 @@
 """Step time of the admittance (mink) controller against the torque controller and plain mink.
 
 Usage:
-    /work/venv/bin/python benchmarks/admittance_step.py            # 3 rounds over a 12 cm line
-    /work/venv/bin/python benchmarks/admittance_step.py --quick    # a short stroke, one round
+    python -m benchmarks.admittance_step            # 3 rounds over a 12 cm line
+    python -m benchmarks.admittance_step --quick    # a short stroke, one round
 
 The ticks are recorded once from a kinematic closed loop (q ← q + q̇·dt on a 5e3 N/m spring
 surface, 100 Hz) of ``AdmittanceController`` drawing at 8 N. Then, in the same process and

@@ -176,7 +176,7 @@ class Report:
         # a --quick run does not overwrite the full run's results
         self.stem = f"{name}-quick" if "--quick" in argv else name
         self.title = title + (" (quick run)" if "--quick" in argv else "")
-        self.command = f"/work/venv/bin/python benchmarks/{name}.py {' '.join(argv)}".strip()
+        self.command = f"python -m benchmarks.{name} {' '.join(argv)}".strip()
         self.machine = machine_description()
         self.sections: list[str] = []
         print(f"# {title}\n{self.machine['cpu']}, {self.machine['load']}")

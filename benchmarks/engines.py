@@ -6,9 +6,9 @@ contact=...)`` with the hybrid controller unchanged (the admittance row: the vel
 deterministic for a seed; the RTF column (simulated time / wall time of the loop) is measured in
 this process and printed with its ratio to MuJoCo's on the same row.
 
-    python benchmarks/engines.py             # every row, three engines (≈ 10 min)
-    python benchmarks/engines.py --quick     # one short nominal row per engine (smoke test)
-    python benchmarks/engines.py --sweep     # Drake contact parameters on the nominal 8 N row
+    python -m benchmarks.engines             # every row, three engines (≈ 10 min)
+    python -m benchmarks.engines --quick     # one short nominal row per engine (smoke test)
+    python -m benchmarks.engines --sweep     # Drake contact parameters on the nominal 8 N row
 
 Writes the Markdown to ``benchmarks/results/engines.md`` (``--sweep``: ``engines-sweep.md``,
 ``--quick``: ``engines-quick.md``) with the machine's description.
@@ -152,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_write:
         RESULTS.mkdir(exist_ok=True)
         info = "\n".join(f"- {k}: {v}" for k, v in machine_description().items())
-        cmd = "python benchmarks/engines.py " + " ".join(argv if argv is not None else sys.argv[1:])
+        cmd = "python -m benchmarks.engines " + " ".join(argv if argv is not None else sys.argv[1:])
         text = f"# {title}\n\n`{cmd.strip()}`\n\n{info}\n\n{body}\n"
         (RESULTS / f"{name}.md").write_text(text)
     return 0

@@ -9,9 +9,9 @@ by least squares over whole periods of the DRAW phase after ``SKIP_S`` (the onse
 c + a sin(2πft) + b cos(2πft); gain = |F₁| / |R₁| in dB (20 log₁₀), phase lag = arg R₁ − arg F₁
 in degrees (+ = the force lags). The line is short (``SPEED`` m/s mean) so the path stays slow.
 
-    python benchmarks/force_bandwidth.py                          # 0.5 … 10 Hz, the default
-    python benchmarks/force_bandwidth.py --draw-force-rate 20     # compare another DRAW rate
-    python benchmarks/force_bandwidth.py --quick               # one frequency (smoke test)
+    python -m benchmarks.force_bandwidth                          # 0.5 … 10 Hz, the default
+    python -m benchmarks.force_bandwidth --draw-force-rate 20     # compare another DRAW rate
+    python -m benchmarks.force_bandwidth --quick               # one frequency (smoke test)
 
 No wall-clock quantity is printed; the numbers are deterministic for a seed.
 """

@@ -1,8 +1,8 @@
 """End-to-end latency of live mode over LSL on loopback (issue 8), against a plain relay.
 
 Usage:
-    /work/venv/bin/python benchmarks/live_latency.py           # 10 s per configuration
-    /work/venv/bin/python benchmarks/live_latency.py --quick   # 2 s per configuration
+    python -m benchmarks.live_latency           # 10 s per configuration
+    python -m benchmarks.live_latency --quick   # 2 s per configuration
 
 A synthetic 16-channel EMG outlet (a pilot trial's raw EMG, looped) pushes one sample every
 5 ms (200 Hz) stamped with ``pylsl.local_clock()`` at the push. A receiver subscribed to the

@@ -11,9 +11,9 @@ the hybrid controller on the Pinocchio spring-contact plant), checks every invar
    false-alarm count;
 2. family × case: failing episodes and which invariants failed.
 
-    python benchmarks/off_nominal.py                  # 20 episodes per family
-    python benchmarks/off_nominal.py --per-family 60
-    python benchmarks/off_nominal.py --quick          # 1 episode of two families (smoke test)
+    python -m benchmarks.off_nominal                  # 20 episodes per family
+    python -m benchmarks.off_nominal --per-family 60
+    python -m benchmarks.off_nominal --quick          # 1 episode of two families (smoke test)
 
 Results go to ``benchmarks/results/off_nominal.md`` (``off_nominal-quick.md`` for --quick).
 The table is deterministic for a controller version; the wall time per episode is printed for

@@ -1,8 +1,8 @@
 """QP solvers on the controller's own QPs: record the sequence a drawing run solves, replay it.
 
 Usage:
-    /work/venv/bin/python benchmarks/qp_solvers.py            # full run (~4 min on a quiet machine)
-    /work/venv/bin/python benchmarks/qp_solvers.py --quick    # shorter runs, 1 repetition (~25 s)
+    python -m benchmarks.qp_solvers            # full run (~4 min on a quiet machine)
+    python -m benchmarks.qp_solvers --quick    # shorter runs, 1 repetition (~25 s)
 
 Two sequences are recorded in closed loop with the Kinova Gen2 and the pure-Pinocchio
 rigid-contact plant (``tests/control/rigid_contact.py``), through a backend wrapper that copies

@@ -1,8 +1,8 @@
 """NMF rank sweep and rank rules: time against the identical plain loop, and which rule finds n.
 
 Usage:
-    python benchmarks/rank_sweep.py            # full run (~5 min on 2 busy cores)
-    python benchmarks/rank_sweep.py --quick    # smoke run
+    python -m benchmarks.rank_sweep            # full run (~5 min on 2 busy cores)
+    python -m benchmarks.rank_sweep --quick    # smoke run
 
 Tables, all measured in this process:
 1. the rank sweep n = 1..8 on the pilot's M (16 × 939), 10 replicates per rank. Baseline: a plain

@@ -1,8 +1,8 @@
 """Tick time against the number of joints: the same controller on other example-robot-data arms.
 
 Usage:
-    /work/venv/bin/python benchmarks/scaling.py            # full run (~1.5 min)
-    /work/venv/bin/python benchmarks/scaling.py --quick    # shorter runs (~10 s)
+    python -m benchmarks.scaling            # full run (~1.5 min)
+    python -m benchmarks.scaling --quick    # shorter runs (~10 s)
 
 Arms: the Kinova Gen2 (6 DoF, the project's robot), the UR5 (6 DoF, a 15 cm pen on ``tool0``)
 and the Franka Panda (7 DoF, fingers locked with ``pin.buildReducedModel``, pen 7 cm beyond the

@@ -8,10 +8,10 @@ metrics are deterministic for a seed (no wall-clock quantity in the table). "dra
 ``draw_completion``; force and path errors are over the whole planned stroke (an undrawn tick
 counts, see ``kdtransfer.sim.metrics``); the DRAW-only column keeps the older scores.
 
-    python benchmarks/scenario_table.py            # every row
-    python benchmarks/scenario_table.py --quick    # one short nominal row (smoke test)
-    python benchmarks/scenario_table.py --surfaces # untold tilts, offsets, cylinder, sphere
-    python benchmarks/scenario_table.py --compare-solver Newton
+    python -m benchmarks.scenario_table            # every row
+    python -m benchmarks.scenario_table --quick    # one short nominal row (smoke test)
+    python -m benchmarks.scenario_table --surfaces # untold tilts, offsets, cylinder, sphere
+    python -m benchmarks.scenario_table --compare-solver Newton
 
 ``--compare-solver`` runs every scenario twice, with the scene's constraint solver (CG, see
 ``kdtransfer.robot.mjcf``) and with the named MuJoCo solver swapped into the compiled model,

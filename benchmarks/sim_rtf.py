@@ -1,8 +1,8 @@
 """Real-time factor of the closed-loop MuJoCo simulation (issue 7: target ≥ 10× at 1 kHz).
 
 Usage:
-    /work/venv/bin/python benchmarks/sim_rtf.py            # the nominal scenario, best of 3
-    /work/venv/bin/python benchmarks/sim_rtf.py --quick    # a short stroke, one repetition
+    python -m benchmarks.sim_rtf            # the nominal scenario, best of 3
+    python -m benchmarks.sim_rtf --quick    # a short stroke, one repetition
 
 Rows, all measured in this process (best of ``--repeat`` runs; the machine is shared):
 

@@ -1,8 +1,8 @@
 """Benchmark of the synergy stage: pilot generation, the NMF rank sweep, online NNLS.
 
 Usage:
-    /work/venv/bin/python benchmarks/synergy.py            # full run (~1-2 min on 2 busy cores)
-    /work/venv/bin/python benchmarks/synergy.py --quick    # tiny smoke run
+    python -m benchmarks.synergy            # full run (~1-2 min on 2 busy cores)
+    python -m benchmarks.synergy --quick    # tiny smoke run
 
 Tables, all measured in this process:
 1. pilot session generation time (the issue's "under a second").

@@ -31,7 +31,7 @@ tests/synergy/test_pilot_recovery.py).
 direction, z the outward normal).
 
 Generating a session takes 60-125 ms on the shared 2-core development machine (mean 89 ms over
-seeds 0-9: ``python benchmarks/synergy.py``, table 1).
+seeds 0-9: ``python -m benchmarks.synergy``, table 1).
 """
 
 from __future__ import annotations

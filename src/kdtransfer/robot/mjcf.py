@@ -21,7 +21,7 @@ nv = 6, warm start, tolerance 1e-8). CG minimises the same cost as the default N
 rows it takes 2-3 iterations where Newton takes 1, and is cheaper per step. Over the ten
 scenarios of ``benchmarks/scenario_table.py`` the pen's contact force differs from Newton's by
 at most 1.6e-4 N, the joint angles by 4.3e-6 rad and no metric by more than 1.7e-5
-(``python benchmarks/scenario_table.py --compare-solver Newton``).
+(``python -m benchmarks.scenario_table --compare-solver Newton``).
 
 Sensors of the scene (read by :mod:`kdtransfer.sim` instead of looping over contacts in
 Python): ``pen_contact``, the net force of the surface on the pen tip in the world frame

@@ -3,7 +3,7 @@ timing of one physics tick, the reference clock and the stop rules).
 
 Everything the loop touches is bound to locals before it starts, and it allocates nothing per
 tick but what the controller and the force source return. Cost per 1 ms tick
-(``/work/venv/bin/python benchmarks/sim_rtf.py``, 2 cores, load ≈ 0.6): 18.7 µs with the arm
+(``python -m benchmarks.sim_rtf``, 2 cores, load ≈ 0.6): 18.7 µs with the arm
 held above the surface by a constant-torque controller (wrist sensor), against 9.1 µs for bare
 ``mj_step`` (40.5 µs before the layout below); on the nominal 8 N stroke with the hybrid
 controller's torques replayed, 24.2 µs per tick in contact (median) against 14.3 µs for bare

@@ -15,7 +15,7 @@ optimum is unique), and both ``c`` and ``g`` are *linear* in m for a fixed S. St
 iterative) and costs one small matrix-vector product. When the unconstrained least-squares
 solution is already non-negative (98 % of the pilot's envelope samples) only its n rows are
 needed. Per sample, W 16 × 3: about 4 µs against 15 µs for scipy's NNLS on the shared 2-core
-development machine (``python benchmarks/synergy.py``, table 3); a window of samples costs
+development machine (``python -m benchmarks.synergy``, table 3); a window of samples costs
 about 0.25 µs per sample.
 For n > ``MAX_ENUM`` synergies the 2ⁿ table would be large, and
 :func:`scipy.optimize.nnls` is used per sample instead.
