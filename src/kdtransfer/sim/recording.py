@@ -5,9 +5,10 @@ setpoint force); what it does not keep is the rest of each :class:`ControlOutput
 ``info``, ``ok``) and the force each tick requested. :class:`OutputRecorder` wraps any
 controller (``step(RobotState, Setpoint) -> ControlOutput``), passes every call through and
 appends, on each controller tick, the output to ``outputs`` and the setpoint's force (N) to
-``requested_force``; ``reset()`` empties both (``simulate`` resets its controller first). Like
-:class:`~kdtransfer.sim.sensor_faults.FaultySensor` it forwards ``phase``, ``dt`` and every
-other attribute to the wrapped controller, so the two compose in either order.
+``requested_force``; ``reset()`` empties both (``simulate`` resets its controller first). As a
+:class:`~kdtransfer.sim.wrapper.ControllerWrapper` it forwards ``phase``, ``dt`` and every
+other attribute to the wrapped controller, and composes with
+:class:`~kdtransfer.sim.sensor_faults.FaultySensor` in either order.
 """
 
 from __future__ import annotations
@@ -21,32 +22,20 @@ from kdtransfer.control.types import (
     RobotState,
     Setpoint,
 )
+from kdtransfer.sim.wrapper import ControllerWrapper
 
 
-class OutputRecorder:
+class OutputRecorder(ControllerWrapper):
     """A controller whose outputs and requested forces are kept (module docstring)."""
 
     def __init__(self, controller: Any) -> None:
-        self.controller = controller
+        super().__init__(controller)
         self.outputs: list[ControlOutput] = []
         self.requested_force: list[float] = []
 
-    def reset(self) -> None:
+    def reset_own(self) -> None:
         self.outputs.clear()
         self.requested_force.clear()
-        if hasattr(self.controller, "reset"):
-            self.controller.reset()
-
-    @property
-    def phase(self) -> Any:
-        return getattr(self.controller, "phase", None)
-
-    def __getattr__(self, name: str) -> Any:
-        try:
-            inner = self.__dict__["controller"]
-        except KeyError:
-            raise AttributeError(name) from None
-        return getattr(inner, name)
 
     def step(self, state: RobotState, setpoint: Setpoint) -> ControlOutput:
         """The wrapped controller's step; its output is kept."""

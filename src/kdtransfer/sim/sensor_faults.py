@@ -11,9 +11,10 @@ measured force before the controller sees it; everything else passes through unc
   reports DRAW (``start=None``: from the first tick) the force and tangential force stay at the
   last value read before that.
 
-The wrapper keeps its own :class:`RobotState` (the caller's is not modified) and forwards
-``phase``, ``dt``, ``reset()`` and every other attribute to the wrapped controller, so
-:func:`kdtransfer.sim.simulate` runs it like the controller itself.
+The wrapper keeps its own :class:`RobotState` (the caller's is not modified) and, as a
+:class:`~kdtransfer.sim.wrapper.ControllerWrapper`, forwards ``phase``, ``dt``, ``reset()`` and
+every other attribute to the wrapped controller, so :func:`kdtransfer.sim.simulate` runs it
+like the controller itself.
 """
 
 from __future__ import annotations
@@ -25,11 +26,12 @@ import numpy as np
 
 from kdtransfer.control.types import ContactPhase, ControlOutput, RobotState, Setpoint
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.sim.wrapper import ControllerWrapper
 
 SENSOR_FAULTS = ("sign_flip", "bias", "frozen")
 
 
-class FaultySensor:
+class FaultySensor(ControllerWrapper):
     """A controller whose force feedback passes through a faulty sensor (module docstring)."""
 
     def __init__(
@@ -45,7 +47,7 @@ class FaultySensor:
         self.bias = float(bias)
         if start is not None and not (math.isfinite(start) and start >= 0.0):
             raise ParameterError(f"sensor fault start must be None or a time >= 0 s, got {start}")
-        self.controller = controller
+        super().__init__(controller)
         self.mode = mode
         self.start = start
         self._state = RobotState(q=np.zeros(0), v=np.zeros(0))
@@ -57,21 +59,8 @@ class FaultySensor:
         self._frozen: tuple[float, np.ndarray | None] | None = None
         self._t_draw = math.inf if self.start is not None else -math.inf
 
-    def reset(self) -> None:
+    def reset_own(self) -> None:
         self.reset_fault()
-        if hasattr(self.controller, "reset"):
-            self.controller.reset()
-
-    @property
-    def phase(self) -> Any:
-        return getattr(self.controller, "phase", None)
-
-    def __getattr__(self, name: str) -> Any:
-        try:
-            inner = self.__dict__["controller"]
-        except KeyError:
-            raise AttributeError(name) from None
-        return getattr(inner, name)
 
     def _corrupt(self, state: RobotState) -> tuple[float, np.ndarray | None]:
         f, tan = state.force, state.tangential
