@@ -99,6 +99,12 @@ def test_demo_writes_figures_report_and_logs(demo_dir) -> None:
     assert [t.index for t in run.trials["paper"]] == [2, 7]  # --quick: one weak, one strong
     assert run.meta["alpha"]["paper"] == 20.0 and run.meta["alpha"]["calibrated"] > 20.0
     assert (out / "logs" / "summary_paper.csv").is_file()
+    # no --video: a still of each trial's first frame, shown in the report
+    for variant in ("paper", "calibrated"):
+        for t in run.trials[variant]:
+            name = f"frames/trial_{t.index + 1:02d}_{variant}.png"
+            assert (out / name).stat().st_size > 1_000 and f"]({name})" in md, name
+    assert "first frames: 4 in" in stdout
     # the printed table: both variants, both trials, and F_r of the strong trial above the weak
     assert "paper: α = 20" in stdout and "calibrated: α = " in stdout
     assert "F_r mean [min, max] N" in stdout and "wall time:" in stdout
