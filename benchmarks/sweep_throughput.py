@@ -57,15 +57,50 @@ TARGET_OVERHEAD = 0.10
 
 
 CONFIGS = (("local", 1), ("ray", 1), ("local", 2), ("ray", 2))
+TICK_S = 1.0 / os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 0.01
+
+
+def tree_cpu_s() -> float:
+    """CPU seconds (user + system) used so far by this process, its reaped children and every
+    live descendant (pool workers, Ray's daemons and workers), read from Linux's /proc
+    (``utime`` + ``stime`` of /proc/PID/stat); NaN where /proc is missing."""
+    t = os.times()
+    total = t.user + t.system + t.children_user + t.children_system
+    proc = Path("/proc")
+    if not (proc / "self" / "stat").is_file():
+        return math.nan
+    parent: dict[int, int] = {}
+    used: dict[int, float] = {}
+    for d in proc.iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue  # the process ended meanwhile
+        parent[int(d.name)] = int(fields[1])
+        used[int(d.name)] = (int(fields[11]) + int(fields[12])) * TICK_S
+    todo, seen = [os.getpid()], set()
+    while todo:
+        pid = todo.pop()
+        for child, par in parent.items():
+            if par == pid and child not in seen:
+                seen.add(child)
+                todo.append(child)
+                total += used[child]
+    return total
 
 
 def timed_sweep(n: int, executor: str, workers: int, chunk: int | None) -> dict:
     """Run the design; the table, the delivery times (s after the call) and the timings."""
     times: list[tuple[float, int]] = []
+    cpu: list[float] = []
+    cpu_start = tree_cpu_s()
     start = time.perf_counter()
 
     def mark(rows: list) -> None:
         times.append((time.perf_counter() - start, len(rows)))
+        cpu.append(tree_cpu_s())
 
     table = kd.sim.sweep(
         DESIGN,
@@ -83,6 +118,8 @@ def timed_sweep(n: int, executor: str, workers: int, chunk: int | None) -> dict:
     t_k = times[k - 1][0] if k >= 1 else 0.0
     after = sum(c for _, c in times[k:])
     warm = (times[-1][0] - t_k) / after if after and times[-1][0] > t_k else math.nan
+    cpu_k = cpu[k - 1] if k >= 1 else cpu_start
+    warm_cpu = (cpu[-1] - cpu_k) / after if after else math.nan
     episode_s = float(sum(r["wall_time"] for r in table.rows) / len(table))
     return {
         "table": table,
@@ -90,6 +127,7 @@ def timed_sweep(n: int, executor: str, workers: int, chunk: int | None) -> dict:
         "first": times[0][0],
         "rate": n / total,
         "warm_s": warm,
+        "warm_cpu_s": warm_cpu,
         "episode_s": episode_s,
         "dispatch_s": workers * warm - episode_s,
         "load": os.getloadavg()[0],
@@ -140,6 +178,9 @@ def paired_overhead(runs: dict[str, list[dict]], w: int) -> dict[str, np.ndarray
     return {
         "time": np.array(
             [r["warm_s"] / lo["warm_s"] - 1 for lo, r in zip(loc, ray_r, strict=True)]
+        ),
+        "cpu": np.array(
+            [r["warm_cpu_s"] / lo["warm_cpu_s"] - 1 for lo, r in zip(loc, ray_r, strict=True)]
         ),
         "dispatch": np.array(
             [
@@ -252,6 +293,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 spread([r["first"] for r in rs], fmt=".2f"),
                 spread([r["rate"] for r in rs], fmt=".2f"),
                 spread([r["warm_s"] for r in rs], 1e3),
+                spread([r["warm_cpu_s"] for r in rs], 1e3),
                 spread([r["episode_s"] for r in rs], 1e3),
                 spread([r["dispatch_s"] for r in rs], 1e3, "+.1f"),
                 spread([r["load"] for r in rs], fmt=".1f"),
@@ -264,6 +306,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "first chunk s",
         "episodes/s",
         "warm ms / episode",
+        "warm CPU ms / episode",
         "ms / episode in worker",
         "dispatch ms / episode",
         "load (1 min)",
@@ -289,6 +332,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"Ray vs local pool once warm at {w} worker(s), paired per repetition: time per "
                 f"episode {spread(o['time'], 100, '+.1f')} % (range "
                 f"{full_range(o['time'])} %, interquartile width {100 * (q75 - q25):.1f} points)"
+                f"; CPU time per episode (all processes) {spread(o['cpu'], 100, '+.1f')} % "
+                f"(range {full_range(o['cpu'])} %)"
                 f"; dispatch cost beyond the episode's own time "
                 f"{spread(o['dispatch'], 100, '+.1f')} % of a local episode"
                 + (f" (target ≤ {100 * TARGET_OVERHEAD:.0f} %: {verdict})" if w == 2 else "")
