@@ -6,7 +6,9 @@ Usage:
                                                           # episodes per configuration
     python -m benchmarks.sweep_throughput --quick         # 1 repetition of 16 episodes, no demo
     python -m benchmarks.sweep_throughput --demo          # also time `kdtransfer demo --quick`
-                                                          # with and without --video
+                                                          # without rendering, with its
+                                                          # first frames and with --video
+    python -m benchmarks.sweep_throughput --demo-only     # only the demo timings
 
 Episodes: a random design over friction [0.1, 1.0] and surface tilt [−10°, 10°] on a 4 cm,
 2 N, 0.5 s line starting 3 mm above the mat (≈ 1 s of simulated time each), seed 0, in chunks
@@ -234,18 +236,51 @@ def frame_costs(frames: int) -> list[list[str]]:
     return rows
 
 
-def demo_times() -> list[list[str]]:
-    """`kdtransfer demo --quick` wall time without and with --video (fresh processes)."""
-    rows, base = [], math.nan
-    for extra in ([], ["--video"]):
-        with tempfile.TemporaryDirectory() as tmp:
-            cmd = [sys.executable, "-m", "kdtransfer.cli", "demo", "--quick", "--no-progress"]
-            t = time.perf_counter()
-            subprocess.run([*cmd, "--out", tmp, *extra], check=True, capture_output=True)
-            wall = time.perf_counter() - t
-        base = wall if not extra else base
-        rows.append(["demo --quick " + " ".join(extra), f"{wall:.1f}", f"{wall / base:.2f}"])
-    return rows
+DEMO_VARIANTS = (["--no-frames"], [], ["--video"])
+
+
+def demo_times(reps: int = 2) -> list[list[str]]:
+    """`kdtransfer demo --quick` wall time (fresh processes): without any rendering
+    (``--no-frames``, the baseline), with a still of each trial's first frame (the default) and
+    with ``--video``; ``reps`` interleaved repetitions, median and range, ratios to the
+    baseline's median."""
+    walls: dict[str, list[float]] = {" ".join(v): [] for v in DEMO_VARIANTS}
+    for _ in range(reps):
+        for extra in DEMO_VARIANTS:
+            with tempfile.TemporaryDirectory() as tmp:
+                cmd = [sys.executable, "-m", "kdtransfer.cli", "demo", "--quick", "--no-progress"]
+                t = time.perf_counter()
+                subprocess.run([*cmd, "--out", tmp, *extra], check=True, capture_output=True)
+                walls[" ".join(extra)].append(time.perf_counter() - t)
+    base = float(np.median(walls["--no-frames"]))
+    return [
+        [
+            f"demo --quick {name}".strip(),
+            f"{np.median(w):.1f} ({min(w):.1f} … {max(w):.1f})",
+            f"{np.median(w) / base:.2f}",
+            f"{os.getloadavg()[0]:.1f}",
+        ]
+        for name, w in walls.items()
+    ]
+
+
+DEMO_HEADERS = ["run", "wall s, median (range)", "× no rendering", "load (1 min)"]
+
+
+def demo_only(argv: Sequence[str] | None) -> int:
+    load = load_average()
+    print(f"demo timings; {load}")
+    dtable = markdown_table(DEMO_HEADERS, demo_times())
+    print(dtable)
+    meta = "\n".join(f"- {k}: {v}" for k, v in machine_description().items())
+    out = RESULTS_DIR / "sweep_throughput-demo.md"
+    command = " ".join(["python -m benchmarks.sweep_throughput", *(argv or sys.argv[1:])])
+    out.write_text(
+        f"# sweep_throughput (demo)\n\n`{command}`\n\n{meta}\n\nLoad at the start: {load}; "
+        f"at the end: {load_average()}.\n\n{dtable}\n"
+    )
+    print(f"\nresults: {out}")
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -256,8 +291,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--chunk-size", type=int, default=10, help="episodes per task")
     p.add_argument("--no-ray", action="store_true", help="skip the Ray rows")
     p.add_argument("--demo", action="store_true", help="also time the demo with/without video")
+    p.add_argument(
+        "--demo-only",
+        action="store_true",
+        help="only the demo timings (results in sweep_throughput-demo.md)",
+    )
     p.add_argument("--out", default=None, help="results file (default benchmarks/results/...)")
     args = p.parse_args(argv)
+    if args.demo_only:
+        return demo_only(argv)
     n = args.episodes or (16 if args.quick else 100)
     reps = args.reps or (1 if args.quick else 7)
     chunk = args.chunk_size
@@ -355,7 +397,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(ftable)
     lines += ["", "Video frames (EGL, shadows/reflections/skybox off):", "", ftable]
     if args.demo and not args.quick:
-        dtable = markdown_table(["run", "wall s", "× without video"], demo_times())
+        dtable = markdown_table(DEMO_HEADERS, demo_times())
         print()
         print(dtable)
         lines += ["", dtable]
