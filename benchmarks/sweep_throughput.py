@@ -29,11 +29,14 @@ average; the overhead lines also give the full range.
 *Warm* time per episode leaves out each sweep's start-up: with t_k the time the k-th chunk
 was delivered, it is (t_last − t_w) / (episodes after the first w chunks). Ray's per-episode
 overhead once warm, at w workers, is (warm time of Ray) / (warm time of the local pool) − 1
-within the same repetition (paired); its median and range are the result. Linux's autogroup
-scheduling gives each session its share of the CPU, so on a loaded machine that ratio also
-measures how much CPU each executor's workers get; the *dispatch* cost is therefore also
-reported: w × warm time − the episode's own wall time inside the worker (which contains the
-scheduling), i.e. what dispatch, pickling, result transfer and the table add per episode.
+within the same repetition (paired); its median and range are the result. On a machine shared
+with other jobs the wall time also measures how much CPU the sweep was given, so two measures
+less sensitive to that are reported too: the *warm CPU time* per episode, the CPU seconds
+(user + system) of the whole process tree — this process, its reaped children and every live
+descendant (pool workers, Ray's daemons and workers), read from Linux's ``/proc`` — used over
+the same warm window per episode, and the *dispatch* cost, w × warm time − the episode's own
+wall time inside the worker (which contains the scheduling), i.e. what dispatch, pickling,
+result transfer and the table add per episode.
 """
 
 from __future__ import annotations
