@@ -5,7 +5,7 @@ Usage:
     python -m benchmarks.qp_solvers --quick    # shorter runs, 1 repetition (~25 s)
 
 Two sequences are recorded in closed loop with the Kinova Gen2 and the pure-Pinocchio
-rigid-contact plant (``tests/control/rigid_contact.py``), through a backend wrapper that copies
+rigid-contact plant (``kdtransfer.sim.rigid_contact``), through a backend wrapper that copies
 every QP the controller hands to its persistent ProxSuite solver, in order (relaxed re-solves
 included):
 

@@ -8,7 +8,7 @@ Arms: the Kinova Gen2 (6 DoF, the project's robot), the UR5 (6 DoF, a 15 cm pen 
 and the Franka Panda (7 DoF, fingers locked with ``pin.buildReducedModel``, pen 7 cm beyond the
 hand's TCP), built by :mod:`kdtransfer.robot.generic` with their URDF limits. Each draws the
 nominal stroke (approach, press 8 N, 10 cm min-jerk line, release) in closed loop on the
-rigid-contact plant of ``tests/control/rigid_contact.py``, from a start posture found by inverse
+rigid-contact plant of ``kdtransfer.sim.rigid_contact``, from a start posture found by inverse
 kinematics (mink for the Gen2, whose MJCF exists; a damped-least-squares IK on the Pinocchio
 model for the others). The recorded ticks are then replayed, interleaved over arms and
 repetitions, through the shipped controller and the naive baseline of ``controller_tick.py``.
