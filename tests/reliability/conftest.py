@@ -17,9 +17,8 @@ import numpy as np
 import pytest
 
 HERE = Path(__file__).parent
-# helpers of this folder and the pure-Pinocchio rigid-contact integrator of the controller tests
+# helpers of this folder (the rigid-contact plant is kdtransfer.sim.rigid_contact)
 sys.path.insert(0, str(HERE))
-sys.path.insert(0, str(HERE.parent / "control"))
 
 import kdtransfer as kd  # noqa: E402
 
