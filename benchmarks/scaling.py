@@ -1,14 +1,14 @@
 """Tick time against the number of joints: the same controller on other example-robot-data arms.
 
 Usage:
-    /work/venv/bin/python benchmarks/scaling.py            # full run (~1.5 min)
-    /work/venv/bin/python benchmarks/scaling.py --quick    # shorter runs (~10 s)
+    python -m benchmarks.scaling            # full run (~1.5 min)
+    python -m benchmarks.scaling --quick    # shorter runs (~10 s)
 
 Arms: the Kinova Gen2 (6 DoF, the project's robot), the UR5 (6 DoF, a 15 cm pen on ``tool0``)
 and the Franka Panda (7 DoF, fingers locked with ``pin.buildReducedModel``, pen 7 cm beyond the
 hand's TCP), built by :mod:`kdtransfer.robot.generic` with their URDF limits. Each draws the
 nominal stroke (approach, press 8 N, 10 cm min-jerk line, release) in closed loop on the
-rigid-contact plant of ``tests/control/rigid_contact.py``, from a start posture found by inverse
+rigid-contact plant of ``kdtransfer.sim.rigid_contact``, from a start posture found by inverse
 kinematics (mink for the Gen2, whose MJCF exists; a damped-least-squares IK on the Pinocchio
 model for the others). The recorded ticks are then replayed, interleaved over arms and
 repetitions, through the shipped controller and the naive baseline of ``controller_tick.py``.
@@ -31,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 import kdtransfer as kd
-from common import (
+from benchmarks.common import (
     DrawingRun,
     Report,
     drawing_run,
@@ -41,7 +41,7 @@ from common import (
     recording_controller,
     replay,
 )
-from controller_tick import NaiveController
+from benchmarks.controller_tick import NaiveController
 from kdtransfer.control import SurfaceFrame
 from kdtransfer.exceptions import KdTransferError
 from kdtransfer.robot.generic import panda, ur5

@@ -1,8 +1,8 @@
 """Real-time factor of the closed-loop MuJoCo simulation (issue 7: target ≥ 10× at 1 kHz).
 
 Usage:
-    /work/venv/bin/python benchmarks/sim_rtf.py            # the nominal scenario, best of 3
-    /work/venv/bin/python benchmarks/sim_rtf.py --quick    # a short stroke, one repetition
+    python -m benchmarks.sim_rtf            # the nominal scenario, best of 3
+    python -m benchmarks.sim_rtf --quick    # a short stroke, one repetition
 
 Rows, all measured in this process (best of ``--repeat`` runs; the machine is shared):
 
@@ -41,18 +41,15 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 import time
 from collections.abc import Sequence
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pinocchio as pin
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 import kdtransfer as kd
-from common import load_average, markdown_table
+from benchmarks.common import load_average, markdown_table
 from kdtransfer.control.shared.start_posture import start_posture
 from kdtransfer.interface.messages import ControllerStatus, ControlOutput
 from kdtransfer.sim.result import PHASES
