@@ -99,8 +99,10 @@ def test_controller_tick_script(tmp_path):
     text = (tmp_path / "controller_tick-quick.md").read_text()
     assert "Tick breakdown of the shipped controller" in text
     assert "naive baseline" in text and "share spent in Python" in text
-    targets = text[text.index("Issue 5 targets") :]
+    targets = text[text.index("Issue 5 targets") : text.index("User tasks (issue 18)")]
     assert targets.count("PASS") + targets.count("MISS") == 3
+    users = text[text.index("User tasks (issue 18)") : text.index("Pieces of the tick")]
+    assert users.count("PASS") + users.count("MISS") == 3  # per-task cost ×2, compile time
     assert "cProfile of one replay" in text
 
 
