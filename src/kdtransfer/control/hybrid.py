@@ -80,6 +80,7 @@ from kdtransfer.control.tasks import (
 )
 from kdtransfer.control.tick_kernel import TickKernel
 from kdtransfer.control.tick_logic import PHASE_SETTINGS, PHASES, STATE
+from kdtransfer.control.touchdown import TouchdownSettings
 from kdtransfer.control.types import (
     ContactPhase,
     ControlFlag,
@@ -211,6 +212,7 @@ class HybridForcePositionController:
                 f"approach_timeout must be a number of seconds > 0, got {approach_timeout!r}"
             )
         self.approach_timeout = float(approach_timeout)
+        self.touchdown = TouchdownSettings()  # the touch-down law's settings (.touchdown)
         for name, value, kind in (
             ("surface", surface, SurfaceFrame),
             ("gains", gains, HybridGains),
@@ -350,6 +352,7 @@ class HybridForcePositionController:
                 "ready_axis": READY_AXIS_ERROR,
                 "ready_dist": READY_DISTANCE_M,
             },
+            "touchdown": self.touchdown.values(),
         }
 
     # ------------------------------------------------------------------ lifecycle

@@ -61,6 +61,7 @@ STATE = (
     "free",  # 1 if the last tick moved in free space (height target active)
     "ix",  # in-plane integral of the path error, surface x, m·s
     "iy",  # … surface y
+    "touch_time",  # s since contact was found (:mod:`.touchdown`), 0 in free space
 )
 PHASE_SETTINGS = (
     "contact_threshold",
