@@ -1,7 +1,8 @@
 """Controllers: the hybrid force/position QP controller (torque level) and its pieces.
 
 ``tasks/`` (objective rows), ``limits/`` (bounds), ``solvers/`` (QP backends, one per file);
-``tick_logic.py`` (contact phases, force PI, height target as expressions), ``closed_form.py``
+``tick_logic.py`` (contact phases, force PI, height target as expressions), ``touchdown.py``
+(the touch-down law: landing speed, end of the force ramp), ``closed_form.py``
 (the QP's exact solution when no q̈/τ bound is active), ``kernel.py`` (the compiled tick built
 from all of them), ``codegen.py`` (its compile cache), ``symbols.py`` and ``parameters.py``
 (the kernel's inputs), ``tick_kernel.py`` (the kernel bound to one controller's arrays);
@@ -18,6 +19,7 @@ from kdtransfer.control.hybrid import HybridForcePositionController
 from kdtransfer.control.phases import ContactPhaseMachine, PhaseSettings
 from kdtransfer.control.start_posture import start_posture
 from kdtransfer.control.surface import SurfaceFrame
+from kdtransfer.control.touchdown import TouchdownSettings
 from kdtransfer.control.types import (
     ContactPhase,
     ControlFlag,
@@ -40,5 +42,6 @@ __all__ = [
     "RobotState",
     "Setpoint",
     "SurfaceFrame",
+    "TouchdownSettings",
     "start_posture",
 ]

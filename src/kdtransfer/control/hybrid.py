@@ -163,6 +163,8 @@ class HybridForcePositionController:
             call the backend only on the others. ``False``: the backend solves every QP.
         approach_timeout: s in APPROACH without contact before ``APPROACH_TIMEOUT`` and the
             safe hold (``math.inf``: never), > 0.
+        touchdown: :class:`~.touchdown.TouchdownSettings` of the touch-down law (landing
+            speed near the believed plane, end of the force ramp).
     """
 
     def __init__(
@@ -182,6 +184,7 @@ class HybridForcePositionController:
         max_qp_failures: int = 5,
         closed_form: bool = True,
         approach_timeout: float = 10.0,
+        touchdown: TouchdownSettings | None = None,
     ) -> None:
         if not isinstance(robot, RobotModel):
             raise ParameterError("robot must be a kdtransfer RobotModel (kd.robot.kinova_gen2())")
@@ -212,12 +215,13 @@ class HybridForcePositionController:
                 f"approach_timeout must be a number of seconds > 0, got {approach_timeout!r}"
             )
         self.approach_timeout = float(approach_timeout)
-        self.touchdown = TouchdownSettings()  # the touch-down law's settings (.touchdown)
+        self.touchdown = TouchdownSettings() if touchdown is None else touchdown
         for name, value, kind in (
             ("surface", surface, SurfaceFrame),
             ("gains", gains, HybridGains),
             ("phases", phases, PhaseSettings),
             ("backend", backend, QPBackend),
+            ("touchdown", touchdown, TouchdownSettings),
         ):
             if value is not None and not isinstance(value, kind):
                 raise ParameterError(f"{name} must be a {kind.__name__} or None, got {value!r}")

@@ -64,8 +64,7 @@ from kdtransfer.control.tick_logic import (
 from kdtransfer.control.touchdown import (
     TOUCHDOWN_SETTINGS,
     landing_speed,
-    touch_timer,
-    touchdown_damping,
+    ramp_up_rate,
 )
 
 INPUT_PARAMETERS: dict[str, int | Shape] = {
@@ -193,7 +192,8 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     fl = group("force_limit")
     f_des = ca.fmin(inputs["sp_force"], fl["cap"])
     f_meas, height = inputs["force"], s.p_s[2]
-    new = phase_step(st, f_des, f_meas, height, ph_s)
+    td = group("touchdown")  # the touch-down law (:mod:`.touchdown`)
+    new = phase_step(st, f_des, f_meas, height, ph_s, lambda f, g, r: ramp_up_rate(f, g, r, td))
     contact = in_contact(new["phase"])
     u, integral = force_pi_step(st["integral"], new["f_ref"], f_meas, contact, pi_s, dt)
     lift_height = ca.if_else(new["has_contact_height"] > 0.5, new["contact_height"], 0.0)
@@ -202,13 +202,11 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     axis_error = ca.norm_2(parts.axis.error_expression(s, group("axis")))  # type: ignore[attr-defined]
     plane_error = ca.norm_2(parts.plane.error_expression(s, plane_p))  # type: ignore[attr-defined]
     ready = ca.logic_and(axis_error <= mo["ready_axis"], plane_error <= mo["ready_dist"])
-    # touch-down law (:mod:`.touchdown`): landing speed near the plane, damping after contact
-    td = group("touchdown")
+    # the touch-down law's landing speed near the believed plane
     mo_app = {**mo, "v_approach": landing_speed(height, f_des, mo["v_approach"], td)}
     free, z_ref, zdot_ref = height_target(
         new["phase"], height, st["z_target"], st["free"], lift_height, mo_app, dt, ready
     )
-    new["touch_time"] = touch_timer(st["touch_time"], contact, dt, td)
     i_xy = parts.plane.integral_next(s, plane_p, dt)  # type: ignore[attr-defined]
     new.update(integral=integral, z_target=z_ref, free=free, ix=i_xy[0], iy=i_xy[1])
     state_next = ca.vertcat(*(new[k] for k in STATE))
@@ -216,7 +214,6 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     # the decisions replace the corresponding task, limit and friction parameters
     normal_p: dict[str, Any] = group("normal")
     normal_p.update(position=free, velocity=0.0, z_ref=z_ref, zdot_ref=zdot_ref)
-    normal_p["kc"] = normal_p["kc"] + touchdown_damping(new["touch_time"], td)
     normal_p["a_bias"] = ca.if_else(ca.logic_and(contact, u < 0.0), mo["excess_to_accel"] * -u, 0.0)
     force = group("force")
     force["f_target"] = ca.if_else(contact, ca.fmax(u, 0.0), 0.0)

@@ -31,7 +31,7 @@ evaluates both sides), so every intermediate is finite for finite inputs.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import casadi as ca
 
@@ -61,7 +61,6 @@ STATE = (
     "free",  # 1 if the last tick moved in free space (height target active)
     "ix",  # in-plane integral of the path error, surface x, m·s
     "iy",  # … surface y
-    "touch_time",  # s since contact was found (:mod:`.touchdown`), 0 in free space
 )
 PHASE_SETTINGS = (
     "contact_threshold",
@@ -108,9 +107,11 @@ def phase_step(
     f_meas: ca.SX,
     height: ca.SX,
     s: Mapping[str, ca.SX],
+    ramp_rate: Callable[[ca.SX, ca.SX, ca.SX], ca.SX] | None = None,
 ) -> dict[str, ca.SX]:
     """One tick of the contact-phase machine (see :mod:`kdtransfer.control.phases`): the new
-    phase, f_ref, contact height, lost flag and debounce/loss timers."""
+    phase, f_ref, contact height, lost flag and debounce/loss timers. ``ramp_rate(f_ref,
+    target, rate)``, if given, shapes the RAMP_UP rate (:func:`.touchdown.ramp_up_rate`)."""
     ie = ca.if_else
     ph, f_ref, lost = st["phase"], st["f_ref"], st["lost"]
     above, below, c_h, has_h = (
@@ -151,7 +152,10 @@ def phase_step(
     # in contact: ramp the reference, detect the end of the ramps and contact loss
     ph1 = ie(f_des <= 0.0, RAMP_DOWN, ie(ph == RAMP_DOWN, RAMP_UP, ph))
     target = ie(ph1 == RAMP_DOWN, 0.0, f_des)
-    step = ie(ph1 == DRAW, s["draw_force_rate"], s["force_rate"]) * dt
+    rate = ie(ph1 == DRAW, s["draw_force_rate"], s["force_rate"])
+    if ramp_rate is not None:
+        rate = ie(ph1 == RAMP_UP, ramp_rate(f_ref, target, rate), rate)
+    step = rate * dt
     f1 = ie(f_ref < target, ca.fmin(target, f_ref + step), ca.fmax(target, f_ref - step))
     ph2 = ie(ca.logic_and(ph1 == RAMP_UP, f1 >= f_des), DRAW, ph1)
     ramping_down = ph2 == RAMP_DOWN

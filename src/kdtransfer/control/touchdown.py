@@ -1,113 +1,133 @@
-"""The touch-down law: how the pen meets the surface (end of APPROACH, start of RAMP_UP).
+"""The touch-down law: how the pen meets the surface (end of APPROACH) and how the force
+reference hands over to DRAW (end of RAMP_UP).
 
-Two parts, both CasADi expressions compiled into the tick kernel (:mod:`.kernel`), their
-settings parameters of the kernel (group ``touchdown``, :data:`TOUCHDOWN_SETTINGS`: tuning them
-needs no recompile). The readable Python reference they are checked against is in
-``tests/control/test_touchdown.py``.
+Both parts are CasADi expressions compiled into the tick kernel (:mod:`.kernel`); their
+settings are parameters of the kernel (group ``touchdown``, :data:`TOUCHDOWN_SETTINGS`), so
+tuning them needs no recompile. Their readable Python reference (the oracle the expressions are
+checked against) is in ``tests/control/test_touchdown.py``.
 
-**Why.** A tip of effective mass m (along the normal) arriving at speed v on a surface of
-stiffness k, with no damping, compresses it until the kinetic energy is stored in the spring,
-½ m v² = ½ F²/k, so the force peaks at
+**The impact.** A tip of effective mass m along the normal arriving at speed v on a surface of
+stiffness k, undamped, stops when its kinetic energy is stored in the spring,
+½ m v² = ½ F²/k, so the contact force peaks at
 
     F_impact = v √(m k)
 
-a quarter period π/2 · √(m/k) after first contact — 14 ms for m = 2.8 kg on 3.3e4 N/m (0.2 mm
-sink at 6 N), before the 5-tick contact debounce and the force loop (Kp 0.3, Ki 8 1/s) can
-act. At the 10 mm/s approach that is 0.9 N on 3e3 N/m (2 mm at 6 N), 1.3 N on 6e3 N/m and
-3.0 N on 3.3e4 N/m: 150 % of a 2 N target on the stiff surface. The in-contact normal
-damping of the QP, a_n* = −K_c ż (K_c = 20 1/s, a damper of c = m K_c = 56 N·s/m) is a
-damping ratio ζ = c / (2√(k m)) of only 0.09 there.
+a quarter period (π/2) √(m/k) after first contact: 14 ms for m = 2.8 kg on k = 3.3e4 N/m
+(0.2 mm sink at 6 N), before the 5-tick contact debounce and the force loop (Kp 0.3,
+Ki 8 1/s) can act. The in-contact damping of the normal task (a_n* = −K_c ż, K_c = 20 1/s,
+c = m K_c = 56 N·s/m) is a damping ratio c / (2√(k m)) of only 0.09 there. At the 10 mm/s
+approach the impact is 0.9 N on 3e3 N/m, 1.3 N on 6e3 N/m and 3.0 N on 3.3e4 N/m — 150 % of
+a 2 N target on the stiff surface.
 
-**1. Final approach** (:func:`landing_speed`). Within ``h_land`` of the believed plane the
-approach speed v_touch (the approach law of :func:`~.tick_logic.height_target`) blends down to
-a landing speed that bounds the undamped impact to a fraction ε of the requested force:
+**1. Landing speed** (:func:`landing_speed`). Within ``h_land`` of the believed plane the
+approach speed v_touch of :func:`~.tick_logic.height_target` blends down to a landing speed
+that bounds the undamped impact on the stiffest surface planned for (k_max) to a fraction ε
+of the requested force F_des:
 
     v_land = clip(ε F_des / √(m k_max), v_land_min, v_touch)
     v(h)   = v_land + (v_touch − v_land) · clip(|h| / h_land, 0, 1)
 
-(``land_speed_per_newton`` = ε / √(m k_max), m/s per N). It is symmetric in h: a surface found
-more than ``h_land`` below the believed plane (an untold offset) is met at v_touch again, as
-before, so an offset surface is not searched for at the landing speed.
+(``land_speed_per_newton`` = ε / √(m k_max), m/s per N). The band is symmetric about the
+believed plane: a surface more than ``h_land`` below it (an untold offset) is met at v_touch
+again, as before this law, so an offset surface is not searched for at the landing speed.
 
-**2. Touch-down damping** (:func:`touchdown_damping`). From the tick contact is found (RAMP_UP
-entered from APPROACH) the normal damping of the contact phases is raised by
+**2. The end of the force ramp** (:func:`ramp_up_rate`). While the force reference ramps at
+ḟ in RAMP_UP, the tip sinks at ż = ḟ / k; when the ramp stops at F_des that momentum m ż
+overshoots by the same law as an impact, ḟ √(m / k) — 0.6 N for 20 N/s on a 3e3 N/m surface
+(2 mm at 6 N), 30 % of 2 N — and the force PI, which lagged all along the ramp, has wound up
+on top. Ending the ramp exponentially removes the step in ḟ:
 
-    ΔK_c(t) = K_touch · clip(1 − t / T_fade, 0, 1)        (1/s; t the time since contact)
+    ḟ_ref = clip((F_des − f_ref) / T_end, r_min, force_rate)
 
-i.e. an impedance at touch-down, normal damping c = m (K_c + ΔK_c) faded out over T_fade, so
-that the velocity the tip still has when contact is declared is absorbed by the controller's
-damper instead of the surface's spring, and the force loop takes over as the damping fades
-(the velocity-to-force handover). With K_touch = 2 √(k_max / m) the touch-down is critically
-damped on the stiffest surface considered; a damped impact peaks at v√(mk) · e^{−ζ φ/√(1−ζ²)}
-· sin φ (φ = atan(√(1−ζ²)/ζ)), 0.55 × the undamped peak at ζ = 0.5, 0.37 × at ζ = 1. On a soft
-surface the extra damping resists the sinking the force ramp needs (ż = ḟ_ref / k), which is
-why it is faded out within a few of the stiff surface's periods. The force reference itself
-starts from the measured force at first contact (:func:`~.tick_logic.phase_step`).
+so the sink speed decays over T_end (longer than the soft surface's 1/ω = √(m/k) ≈ 30 ms)
+instead of stopping at once; r_min keeps the time to DRAW finite (DRAW starts when f_ref
+reaches F_des). The reference still starts from the measured force at first contact
+(:func:`~.tick_logic.phase_step`).
 
-``touch_time`` (s since contact, capped at ``T_fade``) is a state of the laws
-(:data:`~.tick_logic.STATE`), reset to zero whenever the pen is in free space.
+Rejected by measurement (``benchmarks/onset_stiffness.py``, docs/contact_models.md): normal
+damping raised at touch-down and faded out (critically damped on k_max): it cut the stiff
+impact (61 → 11 % at 2 N) but resists the sinking the ramp needs on soft surfaces
+(c ż = c ḟ / k), which doubled their overshoot.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import casadi as ca
+
+from kdtransfer.exceptions import ParameterError
 
 TOUCHDOWN_SETTINGS = (
     "h_land",  # m, half-width of the landing band around the believed plane
     "land_speed_per_newton",  # m/s per N of requested force: ε / √(m k_max)
     "v_land_min",  # m/s, the landing speed is never slower than this
-    "kc_touch",  # 1/s, extra normal damping gain at the moment of contact
-    "touch_fade",  # s, the extra damping fades linearly to zero over this time
+    "ramp_end_time",  # s, time constant of the end of the force ramp (0: a plain ramp)
+    "ramp_min_rate",  # N/s, the shaped ramp never rises slower than this
 )
 
 
 def landing_speed(height: ca.SX, f_des: ca.SX, v_touch: ca.SX, s: Mapping[str, ca.SX]) -> ca.SX:
-    """The approach speed near the believed plane (m/s, > 0; see the module docstring, part 1):
-    v_touch far from it, v_land at it. ``height`` m above the believed plane, ``f_des`` N."""
+    """The approach speed near the believed plane, m/s (module docstring, part 1): v_touch
+    outside the band, v_land at the plane. ``height`` m above the believed plane, ``f_des`` N."""
     v_land = ca.fmin(ca.fmax(s["land_speed_per_newton"] * f_des, s["v_land_min"]), v_touch)
     band = ca.fmax(s["h_land"], 1e-9)
     blend = ca.fmin(ca.fabs(height) / band, 1.0)
     return v_land + (v_touch - v_land) * blend
 
 
-def touch_timer(touch_time: ca.SX, in_contact: ca.SX, dt: ca.SX, s: Mapping[str, ca.SX]) -> ca.SX:
-    """The next ``touch_time``: time since contact was found, s (0 in free space; it stops at
-    ``touch_fade``, where the extra damping is zero anyway)."""
-    return ca.if_else(in_contact, ca.fmin(touch_time + dt, s["touch_fade"]), 0.0)
-
-
-def touchdown_damping(touch_time: ca.SX, s: Mapping[str, ca.SX]) -> ca.SX:
-    """Extra normal damping gain ΔK_c (1/s) at ``touch_time`` s after contact (module
-    docstring, part 2). Zero for ``touch_fade`` = 0."""
-    fade = ca.fmax(s["touch_fade"], 1e-9)
-    left = ca.fmin(ca.fmax(1.0 - touch_time / fade, 0.0), 1.0)
-    return ca.if_else(s["touch_fade"] > 0.0, s["kc_touch"] * left, 0.0)
+def ramp_up_rate(f_ref: ca.SX, target: ca.SX, rate: ca.SX, s: Mapping[str, ca.SX]) -> ca.SX:
+    """The RAMP_UP rate of the force reference, N/s (module docstring, part 2):
+    clip((target − f_ref) / T_end, r_min, rate) while f_ref rises (T_end > 0), else ``rate``
+    (a reference above its target falls at the plain rate)."""
+    tau = ca.fmax(s["ramp_end_time"], 1e-9)
+    shaped = ca.fmin(ca.fmax((target - f_ref) / tau, s["ramp_min_rate"]), rate)
+    on = ca.logic_and(s["ramp_end_time"] > 0.0, f_ref < target)
+    return ca.if_else(on, shaped, rate)
 
 
 @dataclass(frozen=True)
 class TouchdownSettings:
-    """Settings of the touch-down law (module docstring), SI units; defaults from the stated
-    assumptions: effective tip mass ``mass`` along the normal, stiffest surface ``k_max``,
-    impact fraction ``impact_fraction`` ε of the requested force."""
+    """The touch-down law's settings (module docstring), SI units. The defaults state the
+    assumptions: effective tip mass ``mass`` along the normal (the Gen2 over the mat), the
+    stiffest surface planned for ``k_max`` (0.2 mm sink at 6 N) and the impact fraction
+    ``impact_fraction`` ε; the band, the speed floor and the ramp end were chosen by
+    measurement (``benchmarks/onset_stiffness.py``)."""
 
-    mass: float = 2.8  # kg, the Gen2's effective tip mass along the normal (≈, at the mat)
-    k_max: float = 3.3e4  # N/m, the stiffest surface planned for (0.2 mm sink at 6 N)
-    impact_fraction: float = 0.2  # ε: undamped impact ≤ ε F_des
-    h_land: float = 0.003  # m
-    v_land_min: float = 0.002  # m/s
-    damping_ratio: float = 1.0  # ζ of the touch-down damping on k_max (0: off)
-    touch_fade: float = 0.05  # s
+    mass: float = 2.8  # kg
+    k_max: float = 3.0e4  # N/m
+    impact_fraction: float = 0.3  # ε: undamped impact on k_max ≤ ε F_des
+    h_land: float = 0.002  # m
+    v_land_min: float = 0.003  # m/s
+    ramp_end_time: float = 0.06  # s
+    ramp_min_rate: float = 2.0  # N/s
+
+    def __post_init__(self) -> None:
+        ranges = {
+            "mass": (1e-3, 1e3),
+            "k_max": (1.0, 1e9),
+            "impact_fraction": (1e-3, 10.0),
+            "h_land": (0.0, 0.05),
+            "v_land_min": (1e-4, 1.0),
+            "ramp_end_time": (0.0, 10.0),
+            "ramp_min_rate": (1e-3, 1e4),
+        }
+        for f in fields(self):
+            lo, hi = ranges[f.name]
+            value = getattr(self, f.name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and lo <= value <= hi):
+                raise ParameterError(
+                    f"TouchdownSettings.{f.name} must be a number in [{lo}, {hi}], got {value!r}"
+                )
 
     def values(self) -> dict[str, float]:
         """The kernel's ``touchdown`` parameters (:data:`TOUCHDOWN_SETTINGS`)."""
         return {
-            "h_land": self.h_land,
+            "h_land": float(self.h_land),
             "land_speed_per_newton": self.impact_fraction / math.sqrt(self.mass * self.k_max),
-            "v_land_min": self.v_land_min,
-            "kc_touch": 2.0 * self.damping_ratio * math.sqrt(self.k_max / self.mass),
-            "touch_fade": self.touch_fade,
+            "v_land_min": float(self.v_land_min),
+            "ramp_end_time": float(self.ramp_end_time),
+            "ramp_min_rate": float(self.ramp_min_rate),
         }
