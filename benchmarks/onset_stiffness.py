@@ -1,11 +1,14 @@
-"""Contact onset against surface stiffness, in both engines, with today's controller.
+"""Contact onset against surface stiffness, in both engines, with and without the touch-down law.
 
 For each engine and surface — *stiff* (≈ 0.2 mm sink at 6 N, a hard table), *nominal* (each
 engine's default) and *soft* (≈ 2 mm at 6 N, softer than the mat) — the hybrid controller draws
 a 4 cm line in 1 s at 2 N and at 8 N (``Scenario.line_drawing``, seed 0; approach from 15 mm at
 the controller's approach speed) and the table prints the onset overshoot (peak force between
-first contact and 0.3 s after DRAW starts, over the reference), the peak force, contact
-losses and short gaps (chatter), and the force and path RMSE of the stroke. The sink column is
+first contact and 0.3 s after DRAW starts, over the reference) with the default controller and
+with its touch-down law switched off (``TouchdownSettings(h_land=0, ramp_end_time=0)``: the
+controller before the law, same process), the touch-down peak (first contact until DRAW starts),
+the peak force, contact losses and short gaps (chatter), the force and path RMSE of the stroke
+and the time from the start to DRAW (law on / off). The sink column is
 *measured* on the engine alone (:func:`static_sink`): the arm, at rest with the tip touching the
 surface, is held by τ = g(q) + Jᵀ(−6 N·n̂ − c·ṗ) (gravity from the controller's model, tip
 damping c = 300 N·s/m) for 0.5 s; the sink is the tip's depth below the surface at the end.
@@ -14,7 +17,10 @@ Surfaces per engine:
 
 * MuJoCo: stiff = MuJoCo's default ``solimp`` (0.9, 0.95, 0.001) on the pen contact; nominal =
   the MJCF's compliant tip (solimp (0, 0.95, 0.002)); soft = solimp (0, 0.95, 0.004);
+* MuJoCo stiff, progressive: solimp (0, 0.95, 0.0002) — the nominal tip's impedance curve over
+  a tenth of its width (0.17 mm at 6 N);
 * Drake point: ``DrakeContact.for_sink(2e-4)`` / the default (6e3 N/m) / ``for_sink(2e-3)``;
+  and the stiff surface with a 1 ms SAP relaxation time (and with ``tamsi``);
 * Drake hydroelastic: ``DrakeContact.for_sink(2e-4, model="hydroelastic")`` (E ≈ 48 MPa) /
   E = 4 MPa; no soft row: 2 mm is the whole 2 mm tip radius (the tip would sink through its
   own pressure-field mesh, ``DrakeContact.for_sink`` refuses it).
@@ -30,16 +36,22 @@ change of the approach law shows its effect.
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
 from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import numpy as np
+
 import kdtransfer as kd
 from common import RESULTS_DIR, machine_description
+from kdtransfer.control import HybridForcePositionController, TouchdownSettings
 from kdtransfer.control.start_posture import start_posture
 from kdtransfer.sim.drake import DrakeContact
+from kdtransfer.sim.metrics import CONTACT_EPS_N
 
 RESULTS = RESULTS_DIR
 LINE = {"length": 0.04, "duration": 1.0}
@@ -52,7 +64,22 @@ SURFACES: list[tuple[str, str, str, dict[str, Any], DrakeContact | None]] = [
     ("MuJoCo", "stiff", "mujoco", {"surface_solimp": (0.9, 0.95, 0.001)}, None),
     ("MuJoCo", "nominal", "mujoco", {}, None),
     ("MuJoCo", "soft", "mujoco", {"surface_solimp": (0.0, 0.95, 0.004)}, None),
+    ("MuJoCo", "stiff, progressive", "mujoco", {"surface_solimp": (0.0, 0.95, 0.0002)}, None),
     ("Drake point", "stiff", "drake", {}, DrakeContact.for_sink(2e-4)),
+    (
+        "Drake point",
+        "stiff, τ_r 1 ms",
+        "drake",
+        {},
+        DrakeContact.for_sink(2e-4, relaxation_time=0.001),
+    ),
+    (
+        "Drake point",
+        "stiff, tamsi",
+        "drake",
+        {},
+        DrakeContact.for_sink(2e-4, approximation="tamsi"),
+    ),
     ("Drake point", "nominal", "drake", {}, DrakeContact()),
     ("Drake point", "soft", "drake", {}, DrakeContact.for_sink(2e-3)),
     (
@@ -75,18 +102,45 @@ HEADERS = [
     "surface",
     "sink at 6 N (mm)",
     "F (N)",
-    "onset overshoot",
+    "onset overshoot (law off)",
+    "touch-down peak (N)",
     "peak (N)",
     "losses",
     "chatter gaps",
-    "force RMSE rel.",
+    "force RMSE rel. (law off)",
     "path RMSE (mm)",
+    "time to DRAW (s) (law off)",
 ]
+LAW_OFF = TouchdownSettings(h_land=0.0, ramp_end_time=0.0)
 
 
-def run(force: float, engine: str, fields: dict[str, Any], contact: Any) -> kd.sim.TrialResult:
+def run(
+    force: float,
+    engine: str,
+    fields: dict[str, Any],
+    contact: Any,
+    touchdown: TouchdownSettings | None = None,
+) -> kd.sim.TrialResult:
     scn = kd.sim.Scenario.line_drawing(force=force, **LINE, **fields)
-    return kd.sim.simulate(scn, seed=0, engine=engine, contact=contact, raise_on_warning=False)
+    ctrl = None
+    if touchdown is not None:
+        ctrl = HybridForcePositionController(
+            kd.sim.default_robot(), dt=1.0 / scn.controller_rate, touchdown=touchdown
+        )
+    return kd.sim.simulate(
+        scn, controller=ctrl, seed=0, engine=engine, contact=contact, raise_on_warning=False
+    )
+
+
+def touchdown_peak(res: kd.sim.TrialResult) -> float:
+    """Largest true contact force (N) from first contact until DRAW starts."""
+    f = res.contact_force
+    touching = np.flatnonzero(f > CONTACT_EPS_N)
+    if not touching.size:
+        return math.nan
+    end = res.t <= res.stroke_start if math.isfinite(res.stroke_start) else np.ones(len(f), bool)
+    win = end & (np.arange(len(f)) >= touching[0])
+    return float(f[win].max()) if win.any() else math.nan
 
 
 def static_sink(
@@ -115,27 +169,35 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     surfaces = SURFACES
     if args.quick:
-        surfaces = [s for s in SURFACES if s[1] == "stiff" and s[0] != "Drake hydroelastic"]
+        surfaces = [
+            s for s in SURFACES if s[1].startswith("stiff") and s[0] != "Drake hydroelastic"
+        ]
+    loads = [os.getloadavg()[0]]
     lines = ["| " + " | ".join(HEADERS) + " |", "|" + "---|" * len(HEADERS)]
     print("\n".join(lines), flush=True)
     for label, surface, engine, fields, contact in surfaces:
         depth = static_sink(engine, fields, contact)
         for force in FORCES:
-            m = run(force, engine, fields, contact).metrics
+            res = run(force, engine, fields, contact)
+            off = run(force, engine, fields, contact, LAW_OFF)
+            m, m0 = res.metrics, off.metrics
             row = [
                 label,
                 surface,
                 f"{1e3 * depth:.2f}",
                 f"{force:g}",
-                f"{100 * m['overshoot']:.1f} %",
+                f"{100 * m['overshoot']:.1f} % ({100 * m0['overshoot']:.1f} %)",
+                f"{touchdown_peak(res):.2f}",
                 f"{m['peak_force']:.2f}",
                 f"{m['contact_losses']}",
                 f"{m['contact_chatter']}",
-                f"{100 * m['force_rel_rmse']:.2f} %",
+                f"{100 * m['force_rel_rmse']:.2f} % ({100 * m0['force_rel_rmse']:.2f} %)",
                 f"{1e3 * m['path_rmse']:.3f}",
+                f"{res.stroke_start:.2f} ({off.stroke_start:.2f})",
             ]
             lines.append("| " + " | ".join(row) + " |")
             print(lines[-1], flush=True)
+    loads.append(os.getloadavg()[0])
     if not args.no_write:
         RESULTS.mkdir(exist_ok=True)
         name = "onset_stiffness" + ("-quick" if args.quick else "")
@@ -143,7 +205,8 @@ def main(argv: list[str] | None = None) -> int:
         cmd = "python benchmarks/onset_stiffness.py" + (" --quick" if args.quick else "")
         text = (
             f"# Contact onset against surface stiffness (4 cm line in 1 s, seed 0)\n\n"
-            f"`{cmd}`\n\n{info}\n\n" + "\n".join(lines) + "\n"
+            f"`{cmd}`\n\n{info}\n- 1-min load average at start / end: {loads[0]:.1f} / "
+            f"{loads[1]:.1f}\n\n" + "\n".join(lines) + "\n"
         )
         (RESULTS / f"{name}.md").write_text(text)
     return 0

@@ -59,7 +59,7 @@ def _assert_torques_within_limits(robot, tau):
 
 def test_reaches_holds_force_and_tracks_a_line(robot, q_draw):
     q0 = kd.control.start_posture(robot, xy=(-0.05, 0.0), height=0.008)
-    log = run_line(robot, q0, force=8.0)
+    log = run_line(robot, q0, force=8.0, t_end=4.5)  # the landing band adds ≈ 0.4 s
     draw = np.array([p is ContactPhase.DRAW for p in log["phase"]])
     assert draw.sum() > 1500
     assert all(s is ControllerStatus.OK for s in log["status"])
