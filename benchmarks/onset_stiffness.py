@@ -6,8 +6,8 @@ a 4 cm line in 1 s at 2 N and at 8 N (``Scenario.line_drawing``, seed 0; approac
 the controller's approach speed) and the table prints the onset overshoot (peak force between
 first contact and 0.3 s after DRAW starts, over the reference) with the default controller and
 with its touch-down law switched off (``TouchdownSettings(h_land=0, ramp_end_time=0)``: the
-controller before the law, same process), the touch-down peak (first contact until DRAW starts),
-the peak force, contact losses and short gaps (chatter), the force and path RMSE of the stroke
+controller before the law, same process), the impact peak (the largest force over the first
+50 ms of contact, law on and off), the peak force, contact losses and short gaps (chatter), the force and path RMSE of the stroke
 and the time from the start to DRAW (law on / off). The sink column is
 *measured* on the engine alone (:func:`static_sink`): the arm, at rest with the tip touching the
 surface, is held by τ = g(q) + Jᵀ(−6 N·n̂ − c·ṗ) (gravity from the controller's model, tip
@@ -103,7 +103,7 @@ HEADERS = [
     "sink at 6 N (mm)",
     "F (N)",
     "onset overshoot (law off)",
-    "touch-down peak (N)",
+    "impact peak, first 50 ms (N) (law off)",
     "peak (N)",
     "losses",
     "chatter gaps",
@@ -112,6 +112,7 @@ HEADERS = [
     "time to DRAW (s) (law off)",
 ]
 LAW_OFF = TouchdownSettings(h_land=0.0, ramp_end_time=0.0)
+IMPACT_WINDOW_S = 0.05  # s
 
 
 def run(
@@ -132,15 +133,16 @@ def run(
     )
 
 
-def touchdown_peak(res: kd.sim.TrialResult) -> float:
-    """Largest true contact force (N) from first contact until DRAW starts."""
+def impact_peak(res: kd.sim.TrialResult) -> float:
+    """Largest true contact force (N) over the first ``IMPACT_WINDOW_S`` of contact (the
+    impact peaks a quarter period after first contact, 14 ms on the stiff surfaces)."""
     f = res.contact_force
     touching = np.flatnonzero(f > CONTACT_EPS_N)
     if not touching.size:
         return math.nan
-    end = res.t <= res.stroke_start if math.isfinite(res.stroke_start) else np.ones(len(f), bool)
-    win = end & (np.arange(len(f)) >= touching[0])
-    return float(f[win].max()) if win.any() else math.nan
+    t0 = res.t[touching[0]]
+    win = (res.t >= t0) & (res.t <= t0 + IMPACT_WINDOW_S)
+    return float(f[win].max())
 
 
 def static_sink(
@@ -187,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{1e3 * depth:.2f}",
                 f"{force:g}",
                 f"{100 * m['overshoot']:.1f} % ({100 * m0['overshoot']:.1f} %)",
-                f"{touchdown_peak(res):.2f}",
+                f"{impact_peak(res):.2f} ({impact_peak(off):.2f})",
                 f"{m['peak_force']:.2f}",
                 f"{m['contact_losses']}",
                 f"{m['contact_chatter']}",

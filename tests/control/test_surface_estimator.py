@@ -177,13 +177,18 @@ def test_bad_input_is_rejected():
 def test_on_a_simulated_stroke_over_an_untold_tilt():
     # MuJoCo contact points and contact-force directions of a stroke along x on a surface
     # tilted 8° about x (across the stroke): the force direction reveals the tilt
+    from kdtransfer.control import ContactPhase
     from kdtransfer.sim import Scenario, simulate
+    from kdtransfer.sim.result import PHASE_CODE
 
     scn = Scenario.line_drawing(
         force=6.0, length=0.06, duration=1.5, surface_tilt_deg=8.0, surface_tilt_axis_deg=0.0
     )
     res = simulate(scn, seed=0)
-    touching = res.contact_force > 1.0
+    # the sliding pen's samples (DRAW): while it presses at rest (RAMP_UP) static friction
+    # holds part of the push and the force direction is not the normal's
+    draw = res.phase == PHASE_CODE[ContactPhase.DRAW]
+    touching = (res.contact_force > 1.0) & draw
     est = SurfaceEstimator(NOMINAL, dt=DT, max_turn_rate=10.0)
     without = SurfaceEstimator(NOMINAL, dt=DT, max_turn_rate=10.0)
     for p, f, c in zip(res.tip_pos, res.contact_world, touching, strict=True):
