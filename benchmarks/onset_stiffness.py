@@ -7,8 +7,9 @@ the controller's approach speed) and the table prints the onset overshoot (peak 
 first contact and 0.3 s after DRAW starts, over the reference) with the default controller and
 with its touch-down law switched off (``TouchdownSettings(h_land=0, ramp_end_time=0)``: the
 controller before the law, same process), the impact peak (the largest force over the first
-50 ms of contact, law on and off), the peak force, contact losses and short gaps (chatter), the force and path RMSE of the stroke
-and the time from the start to DRAW (law on / off). The sink column is
+50 ms of contact, law on and off), the peak force, contact losses and short gaps (chatter),
+the force and path RMSE of the stroke and the time from the start to DRAW (law on / off). The
+sink column is
 *measured* on the engine alone (:func:`static_sink`): the arm, at rest with the tip touching the
 surface, is held by τ = g(q) + Jᵀ(−6 N·n̂ − c·ṗ) (gravity from the controller's model, tip
 damping c = 300 N·s/m) for 0.5 s; the sink is the tip's depth below the surface at the end.
