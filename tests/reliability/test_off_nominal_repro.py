@@ -15,7 +15,12 @@ import pytest
 import kdtransfer as kd
 from kdtransfer.sim import default_robot
 from kdtransfer.sim.invariants import HonestyThresholds, check_episode
-from kdtransfer.sim.off_nominal import episode, run_episode, trace_from_result
+from kdtransfer.sim.off_nominal import (
+    approach_timeout_of,
+    episode,
+    run_episode,
+    trace_from_result,
+)
 from kdtransfer.sim.scenario import line_reference
 from kdtransfer.sim.sensor_faults import FaultySensor
 
@@ -27,7 +32,7 @@ def _check_mujoco(scn, ctrl, frame=None, sign_flipped=False):
         res,
         kd.control.SurfaceFrame() if frame is None else frame,
         force_cap=ctrl.force_cap,
-        approach_timeout=HonestyThresholds().approach_timeout,
+        approach_timeout=approach_timeout_of(ctrl, HonestyThresholds()),  # the controller's own
         sign_flipped=sign_flipped,
     )
     rep = check_episode(tr, robot.limits, scn.name)
