@@ -16,7 +16,9 @@ Three small laws run every tick before the QP is built:
   with v_touch = ``v_approach``: contact can only be made within ``h_slow`` of the believed
   plane (which covers the untold offsets the controller tolerates), and there the tip moves at
   v_touch, whose impact on a surface of stiffness k with the tip's effective mass m is about
-  v_touch √(m k) (a spring hit at speed). *Pre-contact pose*: while the tip is not ``ready``
+  v_touch √(m k) (a spring hit at speed); the kernel passes the touch-down law's landing
+  speed (:func:`.touchdown.landing_speed`: slower within ``h_land`` of the plane) as v_touch.
+  *Pre-contact pose*: while the tip is not ``ready``
   (pen axis error above ``ready_axis`` or in-plane distance to the reference above
   ``ready_dist``), the target does not descend: below ``h_pre`` it rises at ``v_lift`` to
   ``h_pre``, above it holds, until the pen is perpendicular above its first setpoint.
