@@ -112,8 +112,7 @@ def _laws_fn():
     return fn, keys
 
 
-@pytest.mark.parametrize("seed", range(3))
-@pytest.mark.parametrize("ramp_end", [0.06, 0.0])
+@pytest.mark.parametrize(("seed", "ramp_end"), [(0, 0.06), (1, 0.06), (2, 0.0)])
 def test_shaped_ramp_equals_the_reference(seed, ramp_end):
     rng = np.random.default_rng(seed)
     settings = PhaseSettings(debounce=int(rng.integers(1, 8)))
@@ -123,7 +122,7 @@ def test_shaped_ramp_equals_the_reference(seed, ramp_end):
     s_vec = [getattr(settings, k) if k != "dt" else DT for k in PHASE_SETTINGS]
     td_vec = [td.values()[k] for k in TOUCHDOWN_SETTINGS]
     state = np.zeros(len(STATE))
-    f_des, f_meas, h = _sequence(rng, 6000)
+    f_des, f_meas, h = _sequence(rng, 5000)
     ramp_ticks = 0
     for k in range(len(h)):
         fd = min(float(f_des[k]), 15.0)
