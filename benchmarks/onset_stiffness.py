@@ -172,9 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     surfaces = SURFACES
     if args.quick:
-        surfaces = [
-            s for s in SURFACES if s[1].startswith("stiff") and s[0] != "Drake hydroelastic"
-        ]
+        surfaces = [s for s in SURFACES if s[1] == "stiff" and s[0] != "Drake hydroelastic"]
     loads = [os.getloadavg()[0]]
     lines = ["| " + " | ".join(HEADERS) + " |", "|" + "---|" * len(HEADERS)]
     print("\n".join(lines), flush=True)
