@@ -37,6 +37,7 @@ import gc
 import io
 import math
 import pstats
+import sys
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -48,6 +49,7 @@ from proxsuite import proxqp
 
 import kdtransfer as kd
 from common import (
+    TESTS_CONTROL,
     DrawingRun,
     QPSequence,
     Report,
@@ -68,6 +70,7 @@ from kdtransfer.control import (
     HybridGains,
     PhaseSettings,
     SurfaceFrame,
+    TouchdownSettings,
     hybrid,
 )
 from kdtransfer.control.hybrid import CLOSED_FORM
@@ -113,6 +116,16 @@ I_LIMIT_XY = 8.0  # m/s², PlanePositionTask's default bound on the integral's a
 I_BAND_XY = 0.005  # m, PlanePositionTask's default: integrate only this close to the path
 
 
+def _touchdown_reference() -> Any:
+    """``tests/control/touchdown_reference.py``: the touch-down law in plain Python (imported
+    from the tests, not copied)."""
+    if str(TESTS_CONTROL) not in sys.path:
+        sys.path.insert(0, str(TESTS_CONTROL))
+    import touchdown_reference
+
+    return touchdown_reference
+
+
 class NaiveController:
     """The controller's QP, written the straightforward way: fresh arrays every tick.
 
@@ -141,7 +154,8 @@ class NaiveController:
         self.mu = friction_coefficient
         self.solver = solver
         self.options = PROXQP_OPTIONS if solver_options is None else solver_options
-        self.machine = ContactPhaseMachine(PhaseSettings(), dt)
+        self.touchdown = TouchdownSettings()
+        self.machine = _touchdown_reference().ShapedRampMachine(PhaseSettings(), dt, self.touchdown)
         self.pi = LeakyForcePI(g.kp_force, g.ki_force, g.force_leak, force_cap, dt)
         lim = robot.limits
         self.q_lo = lim.position_lower + POSITION_MARGIN_RAD
@@ -169,7 +183,14 @@ class NaiveController:
         return np.minimum(lb, ub), ub
 
     def normal_acceleration(
-        self, phase: ContactPhase, z: float, zd: float, u: float, in_contact: bool, ready: bool
+        self,
+        phase: ContactPhase,
+        z: float,
+        zd: float,
+        u: float,
+        in_contact: bool,
+        ready: bool,
+        f_des: float = 0.0,
     ) -> float:
         """Desired normal acceleration (m/s²): in free space a PD on a height target moving at
         the approach/lift speed (never leading the tip by more than HEIGHT_LEAD); in contact
@@ -180,7 +201,10 @@ class NaiveController:
                 self.z_target = z
             if phase is ContactPhase.APPROACH and ready:
                 blend = min(max((z - H_SLOW) / (H_FAR - H_SLOW), 0.0), 1.0)
-                v_app = APPROACH + (V_FAR - APPROACH) * blend
+                v_touch = _touchdown_reference().landing_speed_ref(
+                    z, f_des, APPROACH, self.touchdown
+                )
+                v_app = v_touch + (V_FAR - v_touch) * blend
                 zt = max(self.z_target - v_app * self.dt, z - HEIGHT_LEAD)
                 zd_ref = -v_app
             elif phase is ContactPhase.APPROACH:  # not ready: rise to the pre-contact height
@@ -249,7 +273,10 @@ class NaiveController:
         S_xy = np.hstack([srf.rotation[:, :2].T, np.zeros((2, 3))])
         e_axis = np.cross(R[:, 2], -n_hat)
         ready = float(np.linalg.norm(e_axis)) <= READY_AXIS and dist <= READY_DIST
-        a_n = self.normal_acceleration(phase, float(p_s[2]), float(v_s[2]), u, in_contact, ready)
+        f_des = min(float(sp.force), self.cap)
+        a_n = self.normal_acceleration(
+            phase, float(p_s[2]), float(v_s[2]), u, in_contact, ready, f_des
+        )
         S_n = np.concatenate([n_hat, np.zeros(3)])[None, :]
         wa = g.omega_axis
         if np.linalg.norm(e_axis) > MAX_AXIS_ERROR:
