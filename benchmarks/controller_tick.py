@@ -1,11 +1,11 @@
 """Controller tick time: where it goes, and how it compares with a naive implementation.
 
 Usage:
-    /work/venv/bin/python benchmarks/controller_tick.py            # full run (~1 min)
-    /work/venv/bin/python benchmarks/controller_tick.py --quick    # shorter run (~10 s)
+    python -m benchmarks.controller_tick  # full run (~1 min)
+    python -m benchmarks.controller_tick --quick  # shorter run (~10 s)
 
 A nominal drawing run of the Kinova Gen2 (approach, press 8 N, 10 cm min-jerk line, release)
-is recorded in closed loop on the rigid-contact plant of ``tests/control/rigid_contact.py``.
+is recorded in closed loop on the rigid-contact plant of ``kdtransfer.sim.rigid_contact``.
 Its states and setpoints are then replayed, open loop and in order, through
 
 * ``HybridForcePositionController`` as shipped: the QP in closed form inside the kernel where
@@ -74,6 +74,7 @@ from kdtransfer.control import (
     JointTask,
     PhaseSettings,
     SurfaceFrame,
+    TouchdownSettings,
     default_tasks,
 )
 from kdtransfer.control.hybrid import controller as hybrid
@@ -91,6 +92,7 @@ from kdtransfer.control.hybrid.solvers import (
 from kdtransfer.control.hybrid.tasks import LeakyForcePI
 from kdtransfer.control.hybrid.tick_output import CLOSED_FORM
 from kdtransfer.control.shared import tick_monitor as _M
+from kdtransfer.control.shared.touchdown import landing_speed, ramp_up_rate
 
 NAME = "controller_tick"
 TARGET_MEDIAN_US = 60.0  # issue 5: median dynamics + build + solve
@@ -125,6 +127,28 @@ I_LIMIT_XY = 8.0  # m/s², PlanePositionTask's default bound on the integral's a
 I_BAND_XY = 0.005  # m, PlanePositionTask's default: integrate only this close to the path
 
 
+class _ShapedRampMachine(ContactPhaseMachine):
+    """The contact-phase machine with the touch-down law's shaped end of RAMP_UP, the law
+    evaluated numerically from the package's own expressions
+    (:func:`kdtransfer.control.shared.touchdown.ramp_up_rate`)."""
+
+    def __init__(self, settings: PhaseSettings, dt: float, td: TouchdownSettings) -> None:
+        super().__init__(settings, dt)
+        self.td = td.values()
+
+    def _ramp(self, target: float) -> None:
+        if self.phase is ContactPhase.RAMP_UP:
+            rate = float(ramp_up_rate(self.f_ref, target, self.s.force_rate, self.td))
+            step = rate * self.dt
+            self.f_ref = (
+                min(self.f_ref + step, target)
+                if self.f_ref < target
+                else max(self.f_ref - step, target)
+            )
+            return
+        super()._ramp(target)
+
+
 class NaiveController:
     """The controller's QP, written the straightforward way: fresh arrays every tick.
 
@@ -153,7 +177,8 @@ class NaiveController:
         self.mu = friction_coefficient
         self.solver = solver
         self.options = PROXQP_OPTIONS if solver_options is None else solver_options
-        self.machine = ContactPhaseMachine(PhaseSettings(), dt)
+        self.touchdown = TouchdownSettings()
+        self.machine = _ShapedRampMachine(PhaseSettings(), dt, self.touchdown)
         self.pi = LeakyForcePI(g.kp_force, g.ki_force, g.force_leak, force_cap, dt)
         lim = robot.limits
         self.q_lo = lim.position_lower + POSITION_MARGIN_RAD
@@ -181,7 +206,14 @@ class NaiveController:
         return np.minimum(lb, ub), ub
 
     def normal_acceleration(
-        self, phase: ContactPhase, z: float, zd: float, u: float, in_contact: bool, ready: bool
+        self,
+        phase: ContactPhase,
+        z: float,
+        zd: float,
+        u: float,
+        in_contact: bool,
+        ready: bool,
+        f_des: float = 0.0,
     ) -> float:
         """Desired normal acceleration (m/s²): in free space a PD on a height target moving at
         the approach/lift speed (never leading the tip by more than HEIGHT_LEAD); in contact
@@ -192,7 +224,8 @@ class NaiveController:
                 self.z_target = z
             if phase is ContactPhase.APPROACH and ready:
                 blend = min(max((z - H_SLOW) / (H_FAR - H_SLOW), 0.0), 1.0)
-                v_app = APPROACH + (V_FAR - APPROACH) * blend
+                v_touch = float(landing_speed(z, f_des, APPROACH, self.touchdown.values()))
+                v_app = v_touch + (V_FAR - v_touch) * blend
                 zt = max(self.z_target - v_app * self.dt, z - HEIGHT_LEAD)
                 zd_ref = -v_app
             elif phase is ContactPhase.APPROACH:  # not ready: rise to the pre-contact height
@@ -261,7 +294,10 @@ class NaiveController:
         S_xy = np.hstack([srf.rotation[:, :2].T, np.zeros((2, 3))])
         e_axis = np.cross(R[:, 2], -n_hat)
         ready = float(np.linalg.norm(e_axis)) <= READY_AXIS and dist <= READY_DIST
-        a_n = self.normal_acceleration(phase, float(p_s[2]), float(v_s[2]), u, in_contact, ready)
+        f_des = min(float(sp.force), self.cap)
+        a_n = self.normal_acceleration(
+            phase, float(p_s[2]), float(v_s[2]), u, in_contact, ready, f_des
+        )
         S_n = np.concatenate([n_hat, np.zeros(3)])[None, :]
         wa = g.omega_axis
         if np.linalg.norm(e_axis) > MAX_AXIS_ERROR:

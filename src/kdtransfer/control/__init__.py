@@ -29,6 +29,7 @@ from kdtransfer.control.hybrid.tasks import (
 )
 from kdtransfer.control.shared.phases import ContactPhaseMachine, PhaseSettings
 from kdtransfer.control.shared.start_posture import start_posture
+from kdtransfer.control.shared.touchdown import TouchdownSettings
 from kdtransfer.interface import (
     ContactPhase,
     ControlFlag,
@@ -67,6 +68,7 @@ __all__ = [
     "Task",
     "TipTask",
     "TorqueLimit",
+    "TouchdownSettings",
     "default_limits",
     "default_tasks",
     "evaluate_task",

@@ -78,6 +78,7 @@ from kdtransfer.control.shared.input_checks import V_SLACK, InputChecker
 from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.control.shared.setpoint_clock import SetpointClock
 from kdtransfer.control.shared.tick_monitor import TARE_HEIGHT_M, TickMonitor, as_flag
+from kdtransfer.control.shared.touchdown import TouchdownSettings
 from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.interface.controller import CommandKind
 from kdtransfer.interface.messages import (
@@ -125,6 +126,8 @@ class HybridForcePositionController(LawStateReadout):
             :class:`PenAxisTask` (the contact laws read them).
         limits: the bounds (default :func:`~.defaults.default_limits`); must contain one
             :class:`JointLimit`, :class:`TorqueLimit` and :class:`ForceLimit`.
+        touchdown: :class:`TouchdownSettings` of the touch-down law (landing speed near the
+            believed plane, end of the force ramp; :mod:`kdtransfer.control.shared.touchdown`).
     """
 
     command: CommandKind = "torque"
@@ -148,11 +151,13 @@ class HybridForcePositionController(LawStateReadout):
         approach_timeout: float = 10.0,
         tasks: Sequence[Task] | None = None,
         limits: Sequence[Limit] | None = None,
+        touchdown: TouchdownSettings | None = None,
     ) -> None:
         posture = check_arguments(
             robot, dt, surface, gains, phases, friction_coefficient, friction_compensation,
-            posture, backend, max_qp_failures, closed_form, approach_timeout,
+            posture, backend, max_qp_failures, closed_form, approach_timeout, touchdown,
         )  # fmt: skip
+        self.touchdown = TouchdownSettings() if touchdown is None else touchdown
         self.robot, self.dt, self.nv = robot, float(dt), robot.nv
         self.layout = QPLayout(self.nv)  # the decision vector x = [q̈, τ, f_n]
         self.surface = SurfaceFrame() if surface is None else surface
@@ -186,8 +191,9 @@ class HybridForcePositionController(LawStateReadout):
             joint_bounds=self.joint_limit.numeric_bounds, torque_box=self.torque_limit.box,
         )  # fmt: skip
         settings = law_settings(
-            self.phase_settings, g, self.dt, self.force_cap, self.mu, friction_compensation
-        )
+            self.phase_settings, g, self.dt, self.force_cap, self.mu, friction_compensation,
+            self.touchdown,
+        )  # fmt: skip
         self.kernel = k = TickKernel(ts, robot, self.surface, settings, REGULARISATION)
         # the first posture task's reference (a view of the kernel's input, bound above)
         posture_tasks = [t for t in ts.tasks if isinstance(t, PostureTask)]

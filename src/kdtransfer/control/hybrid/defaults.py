@@ -27,6 +27,7 @@ from kdtransfer.control.shared.tick_monitor import (
     CARTESIAN_ACCEL_LIMIT_M_S2,
     CARTESIAN_SPEED_LIMIT_M_S,
 )
+from kdtransfer.control.shared.touchdown import TouchdownSettings
 from kdtransfer.robot.model import RobotModel
 
 APPROACH_SPEED_M_S = 0.01  # v_touch: downward speed near the surface before contact
@@ -79,8 +80,9 @@ def law_settings(
     force_cap: float,
     mu: float,
     friction_compensation: str,
+    touchdown: TouchdownSettings,
 ) -> dict[str, dict[str, float]]:
-    """The contact laws' settings by kernel group ("phases", "pi", "motion")."""
+    """The contact laws' settings by kernel group ("phases", "pi", "motion", "touchdown")."""
     return {
         "phases": {**{k: getattr(phases, k) for k in PHASE_SETTINGS if k != "dt"}, "dt": dt},
         "pi": {
@@ -105,4 +107,5 @@ def law_settings(
             "ready_axis": READY_AXIS_ERROR,
             "ready_dist": READY_DISTANCE_M,
         },
+        "touchdown": touchdown.values(),
     }

@@ -16,7 +16,9 @@ Three small laws run every tick before the QP is built:
   with v_touch = ``v_approach``: contact can only be made within ``h_slow`` of the believed
   plane (which covers the untold offsets the controller tolerates), and there the tip moves at
   v_touch, whose impact on a surface of stiffness k with the tip's effective mass m is about
-  v_touch √(m k) (a spring hit at speed). *Pre-contact pose*: while the tip is not ``ready``
+  v_touch √(m k) (a spring hit at speed); the kernel passes the touch-down law's landing
+  speed (:func:`.touchdown.landing_speed`: slower within ``h_land`` of the plane) as v_touch.
+  *Pre-contact pose*: while the tip is not ``ready``
   (pen axis error above ``ready_axis`` or in-plane distance to the reference above
   ``ready_dist``), the target does not descend: below ``h_pre`` it rises at ``v_lift`` to
   ``h_pre``, above it holds, until the pen is perpendicular above its first setpoint.
@@ -31,7 +33,7 @@ evaluates both sides), so every intermediate is finite for finite inputs.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import casadi as ca
 
@@ -107,6 +109,7 @@ def phase_step(
     f_meas: ca.SX,
     height: ca.SX,
     s: Mapping[str, ca.SX],
+    ramp_rate: Callable[[ca.SX, ca.SX, ca.SX], ca.SX] | None = None,
 ) -> dict[str, ca.SX]:
     """One tick of the contact-phase machine (see :mod:`kdtransfer.control.shared.phases`): the new
     phase, f_ref, contact height, lost flag and debounce/loss timers."""
@@ -150,7 +153,10 @@ def phase_step(
     # in contact: ramp the reference, detect the end of the ramps and contact loss
     ph1 = ie(f_des <= 0.0, RAMP_DOWN, ie(ph == RAMP_DOWN, RAMP_UP, ph))
     target = ie(ph1 == RAMP_DOWN, 0.0, f_des)
-    step = ie(ph1 == DRAW, s["draw_force_rate"], s["force_rate"]) * dt
+    rate = ie(ph1 == DRAW, s["draw_force_rate"], s["force_rate"])
+    if ramp_rate is not None:
+        rate = ie(ph1 == RAMP_UP, ramp_rate(f_ref, target, rate), rate)
+    step = rate * dt
     f1 = ie(f_ref < target, ca.fmin(target, f_ref + step), ca.fmax(target, f_ref - step))
     ph2 = ie(ca.logic_and(ph1 == RAMP_UP, f1 >= f_des), DRAW, ph1)
     ramping_down = ph2 == RAMP_DOWN

@@ -69,6 +69,11 @@ from kdtransfer.control.shared.contact_laws import (
     in_contact,
     phase_step,
 )
+from kdtransfer.control.shared.touchdown import (
+    TOUCHDOWN_SETTINGS,
+    landing_speed,
+    ramp_up_rate,
+)
 
 INPUT_PARAMETERS: dict[str, int | Shape] = {
     "force": 1,  # measured normal force, N
@@ -108,6 +113,7 @@ FIXED_GROUPS: dict[str, Mapping[str, int | Shape]] = {
     "phases": dict.fromkeys(PHASE_SETTINGS, 1),
     "pi": dict.fromkeys(PI_SETTINGS, 1),
     "motion": dict.fromkeys(MOTION_SETTINGS, 1),
+    "touchdown": dict.fromkeys(TOUCHDOWN_SETTINGS, 1),
 }
 
 
@@ -156,7 +162,8 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
     dt = ph_s["dt"]
     f_des = ca.fmin(inputs["sp_force"], fl["cap"])
     f_meas, height = inputs["force"], s.p_s[2]
-    new = phase_step(st, f_des, f_meas, height, ph_s)
+    td = group("touchdown")  # the touch-down law (:mod:`.touchdown`)
+    new = phase_step(st, f_des, f_meas, height, ph_s, lambda f, g, r: ramp_up_rate(f, g, r, td))
     contact = in_contact(new["phase"])
     u, integral = force_pi_step(st["integral"], new["f_ref"], f_meas, contact, pi_s, dt)
     lift_height = ca.if_else(new["has_contact_height"] > 0.5, new["contact_height"], 0.0)
@@ -166,8 +173,10 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
     axis_error = ca.norm_2(axis.error_expression(s, axis_p))
     plane_error = ca.norm_2(plane.error_expression(s, plane_p))
     ready = ca.logic_and(axis_error <= mo["ready_axis"], plane_error <= mo["ready_dist"])
+    # the touch-down law's landing speed near the believed plane
+    mo_app = {**mo, "v_approach": landing_speed(height, f_des, mo["v_approach"], td)}
     free, z_ref, zdot_ref = height_target(
-        new["phase"], height, st["z_target"], st["free"], lift_height, mo, dt, ready
+        new["phase"], height, st["z_target"], st["free"], lift_height, mo_app, dt, ready
     )
     i_xy = plane.integral_next(s, plane_p, dt)
     new.update(integral=integral, z_target=z_ref, free=free, ix=i_xy[0], iy=i_xy[1])
