@@ -91,7 +91,7 @@ class PlainMink:
             VELOCITY_LIMIT_FRACTION,
         )
         from kdtransfer.control.admittance.law import AdmittanceGains
-        from kdtransfer.control.hybrid.limits.joint_limits import POSITION_MARGIN_RAD
+        from kdtransfer.control.shared.limit_margins import POSITION_MARGIN_RAD
 
         g = AdmittanceGains.for_period(DT)
         model = mujoco.MjModel.from_xml_string(robot_xml(robot))

@@ -62,7 +62,6 @@ from common import (
 )
 from kdtransfer.control import (
     ContactPhase,
-    ContactPhaseMachine,
     ControllerStatus,
     ControlOutput,
     HybridGains,
@@ -81,9 +80,9 @@ from kdtransfer.control.hybrid.solvers import (
     ProxSuiteRebuiltBackend,
     QpSolversBackend,
 )
-from kdtransfer.control.hybrid.tasks import LeakyForcePI
 from kdtransfer.control.hybrid.tick_output import CLOSED_FORM
 from kdtransfer.control.shared import tick_monitor as _M
+from kdtransfer.control.shared.contact_law_function import ContactLaws
 
 NAME = "controller_tick"
 TARGET_MEDIAN_US = 60.0  # issue 5: median dynamics + build + solve
@@ -120,8 +119,9 @@ class NaiveController:
 
     Same tasks, weights, gains, bounds and phase logic as ``HybridForcePositionController``
     (default settings, friction model "model"); the phase machine and the force PI are the
-    library's own small scalar classes. Not a safety-complete controller: invalid input only
-    returns the previous torque. ``last_qp`` holds (H, g, A, b, lb, ub) of the latest tick.
+    library's compiled law function (``ContactLaws``), the tick kernel's own expressions.
+    Not a safety-complete controller: invalid input only returns the previous torque.
+    ``last_qp`` holds (H, g, A, b, lb, ub) of the latest tick.
     """
 
     def __init__(
@@ -143,8 +143,9 @@ class NaiveController:
         self.mu = friction_coefficient
         self.solver = solver
         self.options = PROXQP_OPTIONS if solver_options is None else solver_options
-        self.machine = ContactPhaseMachine(PhaseSettings(), dt)
-        self.pi = LeakyForcePI(g.kp_force, g.ki_force, g.force_leak, force_cap, dt)
+        self.machine = ContactLaws(
+            PhaseSettings(), dt, g.kp_force, g.ki_force, g.force_leak, force_cap
+        )
         lim = robot.limits
         self.q_lo = lim.position_lower + POSITION_MARGIN_RAD
         self.q_hi = lim.position_upper - POSITION_MARGIN_RAD
@@ -229,7 +230,7 @@ class NaiveController:
         mach = self.machine
         phase = mach.update(min(float(sp.force), self.cap), f_meas, float(p_s[2]))
         in_contact = mach.in_contact
-        u = self.pi.step(mach.f_ref, f_meas, active=in_contact)
+        u = mach.u  # the force PI, stepped with the phase machine
         f_cmd = max(u, 0.0)
         # tasks: rows of S (on the 6-D tip acceleration) with desired accelerations
         p_ref, v_ref, a_ref = (np.asarray(x, dtype=float) for x in (sp.p, sp.v, sp.a))
@@ -460,10 +461,12 @@ def tick_pieces(robot: kd.robot.RobotModel, run: DrawingRun, n: int = 2000) -> l
     st, sp = run.states[k_draw], run.setpoints[k_draw]
     q, v = st.q, st.v
     model, data = robot.model, robot.data
-    ref_machine = ContactPhaseMachine(PhaseSettings(), 1e-3)
-    ref_machine.phase = ContactPhase.DRAW
     g_ = ctrl.gains
-    ref_pi = LeakyForcePI(g_.kp_force, g_.ki_force, g_.force_leak, ctrl.force_cap, 1e-3)
+    laws = ContactLaws(
+        PhaseSettings(), 1e-3, g_.kp_force, g_.ki_force, g_.force_leak, ctrl.force_cap
+    )
+    for _ in range(PhaseSettings().debounce + 1):  # into contact: the update ramps and checks
+        laws.update(8.0, 8.0, 0.0)
     H, g, A, b, lb, ub = ctrl.H, ctrl.g, ctrl.A_eq, ctrl.b_eq, ctrl.lb, ctrl.ub
 
     pieces = [
@@ -479,10 +482,9 @@ def tick_pieces(robot: kd.robot.RobotModel, run: DrawingRun, n: int = 2000) -> l
         ),
         ("kernel: output (round, clip, finite)", ctrl._eval_output),
         (
-            "(reference) ContactPhaseMachine.update in Python",
-            lambda: ref_machine.update(8.0, 8.0, 0.0),
+            "(reference) ContactLaws.update: phases + PI, compiled, from Python",
+            lambda: laws.update(8.0, 7.9, 0.0),
         ),
-        ("(reference) LeakyForcePI.step in Python", lambda: ref_pi.step(8.0, 7.9, True)),
     ]
     rows = []
     clock = time.perf_counter

@@ -1,10 +1,11 @@
-"""The compiled per-tick laws take the same decisions as their Python references.
+"""The compiled per-tick laws take the same decisions as their Python oracles.
 
-``control/tick_logic.py`` writes the contact-phase machine and the leaky force PI as CasADi
-expressions for the tick kernel; ``ContactPhaseMachine`` and ``LeakyForcePI`` are the
-documented, readable references. Random input sequences that visit every phase (contact
-found, ramps, draw, loss by low force and by sinking, search give-up, latched loss, restart)
-must give the same phase, reference, flags and PI output at every tick.
+``control/shared/contact_laws.py`` writes the contact-phase machine and the leaky force PI as
+CasADi expressions (the tick kernel's, and ``ContactLaws``'s for Python callers);
+``ContactPhaseMachine`` and ``LeakyForcePI`` in ``tests/oracles`` are readable references.
+Random input sequences that visit every phase (contact found, ramps, draw, loss by low force
+and by sinking, search give-up, latched loss, restart) must give the same phase, reference,
+flags and PI output at every tick.
 """
 
 from __future__ import annotations
@@ -12,8 +13,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+from contact_law_oracles import ContactPhaseMachine, LeakyForcePI
 
-from kdtransfer.control.hybrid.tasks import LeakyForcePI
+from kdtransfer.control.shared.contact_law_function import LAW_STATE, ContactLaws
 from kdtransfer.control.shared.contact_laws import (
     PHASE_CODE,
     PHASE_SETTINGS,
@@ -23,7 +25,7 @@ from kdtransfer.control.shared.contact_laws import (
     in_contact,
     phase_step,
 )
-from kdtransfer.control.shared.phases import ContactPhaseMachine, PhaseSettings
+from kdtransfer.control.shared.phases import PhaseSettings
 
 DT = 1e-3
 
@@ -114,3 +116,40 @@ def test_compiled_laws_equal_the_python_references(seed):
         lost_ticks += ref.lost
     assert seen == set(PHASE_CODE), seen  # every phase was visited
     assert lost_ticks > 0  # and the latched loss
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_contact_laws_class_equals_the_python_references_bit_for_bit(seed):
+    """The Python callers' compiled law function: the same phase, reference, contact height,
+    loss flag, PI output and integral as the oracles, exactly (no fused multiply-add)."""
+    rng = np.random.default_rng(100 + seed)
+    settings = PhaseSettings(
+        debounce=int(rng.integers(1, 8)), loss_time=float(rng.uniform(0, 0.03))
+    )
+    gains = (0.3, 8.0, 1.0, 15.0)
+    ref, ref_pi = ContactPhaseMachine(settings, DT), LeakyForcePI(*gains, DT)
+    laws = ContactLaws(settings, DT, *gains)
+    assert len(LAW_STATE) == 8
+    f_des, f_meas, h = _sequence(rng, 6000)
+    seen = set()
+    for k in range(len(h)):
+        fd, fm, hk = min(float(f_des[k]), 15.0), float(f_meas[k]), float(h[k])
+        phase = ref.update(fd, fm, hk)
+        u_ref = ref_pi.step(ref.f_ref, fm, active=ref.in_contact)
+        assert laws.update(fd, fm, hk) is phase, k
+        assert laws.phase is phase and laws.in_contact == ref.in_contact, k
+        assert laws.f_ref == ref.f_ref, k
+        assert laws.contact_height == ref.contact_height, k
+        assert laws.lift_height == ref.lift_height, k
+        assert laws.lost is ref.lost, k
+        assert laws.u == u_ref and laws.integral == ref_pi.integral, k
+        seen.add(phase)
+    assert seen == set(PHASE_CODE), seen
+    laws.reset()
+    assert (laws.phase, laws.f_ref, laws.contact_height, laws.lost, laws.integral) == (
+        PHASES[0],
+        0.0,
+        None,
+        False,
+        0.0,
+    )

@@ -27,7 +27,7 @@ from kdtransfer.control.hybrid.tasks import (
     PlanePositionTask,
     PostureTask,
 )
-from kdtransfer.control.shared.phases import ContactPhaseMachine, PhaseSettings
+from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.control.shared.start_posture import start_posture
 from kdtransfer.interface import (
     ContactPhase,
@@ -44,7 +44,6 @@ __all__ = [
     "AdmittanceController",
     "ContactForceTask",
     "ContactPhase",
-    "ContactPhaseMachine",
     "ControlFlag",
     "ControlOutput",
     "Controller",

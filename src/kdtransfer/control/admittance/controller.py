@@ -108,9 +108,10 @@ from kdtransfer.control.admittance.monitor import (
     blank_info,
     depth_tolerance,
 )
-from kdtransfer.control.hybrid.limits import ForceLimit
+from kdtransfer.control.shared.contact_law_function import ContactLaws
 from kdtransfer.control.shared.input_checks import MAX_MEASURED_FORCE, InputChecker
-from kdtransfer.control.shared.phases import ContactPhaseMachine, PhaseSettings
+from kdtransfer.control.shared.limit_margins import check_force_cap
+from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.control.shared.setpoint_clock import SetpointClock
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.interface.messages import (
@@ -188,7 +189,7 @@ class AdmittanceController:
         self.nv = nv = robot.nv
         self.dt = float(dt)
         self.surface = SurfaceFrame() if surface is None else surface
-        self.force_cap = ForceLimit(force_cap).f_cap
+        self.force_cap = check_force_cap(force_cap)
         self.f_max = (1.0 - CAP_HEADROOM) * self.force_cap  # ceiling of the force reference
         self.gains = AdmittanceGains.for_period(self.dt) if gains is None else gains
         self.approach_speed = min(self.gains.approach_speed, impact_speed_limit(self.force_cap))
@@ -196,7 +197,7 @@ class AdmittanceController:
         self.stale_timeout = self.clock.stale_timeout
         self.latch_timeout = self.clock.latch_timeout
         self.checker = InputChecker(robot.limits)
-        self.machine = ContactPhaseMachine(phases or default_phases(self.dt), self.dt)
+        self.machine = ContactLaws(phases or default_phases(self.dt), self.dt, f_cap=self.force_cap)
         self.ik = PenTipIK(robot, self.gains, solver, solver_options, 1.0)
         self.tare = ForceTare()
         self._force_timer = Timer(self.dt)

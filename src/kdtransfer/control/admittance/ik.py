@@ -30,7 +30,7 @@ import numpy as np
 import qpsolvers
 
 from kdtransfer.control.admittance.law import AdmittanceGains
-from kdtransfer.control.hybrid.limits.joint_limits import POSITION_MARGIN_RAD
+from kdtransfer.control.shared.limit_margins import POSITION_MARGIN_RAD
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.robot.kinova import KinovaGen2

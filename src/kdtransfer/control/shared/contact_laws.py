@@ -2,10 +2,10 @@
 
 Three small laws run every tick before the QP is built:
 
-* the contact-phase machine of :class:`~kdtransfer.control.shared.phases.ContactPhaseMachine`
-  (its Python implementation is the reference: ``tests/control/test_tick_logic.py`` checks
-  that these expressions take the same decisions on random input sequences);
-* the leaky force PI of :class:`~kdtransfer.control.hybrid.tasks.LeakyForcePI` (same check);
+* the contact-phase machine (:func:`phase_step`; the law in
+  :mod:`~kdtransfer.control.shared.phases`);
+* the leaky force PI (:func:`force_pi_step`; the law in
+  :mod:`~kdtransfer.control.hybrid.tasks.contact_force`);
 * the free-space height target of the normal-motion task (approach down, lift up at
   ``v_lift`` to the hover height; the target never leads the tip by more than ``max_lead``;
   entering free space it starts from the tip's height). The approach speed depends on the
@@ -20,6 +20,11 @@ Three small laws run every tick before the QP is built:
   (pen axis error above ``ready_axis`` or in-plane distance to the reference above
   ``ready_dist``), the target does not descend: below ``h_pre`` it rises at ``v_lift`` to
   ``h_pre``, above it holds, until the pen is perpendicular above its first setpoint.
+
+These expressions are the laws' only definition: Python callers step the first two through
+:class:`~kdtransfer.control.shared.contact_law_function.ContactLaws` (the same expressions,
+compiled), and ``tests/control/test_tick_logic.py`` checks them against readable Python
+oracles in ``tests/oracles`` on random input sequences.
 
 Their state lives in the kernel's parameter vector (group ``state``, :data:`STATE`); the
 kernel returns the next state and the controller stores it back only when the tick is valid
@@ -109,7 +114,11 @@ def phase_step(
     s: Mapping[str, ca.SX],
 ) -> dict[str, ca.SX]:
     """One tick of the contact-phase machine (see :mod:`kdtransfer.control.shared.phases`): the new
-    phase, f_ref, contact height, lost flag and debounce/loss timers."""
+    phase, f_ref, contact height, lost flag and debounce/loss timers.
+
+    ``st``: the state entries of :data:`STATE` it reads; ``f_des``, ``f_meas`` desired and
+    measured normal force (N); ``height`` tip height above the believed plane (m); ``s``: the
+    settings of :data:`PHASE_SETTINGS` (``dt`` in s)."""
     ie = ca.if_else
     ph, f_ref, lost = st["phase"], st["f_ref"], st["lost"]
     above, below, c_h, has_h = (
@@ -181,7 +190,10 @@ def phase_step(
 def force_pi_step(
     integral: ca.SX, f_ref: ca.SX, f_meas: ca.SX, active: ca.SX, p: Mapping[str, ca.SX], dt: ca.SX
 ) -> tuple[ca.SX, ca.SX]:
-    """(u, next integral) of :class:`~kdtransfer.control.hybrid.tasks.LeakyForcePI`."""
+    """(u, next integral) of the leaky force PI (:mod:`~kdtransfer.control.hybrid.tasks.
+    contact_force`): force reference and measured force in N, the integral in N·s, ``active``
+    1 in contact (else the integral only leaks and u = clip(f_ref, 0, cap)), ``p`` the
+    settings of :data:`PI_SETTINGS`, ``dt`` in s."""
     ie = ca.if_else
     cap, kp, ki, leak = p["cap"], p["kp"], p["ki"], p["leak"]
     e = f_ref - f_meas

@@ -1,4 +1,4 @@
-"""The contact phases of a drawing stroke, as a small state machine.
+"""The contact phases of a drawing stroke, as a small state machine: its law and settings.
 
     APPROACH ──contact──▶ RAMP_UP ──f_ref reached──▶ DRAW ──f_des = 0──▶ RAMP_DOWN ──▶ LIFT
        ▲                                                                             │
@@ -25,6 +25,11 @@
   LIFT and stays latched in ``lost`` until the desired force returns to zero (end of stroke).
 * APPROACH gives up (``lost``) when the tip is ``max_search`` (m) below the nominal plane
   without finding the surface.
+
+The machine is written once, as CasADi expressions
+(:func:`~kdtransfer.control.shared.contact_laws.phase_step`): compiled into the hybrid
+controller's tick kernel, and stepped from Python through
+:class:`~kdtransfer.control.shared.contact_law_function.ContactLaws`.
 """
 
 from __future__ import annotations
@@ -33,7 +38,6 @@ import math
 from dataclasses import dataclass
 
 from kdtransfer.exceptions import ParameterError
-from kdtransfer.interface.messages import ContactPhase
 
 
 @dataclass
@@ -78,89 +82,3 @@ class PhaseSettings:
             raise ParameterError(
                 f"PhaseSettings.debounce must be an int in [1, 1000], got {self.debounce!r}"
             )
-
-
-class ContactPhaseMachine:
-    def __init__(self, settings: PhaseSettings, dt: float) -> None:
-        self.s = settings
-        self.dt = dt
-        self.reset()
-
-    def reset(self) -> None:
-        self.phase = ContactPhase.APPROACH
-        self.f_ref = 0.0  # rate-limited force reference, N
-        self.contact_height: float | None = None  # m, tip height where contact was found
-        self.lost = False  # contact lost / surface not found, latched until f_des == 0
-        self._above = 0
-        self._below_time = 0.0
-
-    @property
-    def in_contact(self) -> bool:
-        return self.phase in (ContactPhase.RAMP_UP, ContactPhase.DRAW, ContactPhase.RAMP_DOWN)
-
-    @property
-    def lift_height(self) -> float:
-        base = 0.0 if self.contact_height is None else self.contact_height
-        return base + self.s.hover
-
-    def _ramp(self, target: float) -> None:
-        rate = self.s.draw_force_rate if self.phase is ContactPhase.DRAW else self.s.force_rate
-        step = rate * self.dt
-        if self.f_ref < target:
-            self.f_ref = min(target, self.f_ref + step)
-        else:
-            self.f_ref = max(target, self.f_ref - step)
-
-    def update(self, f_des: float, f_meas: float, height: float) -> ContactPhase:
-        """Advance one tick. ``f_des`` desired force (N), ``f_meas`` measured (N), ``height``
-        tip height above the nominal plane (m)."""
-        s, ph = self.s, self.phase
-        if self.lost:
-            self.f_ref = 0.0
-            self.phase = ContactPhase.LIFT
-            if f_des <= 0.0:
-                self.lost = False
-            return self.phase
-        if ph in (ContactPhase.APPROACH, ContactPhase.LIFT):
-            self.f_ref = 0.0
-            if f_des > 0.0:
-                self.phase = ph = ContactPhase.APPROACH
-                on = min(max(s.contact_fraction * f_des, s.contact_floor), s.contact_threshold)
-                self._above = self._above + 1 if f_meas > on else 0
-                if self._above >= s.debounce:
-                    self.phase = ContactPhase.RAMP_UP
-                    self.contact_height = height
-                    self._below_time = 0.0
-                    self.f_ref = min(max(f_meas, 0.0), f_des)
-                elif height < -s.max_search:
-                    self.lost = True
-                    self.phase = ContactPhase.LIFT
-            else:
-                self.phase = ContactPhase.LIFT
-            return self.phase
-        # in contact
-        if f_des <= 0.0:
-            self.phase = ContactPhase.RAMP_DOWN
-        elif ph is ContactPhase.RAMP_DOWN:
-            self.phase = ContactPhase.RAMP_UP
-        self._ramp(f_des if self.phase is not ContactPhase.RAMP_DOWN else 0.0)
-        if self.phase is ContactPhase.RAMP_UP and self.f_ref >= f_des:
-            self.phase = ContactPhase.DRAW
-        if self.phase is ContactPhase.RAMP_DOWN:
-            if self.f_ref <= 0.0:
-                self.phase = ContactPhase.LIFT
-            return self.phase
-        # contact-loss detection (RAMP_UP, DRAW)
-        floor = max(s.loss_floor, s.loss_fraction * self.f_ref)
-        # a reference at or below twice the floor cannot be told from no contact: no loss then
-        below = f_meas < floor and self.f_ref > 2.0 * s.loss_floor
-        self._below_time = self._below_time + self.dt if below else 0.0
-        sunk = self.contact_height is not None and height < self.contact_height - s.max_sink
-        if self.contact_height is not None and not below:
-            gain = min(1.0, self.dt / s.surface_track_time)
-            self.contact_height += gain * (height - self.contact_height)
-        if self._below_time >= s.loss_time or sunk:
-            self.lost = True
-            self.f_ref = 0.0
-            self.phase = ContactPhase.LIFT
-        return self.phase

@@ -13,10 +13,9 @@ setpoint into ``params``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from kdtransfer.control.hybrid.kernel.graph import ACTIVE_LIMITS, TICK_OUTPUT, tick_functions
@@ -25,6 +24,7 @@ from kdtransfer.control.hybrid.kernel.task_set import TaskSet
 from kdtransfer.control.hybrid.limits import TorqueLimit
 from kdtransfer.control.hybrid.solvers.aligned import aligned_zeros
 from kdtransfer.control.hybrid.tasks import PlanePositionTask
+from kdtransfer.control.shared.bound_function import BoundFunction
 from kdtransfer.control.shared.contact_laws import STATE
 from kdtransfer.control.shared.input_checks import InputChecker
 from kdtransfer.interface.messages import RobotState, Setpoint
@@ -36,22 +36,6 @@ _ND = np.ndarray
 _SHAPE2 = (2,)
 
 Loaded = tuple[Any, Any, float, float, str | None]
-
-
-class BoundFunction:
-    """A CasADi function bound once to NumPy arrays (CasADi's ``Function.buffer``): every
-    ``call()`` reads the argument arrays and writes the result arrays in place, with no
-    conversion or allocation. The arrays must be C-contiguous float64 and stay alive (they
-    are kept here); a matrix argument is passed as the C-contiguous view of its column-major
-    memory (its transpose)."""
-
-    def __init__(self, fn: ca.Function, args: Sequence[Any], results: Sequence[Any]) -> None:
-        buf, self.call = fn.buffer()
-        for i, a in enumerate(args):
-            buf.set_arg(i, memoryview(a))  # type: ignore[call-arg]
-        for i, a in enumerate(results):
-            buf.set_res(i, memoryview(a))  # type: ignore[call-arg]
-        self._keep = (buf, list(args), list(results))
 
 
 class TickKernel:

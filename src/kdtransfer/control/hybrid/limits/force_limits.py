@@ -13,10 +13,7 @@ from typing import TYPE_CHECKING
 import casadi as ca
 
 from kdtransfer.control.contracts.limit import Limit
-from kdtransfer.control.contracts.parameters import check_gain
-
-MAX_FORCE_CAP_N = 50.0
-
+from kdtransfer.control.shared.limit_margins import check_force_cap
 
 if TYPE_CHECKING:
     from kdtransfer.control.hybrid.kernel.symbols import TickSymbols
@@ -29,7 +26,7 @@ class ForceLimit(Limit):
 
     def __init__(self, f_cap: float) -> None:
         super().__init__({"cap": 1})
-        self.f_cap = check_gain("force_cap", f_cap, 0.1, MAX_FORCE_CAP_N)
+        self.f_cap = check_force_cap(f_cap)
         self.set("cap", self.f_cap)
 
     def bounds(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX]:

@@ -26,11 +26,11 @@ import casadi as ca
 import numpy as np
 
 from kdtransfer.control.contracts.limit import Limit
+from kdtransfer.control.shared.limit_margins import POSITION_MARGIN_RAD
 from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.robot.limits import JointLimits
 
 BRAKING_ACCELERATION_RAD_S2 = 8.0  # ā: our choice, well inside what the Gen2's torques give
-POSITION_MARGIN_RAD = 0.02
 SPEED_MARGIN = 0.97  # v̄ = SPEED_MARGIN × the joint speed limit
 
 

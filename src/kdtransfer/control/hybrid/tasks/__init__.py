@@ -6,7 +6,7 @@ parameters; the controller compiles all of them into one kernel (``control/kerne
 
 from kdtransfer.control.contracts.parameters import Parametrised
 from kdtransfer.control.contracts.task import TipTask
-from kdtransfer.control.hybrid.tasks.contact_force import ContactForceTask, LeakyForcePI
+from kdtransfer.control.hybrid.tasks.contact_force import ContactForceTask
 from kdtransfer.control.hybrid.tasks.normal_motion import NormalMotionTask
 from kdtransfer.control.hybrid.tasks.pen_axis import PenAxisTask
 from kdtransfer.control.hybrid.tasks.plane_position import PlanePositionTask
@@ -14,7 +14,6 @@ from kdtransfer.control.hybrid.tasks.posture import PostureTask
 
 __all__ = [
     "ContactForceTask",
-    "LeakyForcePI",
     "NormalMotionTask",
     "Parametrised",
     "PenAxisTask",

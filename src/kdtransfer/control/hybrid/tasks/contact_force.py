@@ -14,6 +14,11 @@ so the force falls back instead of staying above the reference or the cap.
 Anti-windup: the integral is not advanced in the direction that would push u further past a
 clamp, and |Ki I| is bounded by f_cap. Cost: w (f_n − f*)² on the force variable; the
 dynamics equality turns f_n into the torques J_cᵀ f_n that produce the push.
+
+The PI is written once, as CasADi expressions
+(:func:`~kdtransfer.control.shared.contact_laws.force_pi_step`), compiled into the tick
+kernel; Python callers step it through
+:class:`~kdtransfer.control.shared.contact_law_function.ContactLaws`.
 """
 
 from __future__ import annotations
@@ -28,39 +33,6 @@ from kdtransfer.control.contracts.task import ForceTask
 
 if TYPE_CHECKING:
     from kdtransfer.control.hybrid.kernel.symbols import TickSymbols
-
-
-class LeakyForcePI:
-    """The PI law above, stepped at ``dt``."""
-
-    def __init__(self, kp: float, ki: float, leak: float, f_cap: float, dt: float) -> None:
-        self.kp = check_gain("kp_force", kp, 0.0, 100.0)
-        self.ki = check_gain("ki_force", ki, 0.0, 1e4)
-        self.leak = check_gain("force_leak", leak, 0.0, 1e3)
-        self.f_cap = f_cap
-        self.dt = dt
-        self.integral = 0.0
-
-    def reset(self) -> None:
-        self.integral = 0.0
-
-    def step(self, f_ref: float, f_meas: float, active: bool = True) -> float:
-        """One tick; returns u in [−f_cap, f_cap] (N). Inactive: the integral decays, u = f_ref."""
-        cap = self.f_cap
-        if not active:
-            self.integral -= self.dt * self.leak * self.integral
-            return min(max(f_ref, 0.0), cap)
-        e = f_ref - f_meas
-        u = f_ref + self.kp * e + self.ki * self.integral
-        saturated_hi = u >= cap and e > 0.0
-        saturated_lo = u <= -cap and e < 0.0
-        if not (saturated_hi or saturated_lo):
-            self.integral += self.dt * (e - self.leak * self.integral)
-        if self.ki > 0.0:
-            bound = cap / self.ki
-            self.integral = min(max(self.integral, -bound), bound)
-        u = f_ref + self.kp * e + self.ki * self.integral
-        return min(max(u, -cap), cap)
 
 
 class ContactForceTask(ForceTask):
