@@ -211,7 +211,7 @@ def test_safe_output_ramps_the_force_down_without_sliding(robot, fault):
     # unloaded (8 N at 20 N/s takes 0.4 s) down to the "no contact" level of the phases
     assert forces[-1] <= ctrl.machine.s.loss_threshold + 0.05
     assert forces[0] >= 8.0 - 3 * rate * DT  # ramped, not dropped at once
-    assert ctrl._f_hold == 0.0
+    assert ctrl.safe.f_hold == 0.0
 
 
 def test_output_is_clipped_last_to_velocity_and_joint_limits(robot):

@@ -24,7 +24,10 @@ from kdtransfer.control import (
     Setpoint,
     SurfaceFrame,
 )
+from kdtransfer.control.admittance.flags import CAP_HEADROOM
+from kdtransfer.control.admittance.force_sensor import FROZEN_TICKS, IMPLAUSIBLE_TICKS
 from kdtransfer.control.admittance.ik import VELOCITY_LIMIT_FRACTION
+from kdtransfer.control.admittance.info import INFO_KEYS
 from kdtransfer.control.admittance.law import (
     SCHEDULE_FORCE,
     AdmittanceGains,
@@ -47,14 +50,8 @@ from kdtransfer.control.admittance.limits import (
     pen_tilt,
     rotation_step,
 )
-from kdtransfer.control.admittance.monitor import (
-    CAP_HEADROOM,
-    FROZEN_TICKS,
-    IMPLAUSIBLE_TICKS,
-    INFO_KEYS,
-    NEGATIVE_FORCE_TOL,
-    depth_tolerance,
-)
+from kdtransfer.control.shared.tick_monitor import NEGATIVE_FORCE_N as NEGATIVE_FORCE_TOL
+from kdtransfer.control.shared.tick_monitor import contact_tolerance as depth_tolerance
 
 DT = 0.01
 X0 = -0.04  # first setpoint, m (surface x)
@@ -260,8 +257,6 @@ def test_force_request_above_the_ceiling_is_capped_and_flagged(robot):
 
 def test_request_between_the_ceiling_and_the_cap_is_flagged_too(robot):
     """The reference stops at f_max = (1 − CAP_HEADROOM)·cap: a request above it is not met."""
-    from kdtransfer.control.admittance.monitor import CAP_HEADROOM
-
     ctrl = AdmittanceController(robot, dt=DT, force_cap=10.0)
     f_max = (1.0 - CAP_HEADROOM) * 10.0
     assert ctrl.f_max == pytest.approx(f_max)
@@ -557,7 +552,7 @@ class BlockedLoop(Loop):
 def test_a_pen_stopped_by_something_the_sensor_does_not_see_is_implausible(robot):
     """Approaching with 0 N read while the tip no longer descends (stall rule): flagged within
     a stall window of stopping, then the pen retreats."""
-    from kdtransfer.control.admittance.monitor import STALL_TICKS
+    from kdtransfer.control.admittance.force_sensor import STALL_TICKS
 
     ctrl = AdmittanceController(robot, dt=DT)
     loop = BlockedLoop(robot, ctrl, start(robot, height=0.004))

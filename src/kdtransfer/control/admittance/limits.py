@@ -32,8 +32,8 @@ arm's inertia). The stage ends when the pen is within ``PRE_DONE_TILT`` of perpe
 tip within ``PRE_DONE_DISTANCE`` of p_pre, or after ``PRE_TIMEOUT`` (e.g. stuck at the wrist
 singularity q₅ = π; the approach then starts from where the pen is, flagged
 ``TRACKING_DEGRADED`` until contact); the approach follows at the impact-limited speed.
-``PRE_MIN_HEIGHT`` (15 mm) leaves 5 mm over a surface up to ``SURFACE_OFFSET_TOL`` (1 cm,
-:mod:`~kdtransfer.control.admittance.monitor`) higher than told.
+``PRE_MIN_HEIGHT`` (15 mm) leaves 5 mm over a surface up to ``SURFACE_OFFSET_TOL_M`` (1 cm,
+:mod:`~kdtransfer.control.shared.tick_monitor`) higher than told.
 
 **Saturated errors (smooth, bounded motion from any start).** The in-plane feedback is
 k_xy·sat(p_ref − p, ``PLANE_ERROR_LIMIT``) (the error vector scaled to that norm), the
@@ -62,6 +62,7 @@ import math
 import numpy as np
 
 from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.tracking.limits import DRAWING_MAX_ACCELERATION, GEN2_MAX_LINEAR_SPEED
 
 TIP_SPEED_LIMIT = GEN2_MAX_LINEAR_SPEED  # m/s
@@ -161,3 +162,11 @@ def pen_tilt(rotation: FloatArray, normal: FloatArray) -> float:
     """Angle (rad) between the pen axis (the tip frame's z, world) and −n̂."""
     c = -float(np.asarray(rotation)[:, 2] @ normal)
     return math.acos(max(-1.0, min(1.0, c)))
+
+
+def pen_rotation(surface: SurfaceFrame, rotation: FloatArray) -> FloatArray:
+    """The pen-perpendicular tip rotation over ``surface`` with the yaw of ``rotation``
+    (world from tip, 3×3): the tool rotation whose yaw is atan2 of the tip x axis's surface
+    components after flipping the pen's y and z axes."""
+    m = np.ascontiguousarray(surface.rotation.T) @ rotation @ np.diag([1.0, -1.0, -1.0])
+    return surface.tool_rotation(math.atan2(m[1, 0], m[0, 0]))

@@ -33,13 +33,14 @@ The tolerance below the believed plane covers an untold offset of ``SURFACE_OFFS
 untold tilt of ``SURFACE_TILT_TOL_DEG`` about any in-plane axis through the surface origin:
 tol(x, y) = offset + tan(tilt) · ‖(x, y)‖ + ``SINK_TOL_M`` (the contact's own compliance).
 
-The force-sensor tare: in APPROACH, while the tip is more than ``TARE_HEIGHT_M`` above the
-believed plane (no contact possible within the tolerances above), the reading is averaged with
-time constant ``TARE_TIME_S`` (readings within ±``MAX_TARE_N`` of the bias only); the average,
-limited to ±``MAX_TARE_N``, is the bias subtracted from every later reading until ``reset()``
-— once it exceeds ``TARE_DEADBAND_N``: below that a free-space reading is the pen's own
-inertia and sensor noise (under the contact floor), and subtracting it would only add that
-transient as a constant offset to the force loop.
+The force-sensor tare (:class:`~kdtransfer.control.shared.force_tare.ForceTare`): in APPROACH,
+while the tip is more than ``TARE_HEIGHT_M`` above the believed plane (no contact possible
+within the tolerances above), the reading is averaged with time constant ``TARE_TIME_S``
+(readings within ±``MAX_TARE_N`` of the average only; a reading outside raises the flag for
+that tick); the average, limited to ±``MAX_TARE_N``, is the bias subtracted from every later
+reading until ``reset()`` — once it exceeds ``TARE_DEADBAND_N``: below that a free-space
+reading is the pen's own inertia and sensor noise (under the contact floor), and subtracting
+it would only add that transient as a constant offset to the force loop.
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ from __future__ import annotations
 import math
 from collections import deque
 
+from kdtransfer.control.shared.force_tare import ForceTare
 from kdtransfer.interface.messages import ContactPhase, ControlFlag
 from kdtransfer.tracking.limits import GEN2_MAX_LINEAR_SPEED
 
@@ -114,13 +116,12 @@ class TickMonitor:
         self.dt = dt
         self.force_cap = force_cap
         self.approach_timeout = approach_timeout
-        self._tare_gain = min(1.0, dt / TARE_TIME_S)
+        self._tare = ForceTare(dt, TARE_TIME_S, MAX_TARE_N, TARE_DEADBAND_N, MAX_TARE_N, True)
         self.reset()
 
     def reset(self) -> None:
         self.bias = 0.0  # N, the tared force-sensor offset
-        self._bias_mean = 0.0  # N, the free-space average it comes from
-        self._tare_ticks = 0
+        self._tare.reset()
         self._approach_s = 0.0
         self._degraded_s = 0.0
         self._frozen_s = 0.0
@@ -137,14 +138,8 @@ class TickMonitor:
         """Update the bias in free space (module docstring); returns the tared reading, N."""
         self.tare_outlier = False
         if phase is ContactPhase.APPROACH and height > TARE_HEIGHT_M:
-            if abs(f_raw - self._bias_mean) <= MAX_TARE_N:
-                self._tare_ticks += 1
-                gain = max(self._tare_gain, 1.0 / self._tare_ticks)
-                mean = self._bias_mean + gain * (f_raw - self._bias_mean)
-                self._bias_mean = mean = min(MAX_TARE_N, max(-MAX_TARE_N, mean))
-                self.bias = mean if abs(mean) > TARE_DEADBAND_N else 0.0
-            else:
-                self.tare_outlier = True
+            self.tare_outlier = not self._tare.sample(f_raw)
+            self.bias = self._tare.bias
         return f_raw - self.bias
 
     def flags(
