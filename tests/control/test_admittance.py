@@ -421,3 +421,17 @@ def test_bad_robot_and_gains_raise(robot):
         AdmittanceGains(admittance=-1.0)
     with pytest.raises(kd.KdTransferError, match=r"k_xy must be in \["):
         AdmittanceGains(k_xy=math.inf)
+
+
+def test_admittance_controller_satisfies_the_controller_protocol(robot):
+    import typing
+
+    from kdtransfer.interface import Controller
+    from kdtransfer.interface.controller import command_kind
+
+    ctrl = AdmittanceController(robot, dt=DT)
+    assert isinstance(ctrl, Controller)
+    assert command_kind(ctrl) == "velocity" and ctrl.dt == DT
+    hints = typing.get_type_hints(AdmittanceController.step)
+    assert hints["state"] is RobotState and hints["setpoint"] is Setpoint
+    assert hints["return"] is kd.control.ControlOutput

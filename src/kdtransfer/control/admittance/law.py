@@ -11,20 +11,17 @@ reference's rate, and a speed bound:
 K_a (m/s per N) is the admittance, δ (N) the dead band, k̂ (N/m) the expected stiffness of
 pen, surface and servoed arm in series, v̄_n (m/s) the bound. On a surface of stiffness k the
 force then obeys ḟ ≈ k K_a (f_ref − f): a first-order lag of time constant 1/(k K_a), which the
-sampled loop (period dt) keeps only while k K_a dt is well below 1. Through the simulator's
-velocity servo the quasi-static k is 5.5e3 N/m at 2 N and 7.6e3 N/m at 6.3 N
-(:mod:`kdtransfer.sim.velocity_servo`), so the default K_a = 0.004 m/s/N gives k K_a dt ≈ 0.3
-at 100 Hz. K_a was chosen in the 100 Hz 12 cm line scenarios, ``kd.sim.simulate(
-Scenario.line_drawing(force=F, controller_rate=100), controller=AdmittanceController(robot,
-gains=AdmittanceGains(admittance=K_a)))``, force RMSE relative to the reference at 8 N / 2 N:
-K_a = 0.003: 2.5 % / 5.4 %; 0.004: 2.0 % / 4.3 %; 0.005: 1.9 % / 3.7 %; 0.006: 34 % / 3.3 %
-(a period-two limit cycle at 8 N: at the loop's Nyquist rate the servoed arm is stiffer than
-its quasi-static k).
+sampled loop (period dt) keeps only while k K_a dt is well below 1 (the sampled lag alternates
+with period two as k K_a dt reaches 2, and at the loop's Nyquist rate the servoed arm is
+stiffer than its quasi-static k, so the margin is smaller than that k suggests). The default K_a keeps k K_a dt ≈ 0.3 at 100 Hz for the quasi-static
+stiffness of the simulated scene through its velocity servo
+(:mod:`kdtransfer.sim.velocity_servo`); README gives the measured stiffness and the force
+RMSE of neighbouring K_a.
 
-**Gain schedule.** The contact stiffness grows with the force (through the servo, the two values
-above fit k ∝ f^0.28), so above ``SCHEDULE_FORCE`` the admittance is lowered to keep k·K_a·dt at
-its value there: K_a(f_ref) = K_a · min(1, (``SCHEDULE_FORCE`` / f_ref)^``SCHEDULE_EXPONENT``).
-Without it the default K_a falls into the same period-two cycle near 15 N.
+**Gain schedule.** The contact stiffness grows with the force (k ∝ f^e with e below
+``SCHEDULE_EXPONENT`` in that scene), so above ``SCHEDULE_FORCE`` the admittance is lowered to
+keep k·K_a·dt at its value there: K_a(f_ref) = K_a · min(1, (``SCHEDULE_FORCE`` /
+f_ref)^``SCHEDULE_EXPONENT``).
 """
 
 from __future__ import annotations
@@ -72,8 +69,8 @@ class AdmittanceGains:
         approach_speed: downward speed in free space before contact, m/s.
         lift_speed: upward speed after the stroke or on contact loss, m/s.
         max_plane_speed: bound of the in-plane velocity command, m/s.
-        contact_stiffness: k̂, N/m, tangent stiffness for the feed-forward of ḟ_ref (measured in
-            the simulated scene through the velocity servo: ≈ 5.5e3 N/m at 2 N, 7.6e3 at 6.3 N).
+        contact_stiffness: k̂, N/m, tangent stiffness for the feed-forward of ḟ_ref (of pen,
+            surface and servoed arm in series; README gives the simulated scene's).
         unload_stiffness: N/m, secant stiffness assumed when the contact is unloaded without a
             usable force reading (open loop at ``force_rate / unload_stiffness``); lower than
             the real one on purpose, so the pen retreats too far rather than too little.
