@@ -13,10 +13,10 @@ pen, surface and servoed arm in series, v̄_n (m/s) the bound. On a surface of s
 force then obeys ḟ ≈ k K_a (f_ref − f): a first-order lag of time constant 1/(k K_a), which the
 sampled loop (period dt) keeps only while k K_a dt is well below 1 (the sampled lag alternates
 with period two as k K_a dt reaches 2, and at the loop's Nyquist rate the servoed arm is
-stiffer than its quasi-static k, so the margin is smaller than that k suggests). The default K_a keeps k K_a dt ≈ 0.3 at 100 Hz for the quasi-static
-stiffness of the simulated scene through its velocity servo
-(:mod:`kdtransfer.sim.velocity_servo`); README gives the measured stiffness and the force
-RMSE of neighbouring K_a.
+stiffer than its quasi-static k, so the margin is smaller than that k suggests). The default
+K_a keeps k K_a dt ≈ 0.3 at 100 Hz for the quasi-static stiffness of the simulated scene
+through its velocity servo (:mod:`kdtransfer.sim.velocity_servo`); README gives the measured
+stiffness and the force RMSE of neighbouring K_a.
 
 **Gain schedule.** The contact stiffness grows with the force (k ∝ f^e with e below
 ``SCHEDULE_EXPONENT`` in that scene), so above ``SCHEDULE_FORCE`` the admittance is lowered to
