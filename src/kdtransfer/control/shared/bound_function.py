@@ -2,8 +2,7 @@
 
 CasADi's ``Function.buffer()`` gives a call object whose argument and result pointers are set
 once; each call then reads the argument arrays and writes the result arrays in place, with no
-conversion or allocation (the cost of a call is the function's own arithmetic plus a few
-hundred nanoseconds of Python).
+conversion or allocation.
 """
 
 from __future__ import annotations
