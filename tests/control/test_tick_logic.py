@@ -153,3 +153,12 @@ def test_contact_laws_class_equals_the_python_references_bit_for_bit(seed):
         False,
         0.0,
     )
+
+
+def test_contact_laws_reject_bad_gains_by_name():
+    from kdtransfer.exceptions import ParameterError
+
+    with pytest.raises(ParameterError, match="ki_force"):
+        ContactLaws(PhaseSettings(), DT, ki=-1.0)
+    with pytest.raises(ParameterError, match="force_cap"):
+        ContactLaws(PhaseSettings(), DT, f_cap=0.0)
