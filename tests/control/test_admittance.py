@@ -211,7 +211,7 @@ def test_safe_output_ramps_the_force_down_without_sliding(robot, fault):
     # unloaded (8 N at 20 N/s takes 0.4 s) down to the "no contact" level of the phases
     assert forces[-1] <= ctrl.machine.s.loss_threshold + 0.05
     assert forces[0] >= 8.0 - 3 * rate * DT  # ramped, not dropped at once
-    assert ctrl._f_hold == 0.0
+    assert ctrl.safe.f_hold == 0.0
 
 
 def test_output_is_clipped_last_to_velocity_and_joint_limits(robot):
@@ -421,3 +421,17 @@ def test_bad_robot_and_gains_raise(robot):
         AdmittanceGains(admittance=-1.0)
     with pytest.raises(kd.KdTransferError, match=r"k_xy must be in \["):
         AdmittanceGains(k_xy=math.inf)
+
+
+def test_admittance_controller_satisfies_the_controller_protocol(robot):
+    import typing
+
+    from kdtransfer.interface import Controller
+    from kdtransfer.interface.controller import command_kind
+
+    ctrl = AdmittanceController(robot, dt=DT)
+    assert isinstance(ctrl, Controller)
+    assert command_kind(ctrl) == "velocity" and ctrl.dt == DT
+    hints = typing.get_type_hints(AdmittanceController.step)
+    assert hints["state"] is RobotState and hints["setpoint"] is Setpoint
+    assert hints["return"] is kd.control.ControlOutput

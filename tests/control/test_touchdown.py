@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 import pytest
 from test_tick_logic import _sequence
-from touchdown_reference import ShapedRampMachine, landing_speed_ref
+from touchdown_oracle import ShapedRampMachine, landing_speed_ref
 
 import kdtransfer as kd
 from kdtransfer.control import HybridForcePositionController

@@ -27,7 +27,7 @@ from kdtransfer.control.hybrid.tasks import (
     PlanePositionTask,
     PostureTask,
 )
-from kdtransfer.control.shared.phases import ContactPhaseMachine, PhaseSettings
+from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.control.shared.start_posture import start_posture
 from kdtransfer.control.shared.touchdown import TouchdownSettings
 from kdtransfer.interface import (
@@ -45,7 +45,6 @@ __all__ = [
     "AdmittanceController",
     "ContactForceTask",
     "ContactPhase",
-    "ContactPhaseMachine",
     "ControlFlag",
     "ControlOutput",
     "Controller",

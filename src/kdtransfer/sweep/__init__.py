@@ -9,6 +9,7 @@
   threshold as a contour; :func:`write_report` (``report``) — a sweep folder's maps and report.
 """
 
+import kdtransfer.sim  # noqa: F401  (first: kd.sim re-exports this package's sweep)
 from kdtransfer.sweep.design import (
     Design,
     Episode,

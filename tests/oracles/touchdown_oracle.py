@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import math
 
-from kdtransfer.control.shared.phases import ContactPhaseMachine, PhaseSettings
+from contact_law_oracles import ContactPhaseMachine
+
+from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.control.shared.touchdown import TouchdownSettings
 from kdtransfer.interface.messages import ContactPhase
 
