@@ -1,7 +1,8 @@
 """The physical force scale: F̂ = α ĉ_F does not depend on the clock rate or the sample count.
 
-ĉ = c / (rms(c) · √939) (kd.synergy.scaling). The old law ĉ = c / ‖c‖₂ scaled F̂ by
-√(939 / K): 1.44 / 1.04 / 0.57 N strong-trial peaks at 30 / 60 / 200 Hz on the same recording.
+ĉ = c / (rms(c) · √939) (kd.synergy.scaling) on envelopes divided by each channel's rms
+(kd.emg.reference). The old law ĉ = c / ‖c‖₂ scaled F̂ by √(939 / K): 1.44 / 1.04 / 0.57 N
+strong-trial peaks at 30 / 60 / 200 Hz on the same recording.
 """
 
 from __future__ import annotations
@@ -44,25 +45,27 @@ def test_force_hat_is_the_same_at_30_60_and_200_hz(session) -> None:
     assert 0.9 < strong.max() <= 1.5
 
 
-def test_force_hat_with_ten_more_trials(session) -> None:
-    """Ten more trials (fresh seed, same subject and press levels): the first ten keep F̂.
-
-    Measured on extra seeds 1000-1002 with these settings (3 replicates): means within
-    1.1-2.5 %, peaks within 2.6-8.0 % (the refitted W and the per-channel EMG maxima move with
-    the extra data; with 10 replicates the means moved 8.6-9.5 %, README); the old law scaled
-    F̂ by 1/√2 here."""
-    more = kd.datasets.pilot_session(0, extra_seed=1000, extra_forces="same")
-    assert more.n_trials == 20
-    np.testing.assert_array_equal(more.trials[3].emg, session.trials[3].emg)
-    m10 = kd.KinodynamicTransfer(**FIXED).fit(session)
-    m20 = kd.KinodynamicTransfer(**FIXED).fit(more)
+def _ten_more(seed: int, **params) -> float:
+    """Largest relative change of the first ten trials' F̂ peak and mean (each trial) when ten
+    more trials of the same kind (extra seed ``seed``, same press levels) join the fit."""
+    session = kd.datasets.pilot_session(0)
+    more = kd.datasets.pilot_session(0, extra_seed=seed, extra_forces="same")
+    m10 = kd.KinodynamicTransfer(**FIXED, **params).fit(session)
+    m20 = kd.KinodynamicTransfer(**FIXED, **params).fit(more)
+    assert m20.aligned_.n_samples > 1.9 * m10.aligned_.n_samples
     a = _per_trial(m10, m10.aligned_, 10)
     b = _per_trial(m20, m20.aligned_, 10)
-    np.testing.assert_allclose(b[:, 1], a[:, 1], rtol=0.03)  # each trial's mean
-    np.testing.assert_allclose(b[:, 0], a[:, 0], rtol=0.08)  # each trial's peak
-    # the overall level: median change of the per-trial means within 1 %
-    assert abs(np.median(b[:, 1] / a[:, 1]) - 1.0) < 0.01
-    assert m20.aligned_.n_samples > 1.9 * m10.aligned_.n_samples
+    return float(np.max(np.abs(b / a - 1.0)))
+
+
+@pytest.mark.parametrize(("seed", "check_max"), [(1002, True), (1005, False)])
+def test_force_hat_with_ten_more_trials(seed: int, check_max: bool) -> None:
+    """Ten more trials (fresh seed, same subject and press levels): the first ten keep F̂
+    within 2 % (each trial's peak and mean). The per-channel EMG reference is the envelope's
+    rms over the session; with the paper's channel maximum F̂ moved by 6.7 % (seed 1002)."""
+    assert _ten_more(seed) < 0.02
+    if check_max:
+        assert _ten_more(seed, emg_reference="max") > 0.04
 
 
 def test_activation_scale_law() -> None:
@@ -91,3 +94,25 @@ def test_force_command_always_saturates() -> None:
         kd.synergy.ForceCommand(max_force=float("inf"))
     with pytest.raises(ParameterError, match="max_force"):
         kd.KinodynamicTransfer(max_force=None)._check_params()  # type: ignore[arg-type]
+
+
+def test_version_2_model_files_load_with_the_max_reference(tmp_path) -> None:
+    """A version-2 file (before emg_reference) is read as fitted: its emg_scale is the max."""
+    import json
+
+    session = kd.datasets.pilot_session(0)
+    model = kd.KinodynamicTransfer(**FIXED, emg_reference="max").fit(session)
+    path = model.save(tmp_path / "v3.npz")
+    with np.load(path) as npz:
+        entries = {k: npz[k] for k in npz.files}
+    header = json.loads(entries["header"].tobytes())
+    assert header["version"] == kd.pipeline.FORMAT_VERSION == 3
+    header["version"] = 2
+    del header["params"]["emg_reference"]
+    entries["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
+    np.savez(tmp_path / "v2.npz", **entries)
+    old = kd.KinodynamicTransfer.load(tmp_path / "v2.npz")
+    assert old.emg_reference == "max"
+    np.testing.assert_array_equal(old.emg_scale_, model.emg_scale_)
+    with pytest.raises(ParameterError, match=r"emg_reference.*'rms', 'max'.*'peak'"):
+        kd.KinodynamicTransfer(emg_reference="peak").fit(session)

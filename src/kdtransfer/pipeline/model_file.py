@@ -3,15 +3,18 @@
 Entries (never unpickled, ``allow_pickle=False``):
 
 * ``header`` — UTF-8 JSON as a uint8 array: ``{"format": "kdtransfer.transfer",
-  "version": 2, "params": <KinodynamicTransfer.get_params()>, "fitted": {"n_synergies",
+  "version": 3, "params": <KinodynamicTransfer.get_params()>, "fitted": {"n_synergies",
   "force_synergy", "alpha", "emg_rate", "labels", "alpha_calibration", "n_fit_samples",
   "force_r"}}``;
 * ``components`` W (d, n) ≥ 0, ``synergy_scale`` (n,) the activation divisors s_i of
   ``params["activation_scaling"]`` (version 2: the law of :mod:`kdtransfer.synergy.scaling`,
   s_i = rms(c_i)·√939 for ``"paper"``), ``emg_scale`` (d,) the envelope reference of each
-  channel, ``vaf_curve``, ``surface_transform`` (4 × 4, camera → surface).
+  channel, ``vaf_curve`` (NaN at ranks not fitted), ``surface_transform`` (4 × 4, camera → surface).
 
-Versions: 1 stored s_i = ‖c_i‖₂ over the fitted session (``"unit_norm"``), which depends on
+Versions: 3 (current) adds ``params["emg_reference"]``, the law of ``emg_scale``
+(:mod:`kdtransfer.emg.reference`, default ``"rms"``). A version-2 file is read as it was fitted:
+its ``emg_scale`` is the channel maximum, so it loads with ``emg_reference="max"``.
+Version 1 stored s_i = ‖c_i‖₂ over the fitted session (``"unit_norm"``), which depends on
 its sample count; it cannot be converted (the count was not stored), so a version-1 file is
 refused with a message saying to re-fit. A reader refuses another ``format``, any other
 ``version``, missing or non-finite entries and wrong shapes, with a :class:`ModelFormatError`
@@ -33,7 +36,8 @@ from kdtransfer.synergy import ForceCalibration, ForceCommand
 from kdtransfer.tracking import SurfaceCalibration
 
 FORMAT_NAME = "kdtransfer.transfer"
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
+CONVERTED_VERSIONS = (2,)  # read and converted: params gain emg_reference="max"
 ARRAYS = ("components", "synergy_scale", "emg_scale", "vaf_curve", "surface_transform")
 _CALIBRATION_FIELDS = ("alpha", "offset", "r", "r2", "rmse", "previous_alpha")
 
@@ -90,7 +94,9 @@ def read_model(cls: Any, path: Path) -> Any:
     for name in ARRAYS:
         if name not in entries:
             raise ModelFormatError(f"{path}: entry {name!r} is missing")
-        if not np.all(np.isfinite(entries[name])):
+        # vaf_curve is NaN at the ranks the sweep did not fit (early stop, fixed n)
+        bad = np.isinf if name == "vaf_curve" else lambda a: ~np.isfinite(a)
+        if np.any(bad(entries[name])):
             raise ModelFormatError(f"{path}: entry {name!r} holds NaN/inf")
     try:
         return _restore(cls, path, header, entries)
@@ -147,6 +153,11 @@ def _read_header(path: Path, entries: dict[str, np.ndarray]) -> dict[str, Any]:
             f"sample count. Version {FORMAT_VERSION} refers them to the paper's 939 samples "
             "(rms · √939); re-fit the model with `kdtransfer fit SESSION -o MODEL`"
         )
+    if version in CONVERTED_VERSIONS:
+        # Version 2 predates emg_reference; its emg_scale is the channel maximum.
+        params = dict(header.get("params") or {})
+        params.setdefault("emg_reference", "max")
+        return {**header, "version": FORMAT_VERSION, "params": params}
     if version != FORMAT_VERSION:
         raise ModelFormatError(
             f"{path}: model format version {version!r} is not supported; this kdtransfer reads "

@@ -3,7 +3,9 @@
 The paper's procedure (Sec. II-III), built from the library's stages:
 
 1. **Kinetic part.** ``kd.io.align_session`` (moving-average envelope, summed mat force F_h,
-   every trial resampled to the camera's clock and concatenated: M is 16 × K) →
+   every trial resampled to the camera's clock and concatenated: M is 16 × K; each channel
+   divided by its reference, ``emg_reference``, default its rms over the session,
+   :mod:`kdtransfer.emg.reference`) →
    ``kd.synergy.SynergyExtractor`` (NMF; n by ``rank_rule``, default the VAF increment at the
    noise floor, ``"vaf"`` the paper's 90 % rule) → the activation curves
    are rescaled (``activation_scaling``, below) → ``kd.synergy.select_force_synergy``, eq. (2)
@@ -39,6 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from kdtransfer.datasets.session import Demonstration
+from kdtransfer.emg.reference import CHANNEL_REFERENCES, channel_reference
 from kdtransfer.exceptions import NotFittedError, ParameterError, ShapeError
 from kdtransfer.io import AlignedSession, align_session
 from kdtransfer.pipeline import recalibration
@@ -93,6 +96,9 @@ class KinodynamicTransfer:
         alpha: gain α of eq. (3), N per unit (normalised) activation (paper: 20).
         calibrate_alpha: replace α by the least-squares fit of α ĉ_F to F_h.
         activation_scaling: ``"paper"``, ``"max"`` or ``"none"`` (module docstring).
+        emg_reference: per-channel EMG reference, ``"rms"`` (default: the envelope's rms over
+            the session, stable as trials are added) or ``"max"`` (the paper's channel maximum;
+            :mod:`kdtransfer.emg.reference`).
         max_force: saturation of F̂, N, finite (default 10 N).
         window_s: EMG moving-average window, s.
         rate: common clock of the aligned session, Hz (None: the camera rate).
@@ -134,6 +140,7 @@ class KinodynamicTransfer:
         alpha: float = DEFAULT_ALPHA,
         calibrate_alpha: bool = False,
         activation_scaling: str = "paper",
+        emg_reference: str = "rms",
         max_force: float = DEFAULT_MAX_FORCE,
         window_s: float = 0.1,
         rate: float | None = None,
@@ -157,6 +164,7 @@ class KinodynamicTransfer:
         self.alpha = alpha
         self.calibrate_alpha = calibrate_alpha
         self.activation_scaling = activation_scaling
+        self.emg_reference = emg_reference
         self.max_force = max_force
         self.window_s = window_s
         self.rate = rate
@@ -185,6 +193,7 @@ class KinodynamicTransfer:
             "alpha": float(self.alpha),
             "calibrate_alpha": bool(self.calibrate_alpha),
             "activation_scaling": self.activation_scaling,
+            "emg_reference": self.emg_reference,
             "max_force": float(self.max_force),
             "window_s": float(self.window_s),
             "rate": self.rate,
@@ -224,6 +233,10 @@ class KinodynamicTransfer:
             raise ParameterError(
                 f"activation_scaling must be one of {SCALINGS}, got {self.activation_scaling!r}"
             )
+        if self.emg_reference not in CHANNEL_REFERENCES:
+            raise ParameterError(
+                f"emg_reference must be one of {CHANNEL_REFERENCES}, got {self.emg_reference!r}"
+            )
         if self.selection not in SELECTIONS:
             raise ParameterError(f"selection must be one of {SELECTIONS}, got {self.selection!r}")
         if self.calibration not in CALIBRATIONS:
@@ -252,7 +265,7 @@ class KinodynamicTransfer:
         if not isinstance(session, Demonstration) or not session.trials:
             raise ParameterError("fit needs a Demonstration with at least one trial")
         _check_channels(session, len(session.channel_names), "its channel_names")
-        aligned = align_session(session, rate=self.rate, window_s=self.window_s)
+        aligned = self._align(session)
         ext = SynergyExtractor(
             n_synergies=self.n_synergies,
             vaf_threshold=self.vaf_threshold,
@@ -299,6 +312,14 @@ class KinodynamicTransfer:
         self.calibration_ = self._fit_calibration(session, self.tracks_)
         self._paths: dict[int, tuple[Reference, RetimingReport]] = {}
         return self
+
+    def _align(self, session: Demonstration) -> AlignedSession:
+        """The session on the common clock, each channel divided by its ``emg_reference``."""
+        if self.emg_reference == "max":  # the channel maximum at the EMG rate, as align_session
+            return align_session(session, rate=self.rate, window_s=self.window_s)
+        raw = align_session(session, rate=self.rate, window_s=self.window_s, normalize=None)
+        ref = channel_reference(raw.M, self.emg_reference)
+        return dataclasses.replace(raw, M=raw.M / ref[:, None], emg_scale=ref)
 
     def _force_r_by_rank(self, ext: SynergyExtractor, force: FloatArray) -> dict[int, float]:
         """Pearson r of the selected force synergy's activation with F_h at n and n + 1.
