@@ -2,7 +2,8 @@
 
 :func:`check_donning` finds the circular electrode rotation of each armband that best explains
 a new session on the fitted synergies (``kd.synergy.find_rotation``), refusing with
-``DonningError`` when none fits. :func:`recalibrate` runs a short calibration session (a few
+``DonningError`` when none fits (VAF below the fitted session's own VAF at n less 0.04,
+:func:`donning_floor`). :func:`recalibrate` runs a short calibration session (a few
 weak and strong presses on the mat) through that check and then re-fits, without touching W:
 
 1. the channel scales: the per-channel gains g of the new session relative to the fitted
@@ -28,10 +29,11 @@ from numpy.typing import NDArray
 from kdtransfer.datasets.session import Demonstration
 from kdtransfer.io import align_session
 from kdtransfer.synergy import ForceCalibration, ForceCommand
-from kdtransfer.synergy.donning import ARMBAND_SIZE, RotationReport, find_rotation
+from kdtransfer.synergy.donning import ARMBAND_SIZE, MIN_VAF, RotationReport, find_rotation
 from kdtransfer.synergy.monitor import channel_gains
 from kdtransfer.synergy.vaf import vaf
 
+DONNING_VAF_DROP = 0.04  # a new session may fit W this much worse than the demonstration did
 FloatArray = NDArray[np.float64]
 GAIN_ROUNDS = 100
 
@@ -65,12 +67,28 @@ def raw_envelopes(model: Any, session: Demonstration) -> Any:
     return align_session(session, rate=model.rate, window_s=model.window_s, normalize=None)
 
 
+def donning_floor(model: Any) -> float:
+    """The lowest VAF on W accepted for a new session: the fitted session's own VAF at n less
+    ``DONNING_VAF_DROP``, and never below ``MIN_VAF``.
+
+    A session of the same subject, electrodes in place, fits W about as well as the
+    demonstration did (pilot: 0.921-0.925 against 0.924), an armband rotated by one electrode
+    ~0.10 lower, and channels in a random order 0.06-0.08 lower; an absolute floor would depend
+    on the channel reference (``emg_reference``) and on n, the fitted VAF does not."""
+    curve = np.asarray(model.vaf_curve_, dtype=float)
+    fitted = float(curve[int(model.n_synergies_) - 1])
+    if not np.isfinite(fitted):
+        return MIN_VAF
+    return max(MIN_VAF, fitted - DONNING_VAF_DROP)
+
+
 def check_donning(model: Any, m_raw: FloatArray) -> RotationReport | None:
     """The armband rotation of raw envelopes ``m_raw`` (d, k) for a fitted model, or None
-    when its d channels are not whole 8-electrode armbands. Raises DonningError if none fits."""
+    when its d channels are not whole 8-electrode armbands. Raises DonningError if none fits
+    (best VAF below :func:`donning_floor`)."""
     if m_raw.shape[0] % ARMBAND_SIZE:
         return None
-    return find_rotation(model.components_, m_raw, model.emg_scale_)
+    return find_rotation(model.components_, m_raw, model.emg_scale_, min_vaf=donning_floor(model))
 
 
 def recalibrate(model: Any, session: Demonstration, fit_alpha: bool | None = None) -> Any:

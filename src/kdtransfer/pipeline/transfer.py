@@ -456,7 +456,7 @@ class KinodynamicTransfer:
         ``check_donning``: first find the circular electrode rotation of each 8-channel
         armband that best explains the session on W (:mod:`kdtransfer.synergy.donning`),
         apply it and keep the report in ``donning_``; raises ``DonningError`` when no rotation
-        fits (VAF < 0.85).
+        fits (VAF below the fitted VAF less 0.04, ``recalibration.donning_floor``).
         """
         self._check_fitted()
         if trials is not None:
