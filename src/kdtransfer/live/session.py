@@ -16,6 +16,12 @@ An optional fingertip stream (type ``"Fingertip"``, 3 channels camera-frame xyz 
 a confidence 0/1/2 last) goes through the online ``FingertipFilter`` and the fitted surface
 calibration to a ``"Position"`` stream with ``x``, ``y`` (m, surface frame) and ``stale``.
 
+Checks (``kdtransfer.live.checks.LiveChecks``): the first ``LiveConfig.donning_s`` seconds of
+EMG are checked for a re-donned armband (circular electrode rotation, found on W and applied to
+every later sample; F̂ is held at 0 when no rotation fits), then the drift monitor (VAF on W,
+force-synergy channel gain) runs on the rest; problems are raised as ``LiveWarning`` and kept
+in ``LiveReport.checks`` / ``events`` / ``flags``.
+
 Stream loss: when no EMG arrives for ``stale_after`` s the output repeats the last value with
 ``stale = 1`` (every ``heartbeat`` s); after ``stop_after`` s it sends one last sample with
 F̂ = 0 and ``stale = 1`` and then publishes nothing until the EMG returns (the causal envelope
@@ -33,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.live.checks import DONNING_S, LiveChecks
 from kdtransfer.live.lsl import StreamNotFoundError, describe_channels, load_pylsl, resolve_one
 from kdtransfer.pipeline import KinodynamicTransfer
 from kdtransfer.tracking import FingertipFilter
@@ -54,6 +61,8 @@ class LiveConfig:
         resolve_timeout: how long to wait for the EMG stream at start.
         fingertip_timeout: how long to look for the fingertip stream at start.
         poll: longest wait for new EMG samples per loop iteration.
+        donning_s: seconds of EMG for the re-donning check (None: no check).
+        monitor: run the drift monitor after the check.
     """
 
     emg_type: str = "EMG"
@@ -66,12 +75,17 @@ class LiveConfig:
     resolve_timeout: float = 10.0
     fingertip_timeout: float = 0.5
     poll: float = 0.01
+    donning_s: float | None = DONNING_S
+    monitor: bool = True
 
     def validate(self) -> None:
         for name in ("stale_after", "stop_after", "heartbeat", "resolve_timeout", "poll"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ParameterError(f"LiveConfig.{name} must be a finite time > 0 s, got {v!r}")
+        d = self.donning_s
+        if d is not None and not (math.isfinite(d) and d > 0):
+            raise ParameterError(f"LiveConfig.donning_s must be None or a time > 0 s, got {d!r}")
         if self.stop_after < self.stale_after:
             raise ParameterError("LiveConfig.stop_after must be >= stale_after")
 
@@ -90,6 +104,9 @@ class LiveReport:
     duration: float = 0.0
     latencies_ms: list[float] = field(default_factory=list, repr=False)
     stream: str = ""
+    checks: str = ""
+    events: list[tuple[float, str]] = field(default_factory=list)
+    flags: dict[str, float] = field(default_factory=dict)
 
     def latency_stats(self) -> dict[str, float]:
         lat = np.asarray(self.latencies_ms, dtype=float)
@@ -110,6 +127,7 @@ class LiveReport:
             f"{self.fingertip_in} fingertip frames → {self.position_out} positions, "
             f"{self.duration:.2f} s; latency EMG stamp → F̂ out: median {s['median']:.3f} ms, "
             f"p95 {s['p95']:.3f} ms, max {s['max']:.3f} ms"
+            + (f"\n{self.checks}" if self.checks else "")
         )
 
 
@@ -211,6 +229,7 @@ class LiveTransfer:
         offset = inlet.time_correction(cfg.resolve_timeout)  # blocks ~0.5 s the first time
         self.ready.set()
         online = model.online_activation()
+        checks = LiveChecks(model, donning_s=cfg.donning_s, monitor=cfg.monitor)
         scale = model.synergy_scale_[:, None]
         k_f, command = model.force_command_, model.force_synergy_
         n = model.n_synergies_
@@ -234,9 +253,11 @@ class LiveTransfer:
                 if state == "waiting" and rep.samples_in:
                     online.reset()  # the stream came back after a stop: start afresh
                 x = np.asarray(chunk, dtype=float).T
-                c = online.process_raw(x) / scale
+                if checks.feed(x):  # a rotation was found: restart on the new channel order
+                    online.reset()
+                c = online.process_raw(x[checks.order]) / scale
                 out = np.empty((len(stamps), n + 2))
-                out[:, 0] = k_f(c[command])
+                out[:, 0] = 0.0 if checks.hold else k_f(c[command])
                 out[:, 1 : n + 1] = c.T
                 out[:, n + 1] = 0.0
                 outlet.push_chunk(out, list(stamps))
@@ -266,6 +287,7 @@ class LiveTransfer:
             if finger is not None:
                 self._fingertip(finger, rep)
         rep.duration = clock() - t0
+        rep.checks, rep.events, rep.flags = checks.summary(), checks.events, dict(checks.flags)
         return rep
 
     def _pull(self, inlet, limit: int) -> tuple[Any, list[float]]:
