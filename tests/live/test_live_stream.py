@@ -259,3 +259,57 @@ def test_cli_live_runs_until_max_samples(model, session, tmp_path, capsys) -> No
     runner.join(15.0)
     assert codes == [0]
     assert "live: 40 EMG samples in, 40 F̂ samples out" in capsys.readouterr().out
+
+
+def test_live_finds_a_rotated_armband_and_applies_it(model, session) -> None:
+    """A re-donned armband (+1, +2 electrodes): after the donning check (1 s here) F̂ is the
+    clean stream's, computed on the channels put back in order."""
+    tag = _tag()
+    clean = session.trials[7].emg[:, :N_EMG]
+    fwd = np.concatenate([b * 8 + (np.arange(8) + k) % 8 for b, k in enumerate((1, 2))])
+    rotated = clean[fwd]
+    emg_src = _outlet(f"emg-{tag}", f"EMG-{tag}", 16, session.emg_rate)
+    cfg = LiveConfig(
+        emg_type=f"EMG-{tag}",
+        fingertip_type=None,
+        output_name=f"kd-{tag}",
+        resolve_timeout=5.0,
+        donning_s=1.0,
+    )
+    live = LiveTransfer(model, cfg)
+    result = {}
+    runner = threading.Thread(target=lambda: result.update(rep=live.run(max_samples=N_EMG)))
+    runner.start()
+    try:
+        assert live.ready.wait(10.0)
+        rx = Collector({"force": _inlet(f"kd-{tag}")})
+        rx.start()
+        _wait_consumers(emg_src)
+        stamps = pylsl.local_clock() + np.arange(N_EMG) / session.emg_rate
+        for k0 in range(0, N_EMG, CHUNK):
+            emg_src.push_chunk(
+                rotated[:, k0 : k0 + CHUNK].T.copy(), stamps[k0 : k0 + CHUNK].tolist()
+            )
+            time.sleep(0.005)
+    finally:
+        runner.join(20.0)
+        live.stop()
+    time.sleep(0.3)
+    rx.done.set()
+    rx.join(5.0)
+    rep = result["rep"]
+    assert "armband rotation +1, +2" in rep.checks and rep.flags == {}
+    t_decided = rep.events[0][0]
+    k = round(t_decided * session.emg_rate)  # the first sample on the new channel order
+    assert 0 < k < N_EMG
+    out, _ = rx.arrays("force")
+    assert out.shape[0] == N_EMG
+    online = model.online_activation()
+    scale = model.synergy_scale_[:, None]
+    before = model.force_command_(
+        (online.process_raw(rotated[:, :k]) / scale)[model.force_synergy_]
+    )
+    online.reset()
+    after = model.force_command_((online.process_raw(clean[:, k:]) / scale)[model.force_synergy_])
+    np.testing.assert_allclose(out[:k, 0], before, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(out[k:, 0], after, rtol=0, atol=1e-9)

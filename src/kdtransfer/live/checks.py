@@ -19,7 +19,9 @@ without any hardware dependence (it is fed arrays; ``LiveTransfer`` feeds it fro
    naming it and the stream time, and kept in ``flags``.
 
 F̂ during the check window is computed on the channels as recorded; ``LiveTransfer`` marks
-it with the status. Every status change is appended to ``events`` as (stream time s, text).
+it with the status. Every status change is appended to ``events`` as (stream time s, text);
+the donning decision's time is the first sample of the chunk from which ``order`` applies
+(the caller restarts its envelope there), a flag's the end of the chunk that raised it.
 """
 
 from __future__ import annotations
@@ -117,7 +119,9 @@ class LiveChecks:
             self._chunks.append(kept)
             self._kept += kept.shape[1]
             if self._kept >= self._need:
-                changed = self._decide(np.concatenate(self._chunks, axis=1), t)
+                # the new order applies from this chunk's first sample on
+                t_from = (self._seen - x.shape[1]) / self.fs
+                changed = self._decide(np.concatenate(self._chunks, axis=1), t_from)
                 self._chunks = []
         elif self.status != "refused" and self.monitor is not None:
             self._watch(env, t)
