@@ -56,6 +56,7 @@ def _transfer(args: argparse.Namespace):
         calibrate_alpha=getattr(args, "calibrate_alpha_fit", False),
         n_synergies=args.n_synergies,
         n_replicates=args.replicates,
+        emg_reference=args.emg_reference,
     )
 
 
@@ -65,6 +66,12 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
         "--n-synergies", type=int, default=None, help="fix n (default: the noise-floor rank rule)"
     )
     p.add_argument("--replicates", type=int, default=10, help="NMF restarts per rank (default 10)")
+    p.add_argument(
+        "--emg-reference",
+        choices=("rms", "max"),
+        default="rms",
+        help="per-channel EMG reference: rms over the session (default) or the paper's maximum",
+    )
 
 
 def _example_trials(labels: list[str]) -> tuple[int, ...]:
@@ -240,6 +247,7 @@ def cmd_live(args: argparse.Namespace) -> int:
         stale_after=args.stale_after,
         stop_after=args.stop_after,
         resolve_timeout=args.resolve_timeout,
+        donning_s=args.donning_s if args.donning_s > 0 else None,
     )
     live = LiveTransfer(model, config)
     print(
@@ -387,6 +395,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--stale-after", type=float, default=0.25, help="s of silence → stale")
     p.add_argument("--stop-after", type=float, default=1.0, help="s of silence → stop force")
     p.add_argument("--resolve-timeout", type=float, default=10.0, help="s to wait for the stream")
+    p.add_argument(
+        "--donning-s",
+        type=float,
+        default=5.0,
+        help="s of EMG checked for a re-donned armband at start (0: no check; default 5)",
+    )
     p.add_argument("--duration", type=float, default=None, help="stop after this many s")
     p.add_argument("--max-samples", type=int, default=None, help="stop after this many samples")
     p.set_defaults(func=cmd_live)

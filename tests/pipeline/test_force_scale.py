@@ -116,3 +116,18 @@ def test_version_2_model_files_load_with_the_max_reference(tmp_path) -> None:
     np.testing.assert_array_equal(old.emg_scale_, model.emg_scale_)
     with pytest.raises(ParameterError, match=r"emg_reference.*'rms', 'max'.*'peak'"):
         kd.KinodynamicTransfer(emg_reference="peak").fit(session)
+
+
+def test_cli_fit_takes_the_emg_reference(tmp_path, capsys) -> None:
+    from kdtransfer import cli
+
+    path = tmp_path / "m.npz"
+    args = ["fit", "pilot", "-o", str(path), "--n-synergies", "3", "--replicates", "2"]
+    assert cli.main([*args, "--emg-reference", "max"]) == 0
+    model = kd.KinodynamicTransfer.load(path)
+    assert model.emg_reference == "max"
+    a = kd.io.align_session(kd.datasets.pilot_session(0))
+    np.testing.assert_allclose(model.emg_scale_, a.emg_scale)  # the channel maxima
+    assert cli.main([*args, "--force"]) == 0
+    assert kd.KinodynamicTransfer.load(path).emg_reference == "rms"
+    capsys.readouterr()
