@@ -261,35 +261,30 @@ def test_cli_live_runs_until_max_samples(model, session, tmp_path, capsys) -> No
     assert "live: 40 EMG samples in, 40 F̂ samples out" in capsys.readouterr().out
 
 
-def test_live_finds_a_rotated_armband_and_applies_it(model, session) -> None:
-    """A re-donned armband (+1, +2 electrodes): after the donning check (1 s here) F̂ is the
-    clean stream's, computed on the channels put back in order."""
+def _run_checked(model, raw: np.ndarray, rate: float):
+    """Live mode with the default 5 s donning check on ``raw`` (16, k) pushed as fast as it goes;
+    returns the report and the force outlet's samples."""
     tag = _tag()
-    clean = session.trials[7].emg[:, :N_EMG]
-    fwd = np.concatenate([b * 8 + (np.arange(8) + k) % 8 for b, k in enumerate((1, 2))])
-    rotated = clean[fwd]
-    emg_src = _outlet(f"emg-{tag}", f"EMG-{tag}", 16, session.emg_rate)
+    n = raw.shape[1]
+    emg_src = _outlet(f"emg-{tag}", f"EMG-{tag}", 16, rate)
     cfg = LiveConfig(
         emg_type=f"EMG-{tag}",
         fingertip_type=None,
         output_name=f"kd-{tag}",
         resolve_timeout=5.0,
-        donning_s=1.0,
     )
     live = LiveTransfer(model, cfg)
     result = {}
-    runner = threading.Thread(target=lambda: result.update(rep=live.run(max_samples=N_EMG)))
+    runner = threading.Thread(target=lambda: result.update(rep=live.run(max_samples=n)))
     runner.start()
     try:
         assert live.ready.wait(10.0)
         rx = Collector({"force": _inlet(f"kd-{tag}")})
         rx.start()
         _wait_consumers(emg_src)
-        stamps = pylsl.local_clock() + np.arange(N_EMG) / session.emg_rate
-        for k0 in range(0, N_EMG, CHUNK):
-            emg_src.push_chunk(
-                rotated[:, k0 : k0 + CHUNK].T.copy(), stamps[k0 : k0 + CHUNK].tolist()
-            )
+        stamps = pylsl.local_clock() + np.arange(n) / rate
+        for k0 in range(0, n, CHUNK):
+            emg_src.push_chunk(raw[:, k0 : k0 + CHUNK].T.copy(), stamps[k0 : k0 + CHUNK].tolist())
             time.sleep(0.005)
     finally:
         runner.join(20.0)
@@ -297,13 +292,26 @@ def test_live_finds_a_rotated_armband_and_applies_it(model, session) -> None:
     time.sleep(0.3)
     rx.done.set()
     rx.join(5.0)
-    rep = result["rep"]
-    assert "armband rotation +1, +2" in rep.checks and rep.flags == {}
-    t_decided = rep.events[0][0]
-    k = round(t_decided * session.emg_rate)  # the first sample on the new channel order
-    assert 0 < k < N_EMG
     out, _ = rx.arrays("force")
-    assert out.shape[0] == N_EMG
+    assert out.shape[0] == n
+    return result["rep"], out
+
+
+def _two_strong_trials(session) -> np.ndarray:
+    """About 6 s of raw EMG: strong trials 6 and 7 back to back."""
+    return np.concatenate([session.trials[j].emg for j in (6, 7)], axis=1)
+
+
+def test_live_finds_a_rotated_armband_and_applies_it(model, session) -> None:
+    """A re-donned armband (+1, +2 electrodes): after the donning check (5 s) F̂ is the
+    clean stream's, computed on the channels put back in order."""
+    clean = _two_strong_trials(session)
+    fwd = np.concatenate([b * 8 + (np.arange(8) + k) % 8 for b, k in enumerate((1, 2))])
+    rotated = clean[fwd]
+    rep, out = _run_checked(model, rotated, session.emg_rate)
+    assert "armband rotation +1, +2" in rep.checks and rep.flags == {}
+    k = round(rep.events[0][0] * session.emg_rate)  # the first sample on the new channel order
+    assert 900 < k < clean.shape[1]
     online = model.online_activation()
     scale = model.synergy_scale_[:, None]
     before = model.force_command_(
@@ -313,3 +321,13 @@ def test_live_finds_a_rotated_armband_and_applies_it(model, session) -> None:
     after = model.force_command_((online.process_raw(clean[:, k:]) / scale)[model.force_synergy_])
     np.testing.assert_allclose(out[:k, 0], before, rtol=0, atol=1e-9)
     np.testing.assert_allclose(out[k:, 0], after, rtol=0, atol=1e-9)
+
+
+def test_live_holds_the_force_when_no_rotation_fits(model, session) -> None:
+    raw = _two_strong_trials(session)[np.random.default_rng(0).permutation(16)]
+    rep, out = _run_checked(model, raw, session.emg_rate)
+    assert "refused" in rep.checks and "no electrode rotation fits" in rep.checks
+    k = round(rep.events[0][0] * session.emg_rate)
+    assert 900 < k < raw.shape[1] - 2 * CHUNK
+    assert out[: k - 1, 0].max() > 0.0  # F̂ as recorded during the check
+    np.testing.assert_array_equal(out[k + CHUNK :, 0], 0.0)  # held at 0 once refused
