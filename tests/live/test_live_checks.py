@@ -88,7 +88,8 @@ def test_the_monitor_flags_gain_drift_after_the_check(model, stream) -> None:
     with pytest.warns(LiveWarning, match="gain_drift"):
         _replay(checks, stream * g[:, None], 30.0)
     assert checks.status == "ok" and "gain_drift" in checks.flags
-    assert checks.flags["gain_drift"] <= 20.0  # stream time, s (the check takes the first 5 s)
+    # stream time, s: the check takes the first 5 s, the drift statistic 6 s more
+    assert checks.flags["gain_drift"] <= 12.0
     assert "low_vaf" not in checks.flags
 
 

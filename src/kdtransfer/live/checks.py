@@ -158,9 +158,9 @@ class LiveChecks:
                 detail = (
                     f"VAF {state.vaf:.3f} of the last window on W"
                     if flag == "low_vaf"
-                    else "force-synergy channel gain "
-                    f"{state.synergy_gains[self.model.force_synergy_]:.2f}"
-                    if state.synergy_gains is not None
+                    else "force-synergy main channels' gain "
+                    f"{state.group_gains[self.model.force_synergy_]:.2f}"
+                    if state.group_gains is not None
                     else ""
                 )
                 self._event(t, f"{flag} at {t:.1f} s ({detail})", warn=True)

@@ -17,13 +17,16 @@ seconds, once ``min_s`` seconds are in, computes on that window
 
 - the VAF of the exact NNLS fit on W, flag ``"low_vaf"`` when below ``vaf_floor`` (default
   0.85; the demonstration's own VAF on the pilot is ≈ 0.92-0.97);
-- the gains g, warm-started from the previous estimate (``n_iter`` = 10 rounds an update, so
-  the estimate converges over the first seconds), and the gain of each watched synergy's
-  channels, G_j = Σ_i w_ij² g_i (W has unit-norm columns); flag ``"gain_drift"`` when any
-  watched |G_j − 1| > ``gain_tolerance`` (0.2). Watch the force synergy (``watch``): weakly
-  active synergies have poorly determined gains (on the pilot the posture synergy's G wanders
-  up to 1.4-1.6 on a clean session), while the force synergy's stays within 0.86-1.02 and
-  falls below 0.8 within 8 s when its channels lose 30 % (tests/synergy/test_donning_drift.py).
+- the per-channel gains g, warm-started from the previous estimate (``n_iter`` = 10 rounds an
+  update), and the gain of each watched synergy's channels, G_j = Σ_i w_ij² g_i (W has
+  unit-norm columns), reported in ``synergy_gains`` (a diagnostic: on short windows it
+  wanders, a clean session's force-synergy G went down to 0.70 on the pilot);
+- the drift statistic: for each watched synergy the common gain γ̂_j of its main channels,
+  a profile least-squares estimate on every sample since the start (at most
+  ``drift_window_s``, kept at ``DRIFT_RATE``), from ``drift_min_s`` on
+  (:mod:`kdtransfer.synergy.group_gain`, where its false-alarm and detection numbers are);
+  flag ``"gain_drift"`` when any watched |γ̂_j − 1| > ``gain_tolerance`` (0.2). Watch the
+  force synergy (``watch``): weakly active synergies have poorly determined gains.
 
 A flag, once raised, stays in ``flags_`` with the time it was first raised
 (``flag_times_``); ``state_`` holds the last estimate. The usual remedies: re-donning
@@ -41,6 +44,7 @@ from threadpoolctl import threadpool_limits
 
 from kdtransfer.emg.envelope import check_rate
 from kdtransfer.exceptions import ParameterError, ShapeError
+from kdtransfer.synergy.group_gain import group_gain, main_channels
 from kdtransfer.synergy.nnls import FixedNNLS
 from kdtransfer.synergy.vaf import vaf
 
@@ -48,6 +52,7 @@ FloatArray = NDArray[np.float64]
 MAX_RATE = 50.0  # samples per second kept in the monitor's window
 VAF_FLOOR = 0.85
 GAIN_TOLERANCE = 0.2
+DRIFT_RATE = 25.0  # samples per second kept for the drift statistic
 
 
 def channel_gains(
@@ -85,6 +90,7 @@ class MonitorState:
     gains: FloatArray
     flags: tuple[str, ...]
     synergy_gains: FloatArray | None = None
+    group_gains: FloatArray | None = None  # γ̂ per synergy (NaN: not watched or not yet)
 
 
 class SessionMonitor:
@@ -98,6 +104,8 @@ class SessionMonitor:
         vaf_floor: VAF below which ``"low_vaf"`` is raised.
         gain_tolerance: relative gain change above which ``"gain_drift"`` is raised.
         watch: synergy indices whose channel gain is checked (None: all).
+        drift_window_s: longest stretch of stream the drift statistic uses, s.
+        drift_min_s: stream needed before the drift statistic is computed, s.
     """
 
     def __init__(
@@ -111,6 +119,8 @@ class SessionMonitor:
         vaf_floor: float = VAF_FLOOR,
         gain_tolerance: float = GAIN_TOLERANCE,
         watch: int | list[int] | None = None,
+        drift_window_s: float = 30.0,
+        drift_min_s: float = 6.0,
     ) -> None:
         self.W = np.asarray(W, dtype=float)
         n = self.W.shape[1]
@@ -120,7 +130,14 @@ class SessionMonitor:
         self.watch = [int(i) for i in idx]
         self._solver = FixedNNLS(self.W)
         self.fs = check_rate(fs)
-        for name, v in (("window_s", window_s), ("update_s", update_s), ("min_s", min_s)):
+        durations = (
+            ("window_s", window_s),
+            ("update_s", update_s),
+            ("min_s", min_s),
+            ("drift_window_s", drift_window_s),
+            ("drift_min_s", drift_min_s),
+        )
+        for name, v in durations:
             if not (np.isfinite(v) and v > 0):
                 raise ParameterError(f"{name} must be a duration > 0 s, got {v}")
         if min_s > window_s:
@@ -134,6 +151,11 @@ class SessionMonitor:
         self.window = max(2, round(window_s * rate))
         self.update_every = max(1, round(update_s * rate))
         self.min_samples = max(2, round(min_s * rate))
+        self.drift_stride = max(1, int(np.ceil(self.fs / DRIFT_RATE)))
+        drift_rate = self.fs / self.drift_stride
+        self.drift_window = max(2, round(drift_window_s * drift_rate))
+        self.drift_min = max(2, round(drift_min_s * drift_rate))
+        self._groups = {j: main_channels(self.W, j) for j in self.watch}
         self.vaf_floor = float(vaf_floor)
         self.gain_tolerance = float(gain_tolerance)
         self.reset()
@@ -142,6 +164,7 @@ class SessionMonitor:
         """Forget the stream, the estimates and the flags."""
         d = self.W.shape[0]
         self._buf = np.zeros((d, 0))
+        self._drift_buf = np.zeros((d, 0))
         self._seen = 0  # samples received
         self._since = 0  # kept samples since the last estimate
         self.state_: MonitorState | None = None
@@ -159,6 +182,10 @@ class SessionMonitor:
             raise ShapeError(f"envelopes must be ({self.W.shape[0]}, k), got {m.shape}")
         first = (-self._seen) % self.stride  # keep every stride-th sample of the stream
         kept = m[:, first :: self.stride]
+        first_d = (-self._seen) % self.drift_stride
+        self._drift_buf = np.concatenate(
+            [self._drift_buf, m[:, first_d :: self.drift_stride]], axis=1
+        )[:, -self.drift_window :]
         self._seen += m.shape[1]
         self._buf = np.concatenate([self._buf, kept], axis=1)[:, -self.window :]
         self._since += kept.shape[1]
@@ -174,17 +201,29 @@ class SessionMonitor:
         g = channel_gains(self.W, m, 10, self._gains)
         self._gains = g
         groups = (self.W**2).T @ g
+        gamma = np.full(self.W.shape[1], np.nan)
+        if self._drift_buf.shape[1] >= self.drift_min:
+            drift = np.maximum(self._drift_buf, 0.0)
+            with threadpool_limits(1):
+                for j, ch in self._groups.items():
+                    gamma[j] = group_gain(self.W, drift, ch)
         flags = []
         if v < self.vaf_floor:
             flags.append("low_vaf")
-        if np.max(np.abs(groups[self.watch] - 1.0)) > self.gain_tolerance:
+        watched = gamma[self.watch]
+        if np.any(np.abs(watched[np.isfinite(watched)] - 1.0) > self.gain_tolerance):
             flags.append("gain_drift")
         for f in flags:
             if f not in self.flags_:
                 self.flags_.add(f)
                 self.flag_times_[f] = t
         self.state_ = MonitorState(
-            t=t, vaf=float(v), gains=g, flags=tuple(flags), synergy_gains=groups
+            t=t,
+            vaf=float(v),
+            gains=g,
+            flags=tuple(flags),
+            synergy_gains=groups,
+            group_gains=gamma,
         )
         self.history_.append(self.state_)
         return self.state_
