@@ -15,9 +15,8 @@ sampled at, so the normalised envelopes — and with them W, C and F̂ — do no
 same subject records more trials.
 
 Law ``"max"``: r_i = max_t e_i(t), the paper's normalisation to each channel's peak. A maximum
-is an extreme-value statistic: it is set by one sample and only grows with more data (on the
-pilot, ten more trials of the same kind raised the posture channels' maxima by up to 80 %),
-so the normalised data, W and F̂ change with the number of trials.
+is an extreme-value statistic: it is set by one sample and only grows with more data, so the
+normalised data, W and F̂ change with the number of trials (README gives the pilot's numbers).
 
 A channel whose reference is 0 (dead throughout) gets r_i = 1 and stays 0 rather than NaN.
 """

@@ -72,9 +72,9 @@ def donning_floor(model: Any) -> float:
     ``DONNING_VAF_DROP``, and never below ``MIN_VAF``.
 
     A session of the same subject, electrodes in place, fits W about as well as the
-    demonstration did (pilot: 0.921-0.925 against 0.924), an armband rotated by one electrode
-    ~0.10 lower, and channels in a random order 0.06-0.08 lower; an absolute floor would depend
-    on the channel reference (``emg_reference``) and on n, the fitted VAF does not."""
+    demonstration did, a rotated armband or a wrong channel order clearly worse (README gives
+    the pilot's numbers); an absolute floor would depend on the channel reference
+    (``emg_reference``) and on n, the fitted VAF does not."""
     curve = np.asarray(model.vaf_curve_, dtype=float)
     fitted = float(curve[int(model.n_synergies_) - 1])
     if not np.isfinite(fitted):

@@ -19,9 +19,9 @@ the stream began (up to ``SessionMonitor.drift_window_s``), so its error falls a
 grows.
 
 Decision law (``SessionMonitor``): flag ``"gain_drift"`` when |γ̂ − 1| > ``gain_tolerance``
-(0.2). Measured on 20 new sessions of the pilot's subject (tests and README): clean sessions
-γ̂ ≥ 0.88 from 6 s on in 19 of 20 (one dipped to 0.72), a 30 % loss on the main channels
-γ̂ ≤ 0.72 by 10 s in 20 of 20.
+(0.2). A false alarm needs the clean session's γ̂ error to exceed the tolerance; a drift of
+size δ > tolerance is flagged once the error falls below δ − tolerance. The measured
+false-alarm and detection counts are in README ("Re-donning and drift").
 """
 
 from __future__ import annotations

@@ -19,8 +19,8 @@ seconds, once ``min_s`` seconds are in, computes on that window
   0.85; the demonstration's own VAF on the pilot is ≈ 0.92-0.97);
 - the per-channel gains g, warm-started from the previous estimate (``n_iter`` = 10 rounds an
   update), and the gain of each watched synergy's channels, G_j = Σ_i w_ij² g_i (W has
-  unit-norm columns), reported in ``synergy_gains`` (a diagnostic: on short windows it
-  wanders, a clean session's force-synergy G went down to 0.70 on the pilot);
+  unit-norm columns), reported in ``synergy_gains`` (a diagnostic: on short windows a weaker
+  press is confounded with a lower gain, so it wanders);
 - the drift statistic: for each watched synergy the common gain γ̂_j of its main channels,
   a profile least-squares estimate on every sample since the start (at most
   ``drift_window_s``, kept at ``DRIFT_RATE``), from ``drift_min_s`` on
