@@ -6,8 +6,8 @@
 - :class:`ForceCommand` — eq. (3), F̂ = α c_F with saturation, rate limit and calibration of α.
 - :func:`activation_scale` — the clock-independent activation scale α refers to.
 - :class:`OnlineActivation` — causal activations for a fixed W, exact NNLS per sample.
-- :func:`find_rotation`, :class:`SessionMonitor` — re-donning (armband rotation) and online
-  VAF / per-channel gain-drift checks of a new session against the fitted W.
+- :func:`find_rotation`, :class:`SessionMonitor`, :func:`group_gain` — re-donning (armband
+  rotation) and online VAF / gain-drift checks of a new session against the fitted W.
 """
 
 from kdtransfer.synergy.donning import DonningError, RotationReport, find_rotation, rotation_order
@@ -18,6 +18,7 @@ from kdtransfer.synergy.force_command import (
     ForceCalibration,
     ForceCommand,
 )
+from kdtransfer.synergy.group_gain import group_gain, main_channels
 from kdtransfer.synergy.monitor import MonitorState, SessionMonitor, channel_gains
 from kdtransfer.synergy.nnls import FixedNNLS, nnls_columns
 from kdtransfer.synergy.online import OnlineActivation
@@ -48,6 +49,8 @@ __all__ = [
     "channel_gains",
     "find_rotation",
     "force_synergy_scores",
+    "group_gain",
+    "main_channels",
     "muscle_vaf",
     "nnls_columns",
     "normalise_synergies",
