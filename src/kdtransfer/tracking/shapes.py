@@ -18,9 +18,9 @@ and a long curve of slowly growing radius (the spiral).
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
-FloatArray = NDArray[np.float64]
+from kdtransfer.interface.arrays import FloatArray
+
 Shape = tuple[FloatArray, FloatArray]
 
 
