@@ -79,6 +79,7 @@ from kdtransfer.control.tasks import (
     PostureTask,
 )
 from kdtransfer.control.tick_kernel import TickKernel
+from kdtransfer.control.surface_law import SurfaceEstimateSettings
 from kdtransfer.control.tick_logic import PHASE_SETTINGS, PHASES, STATE
 from kdtransfer.control.types import (
     ContactPhase,
@@ -101,6 +102,7 @@ _SOFT, _TIMEOUT = int(ControlFlag.JOINT_LIMIT_SOFT), int(ControlFlag.APPROACH_TI
 _NO_FLAGS = ControlFlag.NONE
 _IXY = slice(STATE.index("ix"), STATE.index("iy") + 1)  # the in-plane integral in the state
 _INTEGRAL = STATE.index("integral")  # the force PI's integral in the state
+_GX = STATE.index("gx")  # the surface slope estimate (gx, gy) in the state
 CLOSED_FORM = "closed form"  # info["qp_status"] of a tick solved by the kernel's closed form
 NAN = float("nan")
 # the keys of every tick's ``info`` (NaN, "" or None where a value does not apply this tick)
@@ -125,6 +127,8 @@ INFO_KEYS = (
     "braking",
     "reason",
     "f_hold",
+    "surface_height",  # m, the contact height estimate above the told plane (NaN: none yet)
+    "surface_slope",  # (g_x, g_y), the surface slope estimate in the told frame (surface_law)
 )
 APPROACH_SPEED_M_S = 0.01  # v_touch: downward speed near the surface before contact
 APPROACH_FAR_SPEED_M_S = 0.04  # v_far: downward speed far above the surface
@@ -162,6 +166,8 @@ class HybridForcePositionController:
             call the backend only on the others. ``False``: the backend solves every QP.
         approach_timeout: s in APPROACH without contact before ``APPROACH_TIMEOUT`` and the
             safe hold (``math.inf``: never), > 0.
+        surface_estimate: :class:`~.surface_law.SurfaceEstimateSettings` of the online
+            estimate of the surface's slope under the pen (default: on, its defaults).
     """
 
     def __init__(
@@ -181,6 +187,7 @@ class HybridForcePositionController:
         max_qp_failures: int = 5,
         closed_form: bool = True,
         approach_timeout: float = 10.0,
+        surface_estimate: SurfaceEstimateSettings | None = None,
     ) -> None:
         if not isinstance(robot, RobotModel):
             raise ParameterError("robot must be a kdtransfer RobotModel (kd.robot.kinova_gen2())")
@@ -216,6 +223,7 @@ class HybridForcePositionController:
             ("gains", gains, HybridGains),
             ("phases", phases, PhaseSettings),
             ("backend", backend, QPBackend),
+            ("surface_estimate", surface_estimate, SurfaceEstimateSettings),
         ):
             if value is not None and not isinstance(value, kind):
                 raise ParameterError(f"{name} must be a {kind.__name__} or None, got {value!r}")
@@ -227,6 +235,7 @@ class HybridForcePositionController:
                 )
         self.robot = robot
         self.dt = float(dt)
+        self.surface_estimate = surface_estimate or SurfaceEstimateSettings()
         self.surface = SurfaceFrame() if surface is None else surface
         self.force_limit = ForceLimit(force_cap)
         self.force_cap = self.force_limit.f_cap
@@ -350,6 +359,7 @@ class HybridForcePositionController:
                 "ready_axis": READY_AXIS_ERROR,
                 "ready_dist": READY_DISTANCE_M,
             },
+            "surface": self.surface_estimate.values(),
         }
 
     # ------------------------------------------------------------------ lifecycle
@@ -562,6 +572,8 @@ class HybridForcePositionController:
             "tick_us": (t_end - t_start) * 1e6,
             "safety_us": (t_end - t_solve) * 1e6,
             "tip": [x_s, y_s, z_s],
+            "surface_height": c_h if has_c_h > 0.5 else NAN,
+            "surface_slope": (vals[_STATE_AT + _GX], vals[_STATE_AT + _GX + 1]),
             "force_bias": mon.bias,
             "braking": False,
             "reason": "",
@@ -663,6 +675,7 @@ class HybridForcePositionController:
             braking=hold.braking,
             reason=str(reason),
             f_hold=self._f_hold,
+            surface_slope=(float(self._state[_GX]), float(self._state[_GX + 1])),
             iterations=0,
             tick_us=(time.perf_counter() - self._t_start) * 1e6,
         )

@@ -26,10 +26,11 @@ The QP (x = [q̈, τ, f_n], see :mod:`.hybrid`)::
 
     H = blkdiag(Jtᵀ W Jt + (w_p + ε) I, ε I, w_f + ε),   g = [−Jtᵀ W r − w_p q̈*_p ; 0 ; −w_f f*]
     A = [M, −I, −J_c],   b = −h + J_s,xᵀ f_t,x + J_s,yᵀ f_t,y,
-    J_c = J_s,n − μ̂ (û_x J_s,x + û_y J_s,y)
+    J_c = (n̂(g) − μ̂ t̂(g, û))ᵀ J_s
 
 with Jt = S J the stacked tip-task rows, r = a* − S J̇v, W their weights, J_s the surface-frame
-linear Jacobian (rows x, y, n).
+linear Jacobian (rows x, y, n), n̂(g) the estimated surface normal and t̂(g, û) its tangent
+above the reference direction û (:mod:`.surface_law`; n̂ = ẑ and t̂ = û on the told plane).
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ from kdtransfer.control.closed_form import closed_form_solution
 from kdtransfer.control.codegen import compile_functions
 from kdtransfer.control.limits.joint_limits import SPEED_MARGIN
 from kdtransfer.control.parameters import ParameterLayout, Shape
+from kdtransfer.control.surface_law import SURFACE_SETTINGS, slope_step, tangent, unit_normal
 from kdtransfer.control.symbols import (
     TickSymbols,
     frame_parameters,
@@ -122,6 +124,7 @@ class KernelParts:
             "phases": dict.fromkeys(PHASE_SETTINGS, 1),
             "pi": dict.fromkeys(PI_SETTINGS, 1),
             "motion": dict.fromkeys(MOTION_SETTINGS, 1),
+            "surface": dict.fromkeys(SURFACE_SETTINGS, 1),
         }
         for role in (
             "plane",
@@ -185,14 +188,28 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     dt = ph_s["dt"]
     fl = group("force_limit")
     f_des = ca.fmin(inputs["sp_force"], fl["cap"])
-    f_meas, height = inputs["force"], s.p_s[2]
-    new = phase_step(st, f_des, f_meas, height, ph_s)
+    height = s.p_s[2]
+    # the surface estimate (:mod:`.surface_law`): slope g, normal n̂(g), measured force along it
+    su = group("surface")
+    has_tan = inputs["has_tangential"]
+    f_vec = ca.vertcat(inputs["tangential"] * ca.if_else(has_tan > 0.5, 1.0, 0.0), inputs["force"])
+    g = ca.vertcat(st["gx"], st["gy"])
+    n_s = unit_normal(g)
+    projected = ca.logic_and(su["project_force"] > 0.5, has_tan > 0.5)
+    f_meas = ca.if_else(projected, ca.dot(n_s, f_vec), inputs["force"])
+    v_xy = s.v_s[:2]
+    new = phase_step(st, f_des, f_meas, height, ph_s, ca.dot(g, v_xy) * dt)
     contact = in_contact(new["phase"])
+    pressing = ca.logic_and(contact, f_meas > ph_s["contact_floor"])
+    g_next = slope_step(g, s.v_s, f_vec, pressing, has_tan, su, dt)
+    n_s = unit_normal(g_next)
     u, integral = force_pi_step(st["integral"], new["f_ref"], f_meas, contact, pi_s, dt)
     lift_height = ca.if_else(new["has_contact_height"] > 0.5, new["contact_height"], 0.0)
     lift_height = lift_height + ph_s["hover"]
     plane_p["integral"] = ca.vertcat(st["ix"], st["iy"])
-    axis_error = ca.norm_2(parts.axis.error_expression(s, group("axis")))  # type: ignore[attr-defined]
+    axis_p: dict[str, Any] = group("axis")
+    axis_p["normal"] = ca.mtimes(s.R_s, n_s)  # the pen-axis task's target: −n̂(g), world
+    axis_error = ca.norm_2(parts.axis.error_expression(s, axis_p))  # type: ignore[attr-defined]
     plane_error = ca.norm_2(parts.plane.error_expression(s, plane_p))  # type: ignore[attr-defined]
     ready = ca.logic_and(axis_error <= mo["ready_axis"], plane_error <= mo["ready_dist"])
     free, z_ref, zdot_ref = height_target(
@@ -200,10 +217,13 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     )
     i_xy = parts.plane.integral_next(s, plane_p, dt)  # type: ignore[attr-defined]
     new.update(integral=integral, z_target=z_ref, free=free, ix=i_xy[0], iy=i_xy[1])
+    new.update(gx=g_next[0], gy=g_next[1])
     state_next = ca.vertcat(*(new[k] for k in STATE))
 
     # the decisions replace the corresponding task, limit and friction parameters
     normal_p: dict[str, Any] = group("normal")
+    # in contact: follow the estimated surface's rise under the sliding pen, ż = g·v_xy
+    zdot_ref = ca.if_else(free, zdot_ref, ca.dot(g_next, v_xy))
     normal_p.update(position=free, velocity=0.0, z_ref=z_ref, zdot_ref=zdot_ref)
     normal_p["a_bias"] = ca.if_else(ca.logic_and(contact, u < 0.0), mo["excess_to_accel"] * -u, 0.0)
     force = group("force")
@@ -216,7 +236,7 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
         ca.logic_and(contact, mo["friction_measured"] > 0.5), inputs["has_tangential"] > 0.5
     )
     qp["f_t"] = inputs["tangential"] * ca.if_else(measured_on, 1.0, 0.0)
-    roles = {"normal": normal_p, "plane": plane_p}
+    roles = {"normal": normal_p, "plane": plane_p, "axis": axis_p}
 
     # stacked tip tasks: Jt = S J, r = a* − S J̇v, per-row weights
     rows_S, rows_r, rows_w = [], [], []
@@ -243,7 +263,10 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     # dynamics: M q̈ − τ − J_cᵀ f_n = −h + J_tᵀ f_t
     Js = s.J_s
     mu_u, f_t = qp["mu_u"], qp["f_t"]
-    j_c = Js[2, :] - mu_u[0] * Js[0, :] - mu_u[1] * Js[1, :]
+    # the force variable acts along n̂(g); friction μ̂ f_n against the reference velocity, along
+    # the estimated surface's tangent t̂ above it (|mu_u| = μ̂ on a sliding reference)
+    t_s = tangent(g_next, v_ref / ca.fmax(ca.norm_2(v_ref), 1e-12))
+    j_c = ca.mtimes((n_s - ca.norm_2(mu_u) * t_s).T, Js)
     A = ca.horzcat(s.M, -eye, -j_c.T)
     b = -s.h + Js[0, :].T * f_t[0] + Js[1, :].T * f_t[1]
 

@@ -19,7 +19,8 @@
   than ``max_sink`` (m) below the *surface height estimate*: the height where contact was
   found, then tracked while the pen presses (measured force at or above the loss floor) by a
   first-order filter of time constant ``surface_track_time`` (s),
-  c_h ← c_h + (dt / T) (h − c_h). A surface that is tilted, offset or curved without the
+  c_h ← c_a + (dt / T) (h − c_a), where c_a = c_h + g·v_xy dt is the height advanced along the
+  estimated slope (:mod:`.surface_law`; 0 without an estimate). A surface that is tilted, offset or curved without the
   controller being told changes under a sliding pen at a few mm/s and is followed; a pen
   falling into a hole moves faster than T allows and is a loss. The machine then goes to
   LIFT and stays latched in ``lost`` until the desired force returns to zero (end of stroke).
@@ -111,9 +112,13 @@ class ContactPhaseMachine:
         else:
             self.f_ref = max(target, self.f_ref - step)
 
-    def update(self, f_des: float, f_meas: float, height: float) -> ContactPhase:
+    def update(
+        self, f_des: float, f_meas: float, height: float, advance: float = 0.0
+    ) -> ContactPhase:
         """Advance one tick. ``f_des`` desired force (N), ``f_meas`` measured (N), ``height``
-        tip height above the nominal plane (m)."""
+        tip height above the nominal plane (m), ``advance`` the predicted change of the
+        surface height under the pen this tick (m, in contact; the controller's slope estimate
+        times the in-plane step)."""
         s, ph = self.s, self.phase
         if self.lost:
             self.f_ref = 0.0
@@ -155,6 +160,8 @@ class ContactPhaseMachine:
         # a reference at or below twice the floor cannot be told from no contact: no loss then
         below = f_meas < floor and self.f_ref > 2.0 * s.loss_floor
         self._below_time = self._below_time + self.dt if below else 0.0
+        if self.contact_height is not None:
+            self.contact_height += advance
         sunk = self.contact_height is not None and height < self.contact_height - s.max_sink
         if self.contact_height is not None and not below:
             gain = min(1.0, self.dt / s.surface_track_time)

@@ -61,6 +61,8 @@ STATE = (
     "free",  # 1 if the last tick moved in free space (height target active)
     "ix",  # in-plane integral of the path error, surface x, m·s
     "iy",  # … surface y
+    "gx",  # surface slope estimate along told x, m/m (:mod:`.surface_law`)
+    "gy",  # … along told y
 )
 PHASE_SETTINGS = (
     "contact_threshold",
@@ -107,9 +109,12 @@ def phase_step(
     f_meas: ca.SX,
     height: ca.SX,
     s: Mapping[str, ca.SX],
+    advance: ca.SX | float = 0.0,
 ) -> dict[str, ca.SX]:
     """One tick of the contact-phase machine (see :mod:`kdtransfer.control.phases`): the new
-    phase, f_ref, contact height, lost flag and debounce/loss timers."""
+    phase, f_ref, contact height, lost flag and debounce/loss timers. ``advance`` (m) is the
+    predicted change of the surface height under the pen this tick (the slope estimate times
+    the in-plane step, :mod:`.surface_law`), added to the contact height in contact."""
     ie = ca.if_else
     ph, f_ref, lost = st["phase"], st["f_ref"], st["lost"]
     above, below, c_h, has_h = (
@@ -157,11 +162,12 @@ def phase_step(
     floor = ca.fmax(s["loss_floor"], s["loss_fraction"] * f1)
     is_below = ca.logic_and(f_meas < floor, f1 > 2.0 * s["loss_floor"])
     below1 = ie(is_below, below + dt, 0.0)
-    sunk = ca.logic_and(has_h > 0.5, height < c_h - s["max_sink"])
+    c_a = ie(has_h > 0.5, c_h + advance, c_h)  # the surface under the pen moves with it
+    sunk = ca.logic_and(has_h > 0.5, height < c_a - s["max_sink"])
     lose = ca.logic_or(below1 >= s["loss_time"], sunk)
     track = ca.fmin(1.0, dt / s["surface_track_time"])
     c_h_next = ie(
-        ca.logic_and(has_h > 0.5, ca.logic_not(is_below)), c_h + track * (height - c_h), c_h
+        ca.logic_and(has_h > 0.5, ca.logic_not(is_below)), c_a + track * (height - c_a), c_a
     )
     contact_br = {
         "phase": ie(ramping_down, ie(f1 <= 0.0, LIFT, RAMP_DOWN), ie(lose, LIFT, ph2)),

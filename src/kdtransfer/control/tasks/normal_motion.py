@@ -4,7 +4,10 @@ Desired normal acceleration a_n* (m/s²), with z the tip height above the plane 
 
 * velocity mode:                   a_n* = Kv (ż_ref − ż)
 * position mode (approach, lift):   a_n* = Kp (z_ref − z) + Kd (ż_ref − ż)
-* damping mode (in contact):        a_n* = −Kc ż + a_bias
+* damping mode (in contact):        a_n* = Kc (ż_ref − ż) + a_bias
+
+(in contact ż_ref is the rate at which the estimated surface rises under the sliding pen,
+g·v_xy, :mod:`..surface_law`; 0 on the told plane)
 
 ``a_bias`` (m/s², ≥ 0, away from the surface) is set by the controller when the arm presses
 harder than wanted even with zero push (see :class:`LeakyForcePI`).
@@ -69,7 +72,7 @@ class NormalMotionTask(TipTask):
         z, zd = s.p_s[2], s.v_s[2]
         velocity = p["kv"] * (p["zdot_ref"] - zd)
         position = p["kp"] * (p["z_ref"] - z) + p["kd"] * (p["zdot_ref"] - zd)
-        damping = p["a_bias"] - p["kc"] * zd
+        damping = p["a_bias"] + p["kc"] * (p["zdot_ref"] - zd)
         a_star = ca.if_else(
             p["position"] > 0.5, position, ca.if_else(p["velocity"] > 0.5, velocity, damping)
         )

@@ -1,6 +1,7 @@
 """Keep the pen perpendicular to the surface (2 rows: rotation about the pen axis is free).
 
-With z_t the pen axis (tip frame z, world) and z* = −n̂ the desired axis, the orientation error
+With z_t the pen axis (tip frame z, world) and z* = −n̂ the desired axis (n̂ the told normal,
+or the estimated one the kernel hands in, :mod:`..surface_law`), the orientation error
 is the rotation vector e = z_t × z* (|e| = sin θ). Desired angular acceleration (rad/s²)::
 
     ω̇* = Kp sat(e) − Kd ω,   sat(e) = e · e_max / max(|e|, e_max)
@@ -41,7 +42,9 @@ class PenAxisTask(TipTask):
         self.set("max_error", check_gain("max_error_axis", max_error, 1e-4, 1.0))
 
     def error_expression(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> ca.SX:
-        return ca.cross(s.R[:, 2], -s.normal)
+        # the controller's kernel may hand in the estimated surface normal as p["normal"]
+        normal = p["normal"] if "normal" in p else s.normal
+        return ca.cross(s.R[:, 2], -normal)
 
     def expressions(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
         e = self.error_expression(s, p)

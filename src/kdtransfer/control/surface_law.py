@@ -1,0 +1,165 @@
+"""Online estimate of the surface slope under the pen, as CasADi expressions of the tick kernel.
+
+**Model.** In the frame of the surface the controller is told about (x, y in its plane, z the
+height along its normal, m) the real surface near the pen is z = h + g·(x, y), with the
+gradient g = (g_x, g_y) (m/m: tan of the tilt along x and along y). Its outward unit normal in
+the told frame is
+
+    n̂(g) = (−g_x, −g_y, 1) / √(1 + |g|²).
+
+The height h is the contact height of the phase machine (:mod:`.tick_logic`); this module
+estimates g. Two measurements, both taken only while the pen presses (in contact, force at or
+above the loss floor) and *slides* (in-plane tip speed |v_xy| above ``slide_speed``), with
+û = v_xy / |v_xy| the stroke direction and ŵ = (−û_y, û_x) the in-plane direction across it:
+
+* **along the stroke** (kinematics): a tip that stays on the surface moves along its normal at
+  ż = g·v_xy, so s_u = ż / |v_xy| measures g·û;
+* **across the stroke** (force direction, where a wrist F/T gives the tangential force
+  f_t = (f_x, f_y) beside the normal force f_n): kinetic friction acts along the 3-D stroke
+  direction t̂ = (û, g·û)/√(1 + (g·û)²) on the surface, so f⊥ = f − (f·t̂) t̂, with
+  f = (f_x, f_y, f_n), is along n̂ and s_w = −(f⊥·ŵ) / f⊥_z measures g·ŵ (ŵ ⊥ t̂). Without a
+  tangential force (the pressure mat) the slope across the stroke is not observable from a
+  straight stroke's contact points: it stays where it was (0, the told surface, after a reset).
+
+**Law** (a normalised LMS / first-order tracker of each observed component, time constant
+T = ``slope_track_time``)::
+
+    Δ = k [(s_u − g·û) û + c (s_w − g·ŵ) ŵ],   k = min(1, dt / T),  c = 1 with an F/T reading
+    Δ ← Δ · min(1, ṡ_max dt / |Δ|)            (ṡ_max = ``max_slope_rate``, 1/s)
+    g ← g + Δ,  then  g ← g · min(1, g_max / |g|)  (g_max = ``max_slope``)
+
+The rate bound bounds how fast the handed-out normal turns (|ṅ| ≤ ṡ_max rad/s for small
+slopes), so one bad sample cannot flip the pen; not pressing or not sliding, g is held.
+
+**What the estimate feeds** (:mod:`.kernel`): the normal-motion task's velocity feed-forward
+in contact, ż_ref = g·v_xy (the surface moving along the told normal under the sliding pen is
+followed instead of damped); the pen-axis target −n̂(g); the contact-force direction of the
+QP's dynamics (the force variable acts along n̂(g), friction along −t̂ of the reference
+velocity); the force measured along n̂(g) (f·n̂ with an F/T reading); and the phase machine's
+contact height, advanced by g·v_xy dt between its tracking updates, against which contact loss
+(``max_sink``) is decided.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import casadi as ca
+
+from kdtransfer.exceptions import ParameterError
+
+#: the settings of :func:`slope_step` (the kernel's ``surface`` group), in order
+SURFACE_SETTINGS = (
+    "slope_track_time",  # s, T
+    "max_slope_rate",  # 1/s, ṡ_max
+    "max_slope",  # g_max (tan of the steepest tilt followed)
+    "slide_speed",  # m/s, slower than this the pen counts as not sliding
+    "use_force_direction",  # 1: the F/T tangential force measures the slope across the stroke
+    "project_force",  # 1: the force loop tracks f·n̂(g) (with an F/T reading)
+    "estimate",  # 1: the estimate is used (0: g stays 0, the told surface)
+)
+
+
+def unit_normal(g: ca.SX) -> ca.SX:
+    """n̂(g) in the told frame (3,)."""
+    return ca.vertcat(-g[0], -g[1], 1.0) / ca.sqrt(1.0 + g[0] ** 2 + g[1] ** 2)
+
+
+def tangent(g: ca.SX, d: ca.SX) -> ca.SX:
+    """The unit tangent of the estimated surface above the in-plane unit direction d (3,)."""
+    rise = g[0] * d[0] + g[1] * d[1]
+    return ca.vertcat(d[0], d[1], rise) / ca.sqrt(1.0 + rise**2)
+
+
+def slope_step(
+    g: ca.SX,
+    v_s: ca.SX,
+    force: ca.SX,
+    pressing: ca.SX,
+    has_tangential: ca.SX,
+    s: Mapping[str, ca.SX],
+    dt: ca.SX,
+) -> ca.SX:
+    """The next slope estimate g (2,) from the current g, the tip velocity ``v_s`` (3,, told
+    frame, m/s), the measured force ``force`` = (f_x, f_y, f_n) (N, told frame; f_x, f_y
+    ignored unless ``has_tangential``), and ``pressing`` (1 while in contact and pressing)."""
+    ie = ca.if_else
+    vx, vy = v_s[0], v_s[1]
+    speed = ca.sqrt(vx**2 + vy**2)
+    u = ca.vertcat(vx, vy) / ca.fmax(speed, 1e-9)
+    w = ca.vertcat(-u[1], u[0])
+    sliding = ca.logic_and(pressing > 0.5, speed > s["slide_speed"])
+    e_u = v_s[2] / ca.fmax(speed, 1e-9) - ca.dot(g, u)
+    t = tangent(g, u)
+    f_perp = force - ca.dot(force, t) * t
+    fz = f_perp[2]
+    use_f = ca.logic_and(
+        ca.logic_and(s["use_force_direction"] > 0.5, has_tangential > 0.5), fz > 1e-3
+    )
+    s_w = -(f_perp[0] * w[0] + f_perp[1] * w[1]) / ca.fmax(fz, 1e-3)
+    e_w = ie(use_f, s_w - ca.dot(g, w), 0.0)
+    k = ca.fmin(1.0, dt / s["slope_track_time"])
+    delta = k * (e_u * u + e_w * w)
+    step_max = s["max_slope_rate"] * dt
+    delta = delta * ca.fmin(1.0, step_max / ca.fmax(ca.norm_2(delta), 1e-300))
+    g1 = g + ie(sliding, 1.0, 0.0) * delta
+    g1 = g1 * ca.fmin(1.0, s["max_slope"] / ca.fmax(ca.norm_2(g1), 1e-300))
+    return ie(s["estimate"] > 0.5, g1, ca.SX.zeros(2))
+
+
+@dataclass(frozen=True)
+class SurfaceEstimateSettings:
+    """Settings of the slope estimate (module docstring).
+
+    Attributes:
+        slope_track_time: s, T of the tracker (0.1 s: a 10 mm stretch of a 0.1 m/s stroke).
+        max_slope_rate: 1/s, fastest change of g (≈ rad/s of the normal for small tilts).
+        max_slope: the steepest slope followed (tan 30° by default).
+        slide_speed: m/s, in-plane tip speed below which nothing is measured.
+        use_force_direction: measure the slope across the stroke from the F/T tangential force.
+        project_force: take the force measured along n̂(g) (f·n̂, with an F/T reading) as the
+            normal force the force loop tracks, instead of the told normal's component f_n.
+        enabled: False: g stays 0 (the controller believes the told surface, as before).
+    """
+
+    slope_track_time: float = 0.1
+    max_slope_rate: float = 2.0
+    max_slope: float = 0.577
+    slide_speed: float = 5e-3
+    use_force_direction: bool = True
+    project_force: bool = True
+    enabled: bool = True
+
+    def __post_init__(self) -> None:
+        ranges = {
+            "slope_track_time": (1e-4, 100.0),
+            "max_slope_rate": (0.0, 100.0),
+            "max_slope": (0.0, 2.0),
+            "slide_speed": (0.0, 1.0),
+        }
+        for name, (lo, hi) in ranges.items():
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and lo <= value <= hi):
+                raise ParameterError(
+                    f"SurfaceEstimateSettings.{name} must be in [{lo}, {hi}], got {value!r}"
+                )
+        for name in ("use_force_direction", "project_force", "enabled"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(
+                    f"SurfaceEstimateSettings.{name} must be True or False, "
+                    f"got {getattr(self, name)!r}"
+                )
+
+    def values(self) -> dict[str, float]:
+        """The kernel's ``surface`` parameter group (:data:`SURFACE_SETTINGS`)."""
+        return {
+            "slope_track_time": self.slope_track_time,
+            "max_slope_rate": self.max_slope_rate,
+            "max_slope": self.max_slope,
+            "slide_speed": self.slide_speed,
+            "use_force_direction": float(self.use_force_direction),
+            "project_force": float(self.project_force),
+            "estimate": float(self.enabled),
+        }
