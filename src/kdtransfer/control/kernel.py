@@ -46,7 +46,14 @@ from kdtransfer.control.closed_form import closed_form_solution
 from kdtransfer.control.codegen import compile_functions
 from kdtransfer.control.limits.joint_limits import SPEED_MARGIN
 from kdtransfer.control.parameters import ParameterLayout, Shape
-from kdtransfer.control.surface_law import SURFACE_SETTINGS, slope_step, tangent, unit_normal
+from kdtransfer.control.surface_law import (
+    SURFACE_SETTINGS,
+    acted_slope,
+    reference_map,
+    slope_step,
+    tangent,
+    unit_normal,
+)
 from kdtransfer.control.symbols import (
     TickSymbols,
     frame_parameters,
@@ -194,19 +201,25 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     has_tan = inputs["has_tangential"]
     f_vec = ca.vertcat(inputs["tangential"] * ca.if_else(has_tan > 0.5, 1.0, 0.0), inputs["force"])
     g = ca.vertcat(st["gx"], st["gy"])
-    n_s = unit_normal(g)
+    g_act = acted_slope(g, su)
+    n_s = unit_normal(g_act)
     projected = ca.logic_and(su["project_force"] > 0.5, has_tan > 0.5)
     f_meas = ca.if_else(projected, ca.dot(n_s, f_vec), inputs["force"])
     v_xy = s.v_s[:2]
-    new = phase_step(st, f_des, f_meas, height, ph_s, ca.dot(g, v_xy) * dt)
+    new = phase_step(st, f_des, f_meas, height, ph_s, ca.dot(g_act, v_xy) * dt)
     contact = in_contact(new["phase"])
     pressing = ca.logic_and(contact, f_meas > ph_s["contact_floor"])
     g_next = slope_step(g, s.v_s, f_vec, pressing, has_tan, su, dt)
-    n_s = unit_normal(g_next)
+    g_act = acted_slope(g_next, su)  # what the tasks and the dynamics act on
+    n_s = unit_normal(g_act)
     u, integral = force_pi_step(st["integral"], new["f_ref"], f_meas, contact, pi_s, dt)
     lift_height = ca.if_else(new["has_contact_height"] > 0.5, new["contact_height"], 0.0)
     lift_height = lift_height + ph_s["hover"]
     plane_p["integral"] = ca.vertcat(st["ix"], st["iy"])
+    # the reference lies on the estimated plane through the told origin (surface_law)
+    on_plane = reference_map(n_s, su)
+    for key in ("p_ref", "v_ref", "a_ref"):
+        plane_p[key] = ca.mtimes(on_plane, plane_p[key])
     axis_p: dict[str, Any] = group("axis")
     axis_p["normal"] = ca.mtimes(s.R_s, n_s)  # the pen-axis task's target: −n̂(g), world
     axis_error = ca.norm_2(parts.axis.error_expression(s, axis_p))  # type: ignore[attr-defined]
@@ -223,7 +236,7 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     # the decisions replace the corresponding task, limit and friction parameters
     normal_p: dict[str, Any] = group("normal")
     # in contact: follow the estimated surface's rise under the sliding pen, ż = g·v_xy
-    zdot_ref = ca.if_else(free, zdot_ref, ca.dot(g_next, v_xy))
+    zdot_ref = ca.if_else(free, zdot_ref, ca.dot(g_act, v_xy))
     normal_p.update(position=free, velocity=0.0, z_ref=z_ref, zdot_ref=zdot_ref)
     normal_p["a_bias"] = ca.if_else(ca.logic_and(contact, u < 0.0), mo["excess_to_accel"] * -u, 0.0)
     force = group("force")
@@ -265,7 +278,7 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     mu_u, f_t = qp["mu_u"], qp["f_t"]
     # the force variable acts along n̂(g); friction μ̂ f_n against the reference velocity, along
     # the estimated surface's tangent t̂ above it (|mu_u| = μ̂ on a sliding reference)
-    t_s = tangent(g_next, v_ref / ca.fmax(ca.norm_2(v_ref), 1e-12))
+    t_s = tangent(g_act, v_ref / ca.fmax(ca.norm_2(v_ref), 1e-12))
     j_c = ca.mtimes((n_s - ca.norm_2(mu_u) * t_s).T, Js)
     A = ca.horzcat(s.M, -eye, -j_c.T)
     b = -s.h + Js[0, :].T * f_t[0] + Js[1, :].T * f_t[1]

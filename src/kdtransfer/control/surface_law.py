@@ -21,10 +21,13 @@ above the loss floor) and *slides* (in-plane tip speed |v_xy| above ``slide_spee
   tangential force (the pressure mat) the slope across the stroke is not observable from a
   straight stroke's contact points: it stays where it was (0, the told surface, after a reset).
 
-**Law** (a normalised LMS / first-order tracker of each observed component, time constant
-T = ``slope_track_time``)::
+**Law** (a normalised LMS / first-order tracker of each observed component over the distance
+slid, length constant L = ``slope_track_length``)::
 
-    Δ = k [(s_u − g·û) û + c (s_w − g·ŵ) ŵ],   k = min(1, dt / T),  c = 1 with an F/T reading
+    Δ = k [(s_u − g·û) û + c (s_w − g·ŵ) ŵ],   k = min(1, |v_xy| dt / L),  c = 1 with an F/T reading
+
+so k (s_u − g·û) = (dt / L)(ż − g·v_xy): the estimate is a function of the path, not of time,
+and a slow pen (where the indentation's own changes dominate ż) moves it little.
     Δ ← Δ · min(1, ṡ_max dt / |Δ|)            (ṡ_max = ``max_slope_rate``, 1/s)
     g ← g + Δ,  then  g ← g · min(1, g_max / |g|)  (g_max = ``max_slope``)
 
@@ -52,14 +55,38 @@ from kdtransfer.exceptions import ParameterError
 
 #: the settings of :func:`slope_step` (the kernel's ``surface`` group), in order
 SURFACE_SETTINGS = (
-    "slope_track_time",  # s, T
+    "slope_track_length",  # m, L: the estimate forgets over this much sliding
     "max_slope_rate",  # 1/s, ṡ_max
     "max_slope",  # g_max (tan of the steepest tilt followed)
     "slide_speed",  # m/s, slower than this the pen counts as not sliding
     "use_force_direction",  # 1: the F/T tangential force measures the slope across the stroke
     "project_force",  # 1: the force loop tracks f·n̂(g) (with an F/T reading)
     "estimate",  # 1: the estimate is used (0: g stays 0, the told surface)
+    "slope_noise",  # σ_g, the estimate's noise floor (shrinkage of what is acted on)
+    "map_reference",  # 1: the reference is laid on the estimated plane (reference_map)
 )
+
+
+def acted_slope(g: ca.SX, s: Mapping[str, ca.SX]) -> ca.SX:
+    """The slope the controller acts on: g shrunk by |g|² / (|g|² + σ_g²) (σ_g =
+    ``slope_noise``), so an estimate within its noise floor (the tip's kinematic slope also
+    holds the indentation's own changes, tens of µm over a stroke's start) is not acted upon,
+    while a real tilt is (0.9986 g at 15° with σ_g = 0.01)."""
+    g2 = g[0] ** 2 + g[1] ** 2
+    return g * (g2 / (g2 + s["slope_noise"] ** 2 + 1e-300))
+
+
+def reference_map(n: ca.SX, s: Mapping[str, ca.SX]) -> ca.SX:
+    """(2 × 2) told in-plane coordinates of a drawing's point (x, y) laid on the estimated
+    plane through the told origin: the top-left block of the smallest rotation taking ẑ to
+    n̂ = (a, b, c), I − [[a², ab], [ab, b²]] / (1 + c) (Rodrigues); the identity unless
+    ``map_reference``. On a plane tilted by θ about y a point x of the drawing is at x cos θ
+    in told coordinates."""
+    a, b, c = n[0], n[1], n[2]
+    on = ca.if_else(s["map_reference"] > 0.5, 1.0, 0.0) / (1.0 + c)
+    return ca.vertcat(
+        ca.horzcat(1.0 - on * a * a, -on * a * b), ca.horzcat(-on * a * b, 1.0 - on * b * b)
+    )
 
 
 def unit_normal(g: ca.SX) -> ca.SX:
@@ -100,7 +127,7 @@ def slope_step(
     )
     s_w = -(f_perp[0] * w[0] + f_perp[1] * w[1]) / ca.fmax(fz, 1e-3)
     e_w = ie(use_f, s_w - ca.dot(g, w), 0.0)
-    k = ca.fmin(1.0, dt / s["slope_track_time"])
+    k = ca.fmin(1.0, speed * dt / s["slope_track_length"])
     delta = k * (e_u * u + e_w * w)
     step_max = s["max_slope_rate"] * dt
     delta = delta * ca.fmin(1.0, step_max / ca.fmax(ca.norm_2(delta), 1e-300))
@@ -114,30 +141,37 @@ class SurfaceEstimateSettings:
     """Settings of the slope estimate (module docstring).
 
     Attributes:
-        slope_track_time: s, T of the tracker (0.1 s: a 10 mm stretch of a 0.1 m/s stroke).
+        slope_track_length: m, L of the tracker (the stretch of stroke it averages over).
         max_slope_rate: 1/s, fastest change of g (≈ rad/s of the normal for small tilts).
         max_slope: the steepest slope followed (tan 30° by default).
         slide_speed: m/s, in-plane tip speed below which nothing is measured.
         use_force_direction: measure the slope across the stroke from the F/T tangential force.
         project_force: take the force measured along n̂(g) (f·n̂, with an F/T reading) as the
             normal force the force loop tracks, instead of the told normal's component f_n.
+        slope_noise: σ_g, the estimate's noise floor: what the controller acts on is the
+            estimate shrunk by |g|² / (|g|² + σ_g²) (:func:`acted_slope`).
+        map_reference: lay the drawing's (x, y) on the estimated plane through the told
+            origin (:func:`reference_map`) instead of on the told plane.
         enabled: False: g stays 0 (the controller believes the told surface, as before).
     """
 
-    slope_track_time: float = 0.1
+    slope_track_length: float = 0.004
+    slope_noise: float = 0.01
     max_slope_rate: float = 2.0
     max_slope: float = 0.577
     slide_speed: float = 5e-3
     use_force_direction: bool = True
     project_force: bool = True
+    map_reference: bool = True
     enabled: bool = True
 
     def __post_init__(self) -> None:
         ranges = {
-            "slope_track_time": (1e-4, 100.0),
+            "slope_track_length": (1e-5, 10.0),
             "max_slope_rate": (0.0, 100.0),
             "max_slope": (0.0, 2.0),
             "slide_speed": (0.0, 1.0),
+            "slope_noise": (0.0, 1.0),
         }
         for name, (lo, hi) in ranges.items():
             value = getattr(self, name)
@@ -145,7 +179,7 @@ class SurfaceEstimateSettings:
                 raise ParameterError(
                     f"SurfaceEstimateSettings.{name} must be in [{lo}, {hi}], got {value!r}"
                 )
-        for name in ("use_force_direction", "project_force", "enabled"):
+        for name in ("use_force_direction", "project_force", "map_reference", "enabled"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(
                     f"SurfaceEstimateSettings.{name} must be True or False, "
@@ -155,11 +189,13 @@ class SurfaceEstimateSettings:
     def values(self) -> dict[str, float]:
         """The kernel's ``surface`` parameter group (:data:`SURFACE_SETTINGS`)."""
         return {
-            "slope_track_time": self.slope_track_time,
+            "slope_track_length": self.slope_track_length,
             "max_slope_rate": self.max_slope_rate,
             "max_slope": self.max_slope,
             "slide_speed": self.slide_speed,
             "use_force_direction": float(self.use_force_direction),
             "project_force": float(self.project_force),
             "estimate": float(self.enabled),
+            "slope_noise": self.slope_noise,
+            "map_reference": float(self.map_reference),
         }
