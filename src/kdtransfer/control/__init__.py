@@ -8,8 +8,8 @@ from all of them), ``codegen.py`` (its compile cache), ``symbols.py`` and ``para
 ``safety.py`` (input checks), ``staleness.py`` (setpoint time stamps), ``safe_hold.py`` (the
 QP-free hold every failure ends in, and its braking law), ``honesty.py`` (the ControlFlag laws
 and the force-sensor tare), ``solvers/soft_limits.py`` (the relaxed problem: joint limits as
-soft bounds), ``surface_estimator.py`` (an online plane estimate, not yet used by the
-controllers); ``admittance*.py``: the velocity-level controller, its limits and monitor.
+soft bounds), ``surface_law.py`` (the online estimate of the surface's slope under the pen, in
+the tick kernel); ``admittance*.py``: the velocity-level controller, its limits and monitor.
 """
 
 from kdtransfer.control.admittance import AdmittanceController
@@ -18,6 +18,7 @@ from kdtransfer.control.hybrid import HybridForcePositionController
 from kdtransfer.control.phases import ContactPhaseMachine, PhaseSettings
 from kdtransfer.control.start_posture import start_posture
 from kdtransfer.control.surface import SurfaceFrame
+from kdtransfer.control.surface_law import SurfaceEstimateSettings
 from kdtransfer.control.types import (
     ContactPhase,
     ControlFlag,
@@ -39,6 +40,7 @@ __all__ = [
     "PhaseSettings",
     "RobotState",
     "Setpoint",
+    "SurfaceEstimateSettings",
     "SurfaceFrame",
     "start_posture",
 ]
