@@ -22,4 +22,4 @@ print(res.metrics["force_rel_rmse"], res.metrics["path_rmse"])
 for chunk in np.array_split(idx, 15):
     k = chunk[len(chunk)//2]
     g = rec.get(round(res.t[k], 6), (np.nan, np.nan))
-    print(f"t {res.t[k]:.2f} x {1e3*ts[k,0]:6.1f} refx {1e3*res.setpoint_p[k,0]:6.1f} Ferr {np.sqrt(np.mean((F[chunk]-ref[chunk])**2)):.3f} mean {np.mean(F[chunk]-ref[chunk]):+.3f} gx {g[0]:+.4f} pathx {1e3*np.sqrt(np.mean((ts[chunk,0]-res.setpoint_p[chunk,0])**2)):.2f}")
+    print(f"t {res.t[k]:.2f} x {1e3*ts[k,0]:6.1f} refx {1e3*res.setpoint_p[k,0]:6.1f} Ferr {np.sqrt(np.mean((F[chunk]-ref[chunk])**2)):.3f} mean {np.mean(F[chunk]-ref[chunk]):+.3f} gx {g[0]:+.4f} pathx {1e3*np.sqrt(np.mean((ts[chunk,0]-res.setpoint_p[chunk,0])**2)):.2f} pathy {1e3*np.sqrt(np.mean((ts[chunk,1]-res.setpoint_p[chunk,1])**2)):.2f} gy {g[1]:+.4f}")

@@ -50,7 +50,7 @@ def oracle(g, v, f, pressing, has_tan, st: SurfaceEstimateSettings) -> np.ndarra
     if not st.enabled:
         return np.zeros(2)
     speed = math.hypot(v[0], v[1])
-    if not (pressing and speed > st.slide_speed):
+    if not (pressing and speed > st.slide_speed and abs(v[2]) <= st.max_slope * speed):
         new = g.copy()
     else:
         u = v[:2] / speed
@@ -144,19 +144,24 @@ def test_held_when_not_pressing_or_not_sliding() -> None:
     assert np.array_equal(step(g0, [0.05, 0.0, 0.02], f, pressing=False), g0)
     assert np.array_equal(step(g0, [0.004, 0.0, 0.002], f), g0)  # below slide_speed 5 mm/s
     assert not np.array_equal(step(g0, [0.006, 0.0, 0.002], f), g0)
+    # rising faster than the steepest slope followed (0.577) explains: a step, not a slope
+    assert np.array_equal(step(g0, [0.05, 0.0, 0.03], f), g0)
+    assert not np.array_equal(step(g0, [0.05, 0.0, 0.028], f), g0)
 
 
 def test_rate_and_slope_bounds() -> None:
     st = SurfaceEstimateSettings(max_slope_rate=2.0, slope_track_length=1e-5)
-    g = step([0.0, 0.0], [0.05, 0.0, 0.05], [0.0, 0.0, 8.0], st=st)  # slope 1 in one tick
+    g = step([0.0, 0.0], [0.05, 0.0, 0.025], [0.0, 0.0, 8.0], st=st)  # slope 0.5 in one tick
     assert np.linalg.norm(g) == pytest.approx(2.0 * DT, rel=1e-12)
+    # the force direction says 0.3 across the stroke, the kinematics 0.08 along: |g| → 0.1
     st = SurfaceEstimateSettings(max_slope=0.1, max_slope_rate=100.0, slope_track_length=1e-5)
+    f = 8.0 * np.array([0.0, -0.3, 1.0]) / math.sqrt(1.09)
     g = np.zeros(2)
     for _ in range(100):
-        g = step(g, [0.05, 0.0, 0.05], [0.0, 0.0, 8.0], st=st)
+        g = step(g, [0.05, 0.0, 0.004], f, st=st)
     assert np.linalg.norm(g) == pytest.approx(0.1, rel=1e-12)
     disabled = SurfaceEstimateSettings(enabled=False)
-    assert np.array_equal(step([0.3, 0.1], [0.05, 0, 0.05], [0, 0, 8.0], st=disabled), [0, 0])
+    assert np.array_equal(step([0.3, 0.1], [0.05, 0, 0.01], [0, 0, 8.0], st=disabled), [0, 0])
 
 
 def _num(expr_fn, *args):

@@ -32,7 +32,9 @@ and a slow pen (where the indentation's own changes dominate ż) moves it little
     g ← g + Δ,  then  g ← g · min(1, g_max / |g|)  (g_max = ``max_slope``)
 
 The rate bound bounds how fast the handed-out normal turns (|ṅ| ≤ ṡ_max rad/s for small
-slopes), so one bad sample cannot flip the pen; not pressing or not sliding, g is held.
+slopes), so one bad sample cannot flip the pen; not pressing, not sliding, or moving along the
+normal faster than the steepest slope followed explains (|ż| > g_max |v_xy|: a step of the
+surface, a shove), g is held.
 
 **What the estimate feeds** (:mod:`.kernel`): the normal-motion task's velocity feed-forward
 in contact, ż_ref = g·v_xy (the surface moving along the told normal under the sliding pen is
@@ -118,6 +120,9 @@ def slope_step(
     u = ca.vertcat(vx, vy) / ca.fmax(speed, 1e-9)
     w = ca.vertcat(-u[1], u[0])
     sliding = ca.logic_and(pressing > 0.5, speed > s["slide_speed"])
+    # a normal speed no slope within max_slope explains (a step of the surface, a shove) is
+    # not a slope measurement
+    sliding = ca.logic_and(sliding, ca.fabs(v_s[2]) <= s["max_slope"] * speed)
     e_u = v_s[2] / ca.fmax(speed, 1e-9) - ca.dot(g, u)
     t = tangent(g, u)
     f_perp = force - ca.dot(force, t) * t
