@@ -39,7 +39,10 @@ def settings_vector(st: SurfaceEstimateSettings) -> np.ndarray:
     return np.array([vals[k] for k in SURFACE_SETTINGS])
 
 
-def step(g, v, f, pressing=True, has_tan=True, st=SurfaceEstimateSettings()) -> np.ndarray:
+DEFAULT = SurfaceEstimateSettings()
+
+
+def step(g, v, f, pressing=True, has_tan=True, st=DEFAULT) -> np.ndarray:
     out = STEP(g, v, f, float(pressing), float(has_tan), settings_vector(st))
     return np.asarray(out).ravel()
 
@@ -125,7 +128,9 @@ def test_slope_across_the_stroke_from_the_force_direction() -> None:
     np.testing.assert_allclose(g, [0.2, 0.1], atol=2e-3)
     g = slide([-0.1, 0.25], direction=(0.0, 1.0))
     np.testing.assert_allclose(g, [-0.1, 0.25], atol=2e-3)
-    off = slide([0.2, 0.1], st=SurfaceEstimateSettings(max_slope_rate=10.0, use_force_direction=False))
+    off = slide(
+        [0.2, 0.1], st=SurfaceEstimateSettings(max_slope_rate=10.0, use_force_direction=False)
+    )
     assert off[1] == 0.0
 
 

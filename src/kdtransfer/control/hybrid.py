@@ -70,6 +70,7 @@ from kdtransfer.control.solvers import ProxSuiteBackend, QPBackend, QPSolution
 from kdtransfer.control.solvers.soft_limits import SoftJointLimitQP
 from kdtransfer.control.staleness import SetpointClock
 from kdtransfer.control.surface import SurfaceFrame
+from kdtransfer.control.surface_law import SurfaceEstimateSettings
 from kdtransfer.control.tasks import (
     ContactForceTask,
     LeakyForcePI,
@@ -79,7 +80,6 @@ from kdtransfer.control.tasks import (
     PostureTask,
 )
 from kdtransfer.control.tick_kernel import TickKernel
-from kdtransfer.control.surface_law import SurfaceEstimateSettings
 from kdtransfer.control.tick_logic import PHASE_SETTINGS, PHASES, STATE
 from kdtransfer.control.types import (
     ContactPhase,
