@@ -21,8 +21,9 @@
   first-order filter of time constant ``surface_track_time`` (s),
   c_h ← c_a + (dt / T) (h − c_a), where c_a = c_h + g·v_xy dt is the height advanced along
   the estimated slope (:mod:`.surface_law`; c_a = c_h without an estimate). A surface that is
-  tilted, offset or curved without the controller being told changes under a sliding pen at a few mm/s and is followed; a pen
-  falling into a hole moves faster than T allows and is a loss. The machine then goes to
+  tilted, offset or curved without the controller being told changes under a sliding pen at
+  a few mm/s and is followed; a pen falling into a hole moves faster than T allows and is a
+  loss. The machine then goes to
   LIFT and stays latched in ``lost`` until the desired force returns to zero (end of stroke).
 * APPROACH gives up (``lost``) when the tip is ``max_search`` (m) below the nominal plane
   without finding the surface.
