@@ -82,9 +82,9 @@ def test_kernel_law_matches_the_stated_law(seed: int) -> None:
     rng = np.random.default_rng(seed)
     variants = [
         SurfaceEstimateSettings(),
-        SurfaceEstimateSettings(use_force_direction=False),
+        SurfaceEstimateSettings(use_force_direction=True),
         SurfaceEstimateSettings(max_slope_rate=50.0, slope_track_length=1e-3),
-        SurfaceEstimateSettings(max_slope=0.05),
+        SurfaceEstimateSettings(max_slope=0.05, use_force_direction=True),
         SurfaceEstimateSettings(enabled=False),
     ]
     for _ in range(200):
@@ -104,7 +104,7 @@ def test_kernel_law_matches_the_stated_law(seed: int) -> None:
 def slide(g_true, n_ticks=1500, speed=0.05, direction=(1.0, 0.0), mu=0.3, st=None, has_tan=True):
     """The pen sliding on the plane z = g_true·(x, y) at ``speed``; the F/T sees 8 N along the
     normal plus kinetic friction μ N against the motion, along the surface."""
-    st = st or SurfaceEstimateSettings(max_slope_rate=10.0)
+    st = st or SurfaceEstimateSettings(max_slope_rate=10.0, use_force_direction=True)
     g_true = np.asarray(g_true, dtype=float)
     d = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
     v = np.array([*(speed * d), speed * (g_true @ d)])
@@ -159,7 +159,9 @@ def test_rate_and_slope_bounds() -> None:
     g = step([0.0, 0.0], [0.05, 0.0, 0.025], [0.0, 0.0, 8.0], st=st)  # slope 0.5 in one tick
     assert np.linalg.norm(g) == pytest.approx(2.0 * DT, rel=1e-12)
     # the force direction says 0.3 across the stroke, the kinematics 0.08 along: |g| → 0.1
-    st = SurfaceEstimateSettings(max_slope=0.1, max_slope_rate=100.0, slope_track_length=1e-5)
+    st = SurfaceEstimateSettings(
+        max_slope=0.1, max_slope_rate=100.0, slope_track_length=1e-5, use_force_direction=True
+    )
     f = 8.0 * np.array([0.0, -0.3, 1.0]) / math.sqrt(1.09)
     g = np.zeros(2)
     for _ in range(100):

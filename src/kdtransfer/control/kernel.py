@@ -236,7 +236,7 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     # the decisions replace the corresponding task, limit and friction parameters
     normal_p: dict[str, Any] = group("normal")
     # in contact: follow the estimated surface's rise under the sliding pen, ż = g·v_xy
-    zdot_ref = ca.if_else(free, zdot_ref, ca.dot(g_act, v_xy))
+    zdot_ref = ca.if_else(free, zdot_ref, su["feed_forward"] * ca.dot(g_act, v_xy))
     normal_p.update(position=free, velocity=0.0, z_ref=z_ref, zdot_ref=zdot_ref)
     normal_p["a_bias"] = ca.if_else(ca.logic_and(contact, u < 0.0), mo["excess_to_accel"] * -u, 0.0)
     force = group("force")

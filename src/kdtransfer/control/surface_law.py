@@ -66,6 +66,7 @@ SURFACE_SETTINGS = (
     "estimate",  # 1: the estimate is used (0: g stays 0, the told surface)
     "slope_noise",  # σ_g, the estimate's noise floor (shrinkage of what is acted on)
     "map_reference",  # 1: the reference is laid on the estimated plane (reference_map)
+    "feed_forward",  # 1: the normal task follows the estimated surface's rise, ż_ref = g·v_xy
 )
 
 
@@ -151,10 +152,16 @@ class SurfaceEstimateSettings:
         max_slope: the steepest slope followed (tan 30° by default).
         slide_speed: m/s, in-plane tip speed below which nothing is measured.
         use_force_direction: measure the slope across the stroke from the F/T tangential force.
+            Off by default: only the normal channel of the wrist reading is tared, so on a
+            tilted told surface the tangential reading carries the tool's weight (m g sin θ,
+            ≈ 1 N on a 19° board), which this measurement would take for a slope; switch it on
+            with a gravity-compensated tangential reading.
         project_force: take the force measured along n̂(g) (f·n̂, with an F/T reading) as the
             normal force the force loop tracks, instead of the told normal's component f_n.
         slope_noise: σ_g, the estimate's noise floor: what the controller acts on is the
             estimate shrunk by |g|² / (|g|² + σ_g²) (:func:`acted_slope`).
+        feed_forward: in contact, the normal-motion task's velocity reference is the estimated
+            surface's rise under the pen, g·v_xy (else 0: damped as a disturbance).
         map_reference: lay the drawing's (x, y) on the estimated plane through the told
             origin (:func:`reference_map`) instead of on the told plane.
         enabled: False: g stays 0 (the controller believes the told surface, as before).
@@ -165,9 +172,10 @@ class SurfaceEstimateSettings:
     max_slope_rate: float = 2.0
     max_slope: float = 0.577
     slide_speed: float = 5e-3
-    use_force_direction: bool = True
+    use_force_direction: bool = False
     project_force: bool = True
-    map_reference: bool = True
+    map_reference: bool = False
+    feed_forward: bool = True
     enabled: bool = True
 
     def __post_init__(self) -> None:
@@ -184,7 +192,13 @@ class SurfaceEstimateSettings:
                 raise ParameterError(
                     f"SurfaceEstimateSettings.{name} must be in [{lo}, {hi}], got {value!r}"
                 )
-        for name in ("use_force_direction", "project_force", "map_reference", "enabled"):
+        for name in (
+            "use_force_direction",
+            "project_force",
+            "map_reference",
+            "feed_forward",
+            "enabled",
+        ):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(
                     f"SurfaceEstimateSettings.{name} must be True or False, "
@@ -203,4 +217,5 @@ class SurfaceEstimateSettings:
             "estimate": float(self.enabled),
             "slope_noise": self.slope_noise,
             "map_reference": float(self.map_reference),
+            "feed_forward": float(self.feed_forward),
         }
