@@ -168,7 +168,7 @@ class SurfaceEstimateSettings:
     """
 
     slope_track_length: float = 0.004
-    slope_noise: float = 0.01
+    slope_noise: float = 0.02
     max_slope_rate: float = 2.0
     max_slope: float = 0.577
     slide_speed: float = 5e-3
