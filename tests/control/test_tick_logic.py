@@ -33,7 +33,8 @@ def _compiled_laws():
     s = {k: ca.SX.sym(k) for k in PHASE_SETTINGS}
     pi = {k: ca.SX.sym(k) for k in ("kp", "ki", "leak", "cap")}
     f_des, f_meas, h = ca.SX.sym("f_des"), ca.SX.sym("f_meas"), ca.SX.sym("h")
-    new = phase_step(st, f_des, f_meas, h, s)
+    adv = ca.SX.sym("advance")  # the surface estimate's predicted height change (surface_law)
+    new = phase_step(st, f_des, f_meas, h, s, adv)
     u, integral = force_pi_step(
         st["integral"], new["f_ref"], f_meas, in_contact(new["phase"]), pi, s["dt"]
     )
@@ -48,6 +49,7 @@ def _compiled_laws():
             f_des,
             f_meas,
             h,
+            adv,
         ],
         [ca.vertcat(*(new[k] for k in keys)), u],
     )
@@ -92,11 +94,14 @@ def test_compiled_laws_equal_the_python_references(seed):
     seen = set()
     lost_ticks = 0
     f_des, f_meas, h = _sequence(rng, 8000)
+    # odd seeds: the surface under the pen moves by a slope × in-plane step each tick
+    slope_step = rng.uniform(-3e-5, 3e-5, len(h)) if seed % 2 else np.zeros(len(h))
     for k in range(len(h)):
         fd = min(float(f_des[k]), 15.0)
-        phase = ref.update(fd, float(f_meas[k]), float(h[k]))
+        adv = float(slope_step[k])
+        phase = ref.update(fd, float(f_meas[k]), float(h[k]), adv)
         u_ref = ref_pi.step(ref.f_ref, float(f_meas[k]), active=ref.in_contact)
-        out, u = fn(state, s_vec, pi_vec, fd, f_meas[k], h[k])
+        out, u = fn(state, s_vec, pi_vec, fd, f_meas[k], h[k], adv)
         out = np.asarray(out).ravel()
         new = dict(zip(keys, out, strict=True))
         assert PHASES[int(new["phase"])] is phase, k
