@@ -209,6 +209,8 @@ def _graph(parts: KernelParts, nv: int) -> tuple[ParameterLayout, list[ca.Functi
     new = phase_step(st, f_des, f_meas, height, ph_s, ca.dot(g_act, v_xy) * dt)
     contact = in_contact(new["phase"])
     pressing = ca.logic_and(contact, f_meas > ph_s["contact_floor"])
+    steady = ca.fabs(new["f_ref"] - st["f_ref"]) <= su["steady_force_rate"] * dt
+    pressing = ca.logic_and(pressing, steady)  # a changing force changes the indentation
     g_next = slope_step(g, s.v_s, f_vec, pressing, has_tan, su, dt)
     g_act = acted_slope(g_next, su)  # what the tasks and the dynamics act on
     n_s = unit_normal(g_act)

@@ -36,6 +36,10 @@ slopes), so one bad sample cannot flip the pen; not pressing, not sliding, or mo
 normal faster than the steepest slope followed explains (|ż| > g_max |v_xy|: a step of the
 surface, a shove), g is held.
 
+The kernel measures only while the force reference is steady (changing at most
+``steady_force_rate``): a changing force changes the indentation, which ż would take for a
+slope.
+
 **What the estimate feeds** (:mod:`.kernel`): the normal-motion task's velocity feed-forward
 in contact, ż_ref = g·v_xy (the surface moving along the told normal under the sliding pen is
 followed instead of damped); the pen-axis target −n̂(g); the contact-force direction of the
@@ -67,6 +71,7 @@ SURFACE_SETTINGS = (
     "slope_noise",  # σ_g, the estimate's noise floor (shrinkage of what is acted on)
     "map_reference",  # 1: the reference is laid on the estimated plane (reference_map)
     "feed_forward",  # 1: the normal task follows the estimated surface's rise, ż_ref = g·v_xy
+    "steady_force_rate",  # N/s: a force reference changing faster holds the estimate
 )
 
 
@@ -160,6 +165,9 @@ class SurfaceEstimateSettings:
             normal force the force loop tracks, instead of the told normal's component f_n.
         slope_noise: σ_g, the estimate's noise floor: what the controller acts on is the
             estimate shrunk by |g|² / (|g|² + σ_g²) (:func:`acted_slope`).
+        steady_force_rate: N/s; while the force reference changes faster, the pen's
+            indentation changes with it (0.33 mm at 2 N on the 6 kN/m mat) and ż is no slope
+            measurement: the estimate is held (the kernel folds this into ``pressing``).
         feed_forward: in contact, the normal-motion task's velocity reference is the estimated
             surface's rise under the pen, g·v_xy (else 0: damped as a disturbance).
         map_reference: lay the drawing's (x, y) on the estimated plane through the told
@@ -176,6 +184,7 @@ class SurfaceEstimateSettings:
     project_force: bool = True
     map_reference: bool = False
     feed_forward: bool = True
+    steady_force_rate: float = 2.0
     enabled: bool = True
 
     def __post_init__(self) -> None:
@@ -185,6 +194,7 @@ class SurfaceEstimateSettings:
             "max_slope": (0.0, 2.0),
             "slide_speed": (0.0, 1.0),
             "slope_noise": (0.0, 1.0),
+            "steady_force_rate": (0.0, 1e5),
         }
         for name, (lo, hi) in ranges.items():
             value = getattr(self, name)
@@ -218,4 +228,5 @@ class SurfaceEstimateSettings:
             "slope_noise": self.slope_noise,
             "map_reference": float(self.map_reference),
             "feed_forward": float(self.feed_forward),
+            "steady_force_rate": self.steady_force_rate,
         }
