@@ -29,6 +29,7 @@ from kdtransfer.control.hybrid.tasks import (
 )
 from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.control.shared.start_posture import start_posture
+from kdtransfer.control.shared.surface_law import SurfaceEstimateSettings
 from kdtransfer.control.shared.touchdown import TouchdownSettings
 from kdtransfer.interface import (
     ContactPhase,
@@ -63,6 +64,7 @@ __all__ = [
     "PostureTask",
     "RobotState",
     "Setpoint",
+    "SurfaceEstimateSettings",
     "SurfaceFrame",
     "Task",
     "TipTask",

@@ -10,6 +10,7 @@ import numpy as np
 from kdtransfer.control.hybrid.gains import HybridGains
 from kdtransfer.control.hybrid.solvers import QPBackend
 from kdtransfer.control.shared.phases import PhaseSettings
+from kdtransfer.control.shared.surface_law import SurfaceEstimateSettings
 from kdtransfer.control.shared.touchdown import TouchdownSettings
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.interface.arrays import FloatArray
@@ -31,6 +32,7 @@ def check_arguments(
     closed_form: Any,
     approach_timeout: Any,
     touchdown: Any = None,
+    surface_estimate: Any = None,
 ) -> FloatArray | None:
     """Raise ParameterError on the first invalid argument; return the posture as an array."""
     if not isinstance(robot, RobotModel):
@@ -58,6 +60,7 @@ def check_arguments(
         ("phases", phases, PhaseSettings),
         ("backend", backend, QPBackend),
         ("touchdown", touchdown, TouchdownSettings),
+        ("surface_estimate", surface_estimate, SurfaceEstimateSettings),
     ):
         if value is not None and not isinstance(value, kind):
             raise ParameterError(f"{name} must be a {kind.__name__} or None, got {value!r}")

@@ -77,6 +77,7 @@ from kdtransfer.control.shared.contact_laws import PHASES
 from kdtransfer.control.shared.input_checks import V_SLACK, InputChecker
 from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.control.shared.setpoint_clock import SetpointClock
+from kdtransfer.control.shared.surface_law import SurfaceEstimateSettings
 from kdtransfer.control.shared.tick_monitor import TARE_HEIGHT_M, TickMonitor, as_flag
 from kdtransfer.control.shared.touchdown import TouchdownSettings
 from kdtransfer.interface.arrays import FloatArray
@@ -126,6 +127,9 @@ class HybridForcePositionController(LawStateReadout):
             :class:`PenAxisTask` (the contact laws read them).
         limits: the bounds (default :func:`~.defaults.default_limits`); must contain one
             :class:`JointLimit`, :class:`TorqueLimit` and :class:`ForceLimit`.
+        surface_estimate: :class:`SurfaceEstimateSettings` of the online estimate of the
+            surface's slope under the pen (:mod:`kdtransfer.control.shared.surface_law`;
+            default: on, its defaults).
         touchdown: :class:`TouchdownSettings` of the touch-down law (landing speed near the
             believed plane, end of the force ramp; :mod:`kdtransfer.control.shared.touchdown`).
     """
@@ -152,11 +156,14 @@ class HybridForcePositionController(LawStateReadout):
         tasks: Sequence[Task] | None = None,
         limits: Sequence[Limit] | None = None,
         touchdown: TouchdownSettings | None = None,
+        surface_estimate: SurfaceEstimateSettings | None = None,
     ) -> None:
         posture = check_arguments(
             robot, dt, surface, gains, phases, friction_coefficient, friction_compensation,
             posture, backend, max_qp_failures, closed_form, approach_timeout, touchdown,
+            surface_estimate,
         )  # fmt: skip
+        self.surface_estimate = surface_estimate or SurfaceEstimateSettings()
         self.touchdown = TouchdownSettings() if touchdown is None else touchdown
         self.robot, self.dt, self.nv = robot, float(dt), robot.nv
         self.layout = QPLayout(self.nv)  # the decision vector x = [q̈, τ, f_n]
@@ -192,7 +199,7 @@ class HybridForcePositionController(LawStateReadout):
         )  # fmt: skip
         settings = law_settings(
             self.phase_settings, g, self.dt, self.force_cap, self.mu, friction_compensation,
-            self.touchdown,
+            self.touchdown, self.surface_estimate,
         )  # fmt: skip
         self.kernel = k = TickKernel(ts, robot, self.surface, settings, REGULARISATION)
         # the first posture task's reference (a view of the kernel's input, bound above)
@@ -300,7 +307,8 @@ class HybridForcePositionController(LawStateReadout):
         if rejected is not None:
             return self._hold(rejected.status, rejected.q, rejected.v, rejected.reason)
         self._state[:] = self._tick_out[STATE_AT:]  # a valid tick: the laws advance
-        code, f_ref = vals[STATE_AT + STATE_INDEX.phase], vals[STATE_AT + STATE_INDEX.f_ref]
+        at = STATE_AT
+        code, f_ref = vals[at + STATE_INDEX.phase], vals[at + STATE_INDEX.f_ref]
         u = vals[OUT.u]
         self._tip_z = z_s = vals[OUT.z_s]
         phase = PHASES[int(code)]
@@ -358,6 +366,8 @@ class HybridForcePositionController(LawStateReadout):
             phase, f_ref, f_cmd, f_ref - f_meas if in_contact else 0.0,
             float(self._x[-1]) if solved else NAN, sol, relaxed, slack, active,
             (t_start, t_dyn, t_build, t_solve, time.perf_counter()), [x_s, y_s, z_s], mon.bias,
+            vals[at + STATE_INDEX.contact_height] if vals[at + STATE_INDEX.has_contact_height] > 0.5
+            else NAN, (vals[at + STATE_INDEX.gx], vals[at + STATE_INDEX.gy]),
         )  # fmt: skip
         return ControlOutput(out, status, info, None, as_flag(flags) if flags else _NO_FLAGS)
 
@@ -374,6 +384,9 @@ class HybridForcePositionController(LawStateReadout):
         self._state[_IXY] = 0.0
         if self.monitor.sensor_fault:
             flags |= ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
+        c_h = self.contact_height
+        slope = (float(self._state[STATE_INDEX.gx]), float(self._state[STATE_INDEX.gy]))
         return self.output.hold(
-            status, q, v, reason, flags, self.phase, self.monitor.bias, self._t_start
-        )
+            status, q, v, reason, flags, self.phase, self.monitor.bias, self._t_start,
+            (NAN if c_h is None else c_h, slope),
+        )  # fmt: skip

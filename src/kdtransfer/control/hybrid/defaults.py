@@ -23,6 +23,7 @@ from kdtransfer.control.hybrid.tasks import (
 )
 from kdtransfer.control.shared.contact_laws import PHASE_SETTINGS
 from kdtransfer.control.shared.phases import PhaseSettings
+from kdtransfer.control.shared.surface_law import SurfaceEstimateSettings
 from kdtransfer.control.shared.tick_monitor import (
     CARTESIAN_ACCEL_LIMIT_M_S2,
     CARTESIAN_SPEED_LIMIT_M_S,
@@ -81,8 +82,10 @@ def law_settings(
     mu: float,
     friction_compensation: str,
     touchdown: TouchdownSettings,
+    surface: SurfaceEstimateSettings,
 ) -> dict[str, dict[str, float]]:
-    """The contact laws' settings by kernel group ("phases", "pi", "motion", "touchdown")."""
+    """The contact laws' settings by kernel group ("phases", "pi", "motion", "touchdown",
+    "surface")."""
     return {
         "phases": {**{k: getattr(phases, k) for k in PHASE_SETTINGS if k != "dt"}, "dt": dt},
         "pi": {
@@ -108,4 +111,5 @@ def law_settings(
             "ready_dist": READY_DISTANCE_M,
         },
         "touchdown": touchdown.values(),
+        "surface": surface.values(),
     }

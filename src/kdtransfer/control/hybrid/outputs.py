@@ -103,9 +103,11 @@ class TorqueOutput:
         phase: ContactPhase,
         force_bias: float,
         t_start: float,
+        surface: tuple[float, tuple[float, float]] = (NAN, (NAN, NAN)),
     ) -> ControlOutput:
         """The safe hold's output (:mod:`.safe_hold`): at q (unknown: the last valid q; none
-        ever: the last torque), without damping terms when v is unknown."""
+        ever: the last torque), without damping terms when v is unknown. ``surface``: the
+        surface estimate for ``info`` (contact height m, slope)."""
         hold = self.safe_hold
         try:
             self.f_hold = max(0.0, self.f_hold - self.force_rate * self.dt)
@@ -133,5 +135,7 @@ class TorqueOutput:
             f_hold=self.f_hold,
             iterations=0,
             tick_us=(time.perf_counter() - t_start) * 1e6,
+            surface_height=surface[0],
+            surface_slope=surface[1],
         )
         return ControlOutput(out, status, info, None, flags)

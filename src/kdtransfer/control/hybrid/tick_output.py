@@ -46,6 +46,8 @@ INFO_KEYS = (
     "braking",
     "reason",
     "f_hold",
+    "surface_height",  # m, the contact height estimate above the told plane (NaN: none yet)
+    "surface_slope",  # (g_x, g_y), the surface slope estimate in the told frame (surface_law)
 )
 """The keys of every tick's ``info`` (NaN, "" or None where a value does not apply)."""
 
@@ -63,6 +65,8 @@ def solved_info(
     times: tuple[float, float, float, float, float],
     tip: list[float],
     force_bias: float,
+    surface_height: float,
+    surface_slope: tuple[float, float],
 ) -> dict[str, Any]:
     """The ``info`` of a tick that reached the QP (the keys of :data:`INFO_KEYS`, in order);
     ``times`` are perf_counter stamps at the start, after dynamics, kernel, solve and at the
@@ -89,4 +93,6 @@ def solved_info(
         "braking": False,
         "reason": "",
         "f_hold": float("nan"),
+        "surface_height": surface_height,
+        "surface_slope": surface_slope,
     }

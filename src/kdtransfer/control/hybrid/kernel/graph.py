@@ -26,12 +26,14 @@ The QP (x = [q̈, τ, f_n], see :mod:`..controller`)::
 
     H = blkdiag(Jtᵀ W Jt + (w_p + ε) I, ε I, w_f + ε),   g = [−Jtᵀ W r − w_p q̈*_p ; 0 ; −w_f f*]
     A = [M, −I, −J_c],   b = −h + J_s,xᵀ f_t,x + J_s,yᵀ f_t,y,
-    J_c = J_s,n − μ̂ (û_x J_s,x + û_y J_s,y)
+    J_c = (n̂(g) − μ̂ t̂(g, û))ᵀ J_s
 
 with Jt the stacked rows of the tip tasks (S J, r = a* − S J̇v) and of the joint tasks (A,
 r = q̈*), W their weights, w_p the summed weight of the identity joint tasks (the posture:
 w_p q̈*_p their weighted sum), w_f f* the force tasks' weighted targets, J_s the surface-frame
-linear Jacobian (rows x, y, n). Every limit of a block (q̈, τ, f_n) is intersected into lb, ub.
+linear Jacobian (rows x, y, n), n̂(g) the estimated surface normal and t̂(g, û) its tangent
+above the reference direction û (:mod:`kdtransfer.control.shared.surface_law`; n̂ = ẑ and
+t̂ = û on the told plane). Every limit of a block (q̈, τ, f_n) is intersected into lb, ub.
 
 Friction of the sliding pen is handled one of two ways. By default
 (``friction_compensation="model"``) Coulomb's law along the *reference* velocity is part of
@@ -68,6 +70,14 @@ from kdtransfer.control.shared.contact_laws import (
     height_target,
     in_contact,
     phase_step,
+)
+from kdtransfer.control.shared.surface_law import (
+    SURFACE_SETTINGS,
+    acted_slope,
+    reference_map,
+    slope_step,
+    tangent,
+    unit_normal,
 )
 from kdtransfer.control.shared.touchdown import (
     TOUCHDOWN_SETTINGS,
@@ -114,6 +124,7 @@ FIXED_GROUPS: dict[str, Mapping[str, int | Shape]] = {
     "pi": dict.fromkeys(PI_SETTINGS, 1),
     "motion": dict.fromkeys(MOTION_SETTINGS, 1),
     "touchdown": dict.fromkeys(TOUCHDOWN_SETTINGS, 1),
+    "surface": dict.fromkeys(SURFACE_SETTINGS, 1),
 }
 
 
@@ -161,15 +172,39 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
     st, ph_s, pi_s, mo = group("state"), group("phases"), group("pi"), group("motion")
     dt = ph_s["dt"]
     f_des = ca.fmin(inputs["sp_force"], fl["cap"])
-    f_meas, height = inputs["force"], s.p_s[2]
+    height = s.p_s[2]
+    # the surface estimate (surface_law): slope g, normal n̂(g), measured force along it
+    su = group("surface")
+    has_tan = inputs["has_tangential"]
+    f_vec = ca.vertcat(inputs["tangential"] * ca.if_else(has_tan > 0.5, 1.0, 0.0), inputs["force"])
+    g = ca.vertcat(st["gx"], st["gy"])
+    g_act = acted_slope(g, su)
+    n_s = unit_normal(g_act)
+    projected = ca.logic_and(su["project_force"] > 0.5, has_tan > 0.5)
+    f_meas = ca.if_else(projected, ca.dot(n_s, f_vec), inputs["force"])
+    v_xy = s.v_s[:2]
     td = group("touchdown")  # the touch-down law (:mod:`.touchdown`)
-    new = phase_step(st, f_des, f_meas, height, ph_s, lambda f, g, r: ramp_up_rate(f, g, r, td))
+    new = phase_step(
+        st, f_des, f_meas, height, ph_s,
+        lambda f, g_, r: ramp_up_rate(f, g_, r, td), ca.dot(g_act, v_xy) * dt,
+    )  # fmt: skip
     contact = in_contact(new["phase"])
+    pressing = ca.logic_and(contact, f_meas > ph_s["contact_floor"])
+    steady = ca.fabs(new["f_ref"] - st["f_ref"]) <= su["steady_force_rate"] * dt
+    pressing = ca.logic_and(pressing, steady)  # a changing force changes the indentation
+    g_next = slope_step(g, s.v_s, f_vec, pressing, has_tan, su, dt)
+    g_act = acted_slope(g_next, su)  # what the tasks and the dynamics act on
+    n_s = unit_normal(g_act)
     u, integral = force_pi_step(st["integral"], new["f_ref"], f_meas, contact, pi_s, dt)
     lift_height = ca.if_else(new["has_contact_height"] > 0.5, new["contact_height"], 0.0)
     lift_height = lift_height + ph_s["hover"]
     decisions = s.decisions
     decisions["integral"] = ca.vertcat(st["ix"], st["iy"])
+    # the reference lies on the estimated plane through the told origin (surface_law)
+    on_plane = reference_map(n_s, su)
+    for key in ("p_ref", "v_ref", "a_ref"):
+        plane_p[key] = ca.mtimes(on_plane, plane_p[key])
+    axis_p["normal"] = ca.mtimes(s.R_s, n_s)  # the pen-axis task's target: −n̂(g), world
     axis_error = ca.norm_2(axis.error_expression(s, axis_p))
     plane_error = ca.norm_2(plane.error_expression(s, plane_p))
     ready = ca.logic_and(axis_error <= mo["ready_axis"], plane_error <= mo["ready_dist"])
@@ -180,6 +215,9 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
     )
     i_xy = plane.integral_next(s, plane_p, dt)
     new.update(integral=integral, z_target=z_ref, free=free, ix=i_xy[0], iy=i_xy[1])
+    new.update(gx=g_next[0], gy=g_next[1])
+    # in contact: follow the estimated surface's rise under the sliding pen, ż = g·v_xy
+    zdot_ref = ca.if_else(free, zdot_ref, su["feed_forward"] * ca.dot(g_act, v_xy))
     state_next = ca.vertcat(*(new[k] for k in STATE))
     decisions.update(
         contact=contact,
@@ -238,7 +276,10 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
     # dynamics: M q̈ − τ − J_cᵀ f_n = −h + J_tᵀ f_t
     Js = s.J_s
     mu_u, f_t = qp["mu_u"], qp["f_t"]
-    j_c = Js[2, :] - mu_u[0] * Js[0, :] - mu_u[1] * Js[1, :]
+    # the force variable acts along n̂(g); friction μ̂ f_n against the reference velocity, along
+    # the estimated surface's tangent t̂ above it (|mu_u| = μ̂ on a sliding reference)
+    t_s = tangent(g_act, v_ref / ca.fmax(ca.norm_2(v_ref), 1e-12))
+    j_c = ca.mtimes((n_s - ca.norm_2(mu_u) * t_s).T, Js)
     A = ca.horzcat(s.M, -eye, -j_c.T)
     b = -s.h + Js[0, :].T * f_t[0] + Js[1, :].T * f_t[1]
 

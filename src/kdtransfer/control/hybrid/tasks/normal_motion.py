@@ -3,13 +3,15 @@
 Desired normal acceleration a_n* (m/s²), with z the tip height above the plane and ż its rate:
 
 * free space (approach, lift):  a_n* = Kp (z_ref − z) + Kd (ż_ref − ż)
-* in contact:                   a_n* = −Kc ż + a_bias
+* in contact:                   a_n* = Kc (ż_ref − ż) + a_bias
 
 Which one applies, z_ref, ż_ref and a_bias are this tick's decisions of the contact laws
 (``s.decisions``: "free", "z_ref", "zdot_ref", "a_bias";
 :mod:`kdtransfer.control.shared.contact_laws`):
 the height target of the approach and lift, and a_bias (m/s², ≥ 0, away from the surface) when
-the arm presses harder than wanted even with zero push (the force PI's negative demand).
+the arm presses harder than wanted even with zero push (the force PI's negative demand). In
+contact ż_ref is the rate at which the estimated surface rises under the sliding pen, g·v_xy
+(:mod:`kdtransfer.control.shared.surface_law`; 0 on the told plane).
 
 Selection row: the outward normal n̂ on the linear part. In contact the force task, not this
 one, sets the push; the damping row only removes normal velocity.
@@ -46,7 +48,7 @@ class NormalMotionTask(TipTask):
         d = s.decisions
         z, zd = s.p_s[2], s.v_s[2]
         position = p["kp"] * (d["z_ref"] - z) + p["kd"] * (d["zdot_ref"] - zd)
-        damping = d["a_bias"] - p["kc"] * zd
+        damping = d["a_bias"] + p["kc"] * (d["zdot_ref"] - zd)
         a_star = ca.if_else(d["free"] > 0.5, position, damping)
         S = ca.horzcat(s.normal.T, ca.SX.zeros(1, 3))
         return S, a_star
