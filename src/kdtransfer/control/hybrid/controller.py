@@ -1,15 +1,9 @@
 """The hybrid force/position whole-arm QP controller (torque level, one QP per tick).
 
-Decision vector x = [q̈, τ, f_n] (see :class:`~kdtransfer.control.hybrid.kernel.qp_layout.QPLayout`).
-Every tick solves
-
-    min_x  Σ_k w_k ‖A_k x − b_k‖² + ε ‖x‖²
-    s.t.   M(q) q̈ − τ − J_cᵀ f_n = −h(q, v) + J_tᵀ f_t          (dynamics, exact)
-           q̈⁻ ≤ q̈ ≤ q̈⁺                                         (joint position/velocity)
-           max(−τ̄, τ_prev − ρ dt) ≤ τ ≤ min(τ̄, τ_prev + ρ dt)   (torque and torque rate)
-           0 ≤ f_n ≤ f_cap  (contact phases)   /   f_n = 0  (free space)
-
-with J_c the contact row and f_t the friction model (:mod:`.kernel.graph`).
+Every tick solves one QP in x = [q̈ (rad/s²), τ (N·m), f_n (N)]: the tasks' weighted least
+squares subject to the exact rigid-body dynamics with the contact force, the joint
+position/velocity bounds on q̈, the torque and torque-rate box and 0 ≤ f_n ≤ f_cap in contact
+(f_n = 0 in free space); :mod:`.kernel.graph` states it in full, with the friction model.
 The controller is built from a list of tasks and limits (:mod:`kdtransfer.control.contracts`;
 :func:`~.defaults.default_tasks` and :func:`~.defaults.default_limits` are today's set: in-plane
 PD tracking, normal motion by phase, pen axis perpendicular to the surface, posture, normal
@@ -18,26 +12,19 @@ active at the optimum the kernel's closed form solves the QP exactly (:mod:`.ker
 the other ticks go to one persistent, warm-started QP backend (:mod:`.solvers`, ProxSuite by
 default): torque or rate saturation, joint limits, faults.
 
-All of the tick's arithmetic — value checks, contact phases, force PI, height target,
-friction, task rows, dynamics and bounds — runs in one compiled CasADi function
-(:mod:`.kernel.graph`) that reads Pinocchio's data in place and writes the QP buffers. The
-contact laws' state lives in the kernel's parameter vector only; ``phase``, ``f_ref``,
-``contact_height``, ``lost`` and ``force_integral`` read it there.
+All of the tick's arithmetic (value checks, contact laws, task rows, dynamics, bounds) runs
+in one compiled CasADi function (:mod:`.kernel.graph`), reading Pinocchio's data in place and
+writing the QP buffers; the contact laws' state lives there only (:mod:`.law_state`).
 
 A tick reads: load (state and setpoint into the kernel's inputs) → dynamics (one Pinocchio
 call) → kernel → validate (the checks the kernel's values decide) → solve (closed form, the
 backend, the relaxed problem) → emit (:mod:`.outputs`).
 
-``step`` never raises. Invalid input, stale references, QP failures and contact loss all end
-in a defined output: the relaxed problem (:mod:`.solvers.soft_limits`: joint limits as soft
-bounds, the torque, rate and force boxes hard), the last torque for at most
-``max_qp_failures`` ticks, or the *safe hold* (:mod:`.safe_hold`: gravity compensation and
-damping, the pressing force ramped to zero, faded in from the last torque; proportional
-braking for a joint above 1.05 × its speed limit in free space).
-An approach timeout and an implausible force sensor
-(:mod:`~kdtransfer.control.shared.tick_monitor`) end in the hold too.
-Every output passes the torque and torque-rate clip last, so |τ| ≤ τ̄ always holds, and
-carries its :class:`~kdtransfer.interface.messages.ControlFlag` set (``ControlOutput.flags``).
+``step`` never raises: invalid input, stale references, QP failures and contact loss all end
+in a defined output (:mod:`.validation` decides, :mod:`.outputs` emits: the relaxed problem of
+:mod:`.solvers.soft_limits`, the last torque for ``max_qp_failures`` ticks, or the safe hold of
+:mod:`.safe_hold`), clipped to the torque and torque-rate box last (|τ| ≤ τ̄ always), with its
+:class:`~kdtransfer.interface.messages.ControlFlag` set (``ControlOutput.flags``).
 """
 
 from __future__ import annotations
@@ -55,7 +42,7 @@ from kdtransfer.control.hybrid.arguments import check_arguments
 from kdtransfer.control.hybrid.defaults import default_limits, default_tasks, law_settings
 from kdtransfer.control.hybrid.gains import HybridGains
 from kdtransfer.control.hybrid.kernel.bound import TickKernel
-from kdtransfer.control.hybrid.kernel.graph import ACTIVE_LIMITS
+from kdtransfer.control.hybrid.kernel.output_function import ACTIVE_LIMITS
 from kdtransfer.control.hybrid.kernel.qp_layout import QPLayout
 from kdtransfer.control.hybrid.kernel.task_set import TaskSet
 from kdtransfer.control.hybrid.law_state import LawStateReadout
@@ -164,9 +151,8 @@ class HybridForcePositionController(LawStateReadout):
             surface_estimate,
         )  # fmt: skip
         self.surface_estimate = surface_estimate or SurfaceEstimateSettings()
-        self.touchdown = TouchdownSettings() if touchdown is None else touchdown
-        self.robot, self.dt, self.nv = robot, float(dt), robot.nv
-        self.layout = QPLayout(self.nv)  # the decision vector x = [q̈, τ, f_n]
+        self.touchdown = touchdown or TouchdownSettings()
+        self.robot, self.dt, self.nv, self.layout = robot, float(dt), robot.nv, QPLayout(robot.nv)
         self.surface = SurfaceFrame() if surface is None else surface
         self.gains = g = HybridGains.for_period(dt) if gains is None else gains
         for name, hi in (("kp_force", 100.0), ("ki_force", 1e4), ("force_leak", 1e3)):
@@ -176,20 +162,16 @@ class HybridForcePositionController(LawStateReadout):
         self.clock = SetpointClock(dt, stale_timeout, latch_timeout)
         self.stale_timeout, self.latch_timeout = self.clock.stale_timeout, self.clock.latch_timeout
         self.max_qp_failures, self.closed_form = max_qp_failures, closed_form
-        self.approach_timeout = float(approach_timeout)
-        self.checker = InputChecker(robot.limits)
+        self.approach_timeout, self.checker = float(approach_timeout), InputChecker(robot.limits)
         task_list = default_tasks(robot, self.dt, g) if tasks is None else list(tasks)
         limit_list = default_limits(robot, self.dt, force_cap) if limits is None else list(limits)
         self.task_set = ts = TaskSet(self.checker, tuple(task_list), tuple(limit_list))
         self.tasks, self.limits = ts.tasks, ts.limits
-        self.plane = ts.first(PlanePositionTask)
+        self.plane, self.force_limit = ts.first(PlanePositionTask), ts.first(ForceLimit)
         self.joint_limit, self.torque_limit = ts.first(JointLimit), ts.first(TorqueLimit)
-        self.force_limit = ts.first(ForceLimit)
         self.force_cap = self.force_limit.f_cap
         self._posture_given = posture is not None
-        self.backend = (
-            backend if backend is not None else ProxSuiteBackend(2 * self.nv + 1, self.nv)
-        )
+        self.backend = backend or ProxSuiteBackend(2 * self.nv + 1, self.nv)
         self._soft = SoftJointLimitQP(self.nv)
         self.monitor = TickMonitor(self.dt, self.force_cap, self.approach_timeout)
         safe_hold = SafeHold(
@@ -214,12 +196,9 @@ class HybridForcePositionController(LawStateReadout):
         self._closed = QPSolution(self._x, True, 0, 0.0, CLOSED_FORM)
         self._eval_tick, self._eval_output = k.eval_tick, k.eval_output
         self._i_force = k.i_force
-        self.output = TorqueOutput(
-            self.torque_limit, safe_hold, k.tau, self.phase_settings.force_rate, self.dt
-        )
-        self._validator = TickValidator(
-            self.checker, self.clock, self.monitor, self.phase_settings, self.output
-        )
+        ps = self.phase_settings
+        self.output = TorqueOutput(self.torque_limit, safe_hold, k.tau, ps.force_rate, self.dt)
+        self._validator = TickValidator(self.checker, self.clock, self.monitor, ps, self.output)
         self.reset()
 
     # ------------------------------------------------------------------ lifecycle
@@ -237,33 +216,12 @@ class HybridForcePositionController(LawStateReadout):
         self._tip_z = -math.inf  # tip height of the last valid tick (none yet: no tare)
         self._t_start = time.perf_counter()
 
-    @property
-    def tau_prev(self) -> FloatArray | None:
-        """The last torque sent (the rate box's centre), N·m; None before the first."""
-        return self.output.tau_prev
-
-    @property
-    def latched(self) -> bool:
-        """A latched fault (references stale for ``latch_timeout``): holds until ``reset()``."""
-        return self.clock.latched
-
-    @property
-    def solution(self) -> FloatArray:
-        """The last solved tick's QP solution x = [q̈ (rad/s²), τ (N·m), f_n (N)], from the
-        closed form or the backend (a live view: copy it to keep it)."""
-        return self._x
-
     # ------------------------------------------------------------------ the tick
     def step(self, state: RobotState, setpoint: Setpoint) -> ControlOutput:
-        """One control tick. Never raises; see the module docstring for the fallbacks.
-
-        Driving it from a loop of your own (``examples/own_loop.py``): start with the pen
-        perpendicular to the surface (``start_posture``); hold the reference at its first
-        contact sample until ``phase`` is DRAW, stamping each setpoint with the current time;
-        give ``state.force`` as the surface's normal force on the pen (≥ 0) in this
-        controller's surface frame; and compute your plant's dynamics on a ``pin.Data`` of its
-        own: this method calls ``pin.computeAllTerms`` on ``robot.data``.
-        """
+        """One control tick. Never raises; see the module docstring for the fallbacks, and
+        README's "Writing your own loop" for the rules a loop of your own follows (this method
+        calls ``pin.computeAllTerms`` on ``robot.data``: your plant needs a ``pin.Data`` of its
+        own)."""
         try:
             return self._step(state, setpoint)
         except Exception as exc:  # last line of defence: a bug must not reach the robot

@@ -7,16 +7,22 @@ properties read it there, so there is one source of truth.
 
 from __future__ import annotations
 
+from kdtransfer.control.hybrid.outputs import TorqueOutput
 from kdtransfer.control.hybrid.tick_output import STATE_INDEX
 from kdtransfer.control.shared.contact_laws import PHASES
+from kdtransfer.control.shared.setpoint_clock import SetpointClock
 from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.interface.messages import ContactPhase
 
 
 class LawStateReadout:
-    """Mixed into a controller whose ``_state`` is the kernel's law-state slice."""
+    """Mixed into the hybrid controller: read-only views of its law state (``_state``, the
+    kernel's slice), its last output (``output``), setpoint clock and QP solution (``_x``)."""
 
     _state: FloatArray
+    _x: FloatArray
+    output: TorqueOutput
+    clock: SetpointClock
 
     @property
     def phase(self) -> ContactPhase:
@@ -43,3 +49,19 @@ class LawStateReadout:
     def force_integral(self) -> float:
         """The force PI's integral, N·s."""
         return float(self._state[STATE_INDEX.integral])
+
+    @property
+    def tau_prev(self) -> FloatArray | None:
+        """The last torque sent (the rate box's centre), N·m; None before the first."""
+        return self.output.tau_prev
+
+    @property
+    def latched(self) -> bool:
+        """A latched fault (references stale for ``latch_timeout``): holds until ``reset()``."""
+        return self.clock.latched
+
+    @property
+    def solution(self) -> FloatArray:
+        """The last solved tick's QP solution x = [q̈ (rad/s²), τ (N·m), f_n (N)], from the
+        closed form or the backend (a live view: copy it to keep it)."""
+        return self._x

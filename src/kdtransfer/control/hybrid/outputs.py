@@ -6,9 +6,12 @@ Every output passes :meth:`TorqueOutput.emit` or the kernel's own output functio
 replaced by τ_prev (or zeros before the first command). The emitted τ becomes τ_prev of the
 next tick's rate box (:meth:`TorqueOutput.remember`).
 
-:meth:`TorqueOutput.hold` is the safe hold of every failure path (:mod:`.safe_hold`): f_hold
-ramped to zero at the force rate, the hold law at the last valid q, the braking law where a
-joint is too fast; q unknown: the last torque.
+:meth:`TorqueOutput.hold` is the safe hold of every failure path (:mod:`.safe_hold`): gravity
+compensation, joint damping without its push on the surface, tip damping along the normal and
+− J_nᵀ f_hold with f_hold ramped to zero at the force rate, faded in from the last torque — or,
+for a joint above 1.05 × its speed limit in free space, proportional braking at the boxes'
+limit; q unknown: the last torque. An approach timeout and an implausible force sensor
+(:mod:`kdtransfer.control.shared.tick_monitor`) end in the hold too.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from kdtransfer.control.hybrid.kernel.graph import ACTIVE_LIMITS, TORQUE_DECIMALS
+from kdtransfer.control.hybrid.kernel.output_function import ACTIVE_LIMITS, TORQUE_DECIMALS
 from kdtransfer.control.hybrid.limits import TorqueLimit
 from kdtransfer.control.hybrid.safe_hold import SafeHold
 from kdtransfer.control.hybrid.tick_output import INFO_KEYS

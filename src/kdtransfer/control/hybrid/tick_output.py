@@ -12,7 +12,8 @@ from __future__ import annotations
 from types import SimpleNamespace
 from typing import Any
 
-from kdtransfer.control.hybrid.kernel.graph import ACTIVE_LIMITS, TICK_OUTPUT
+from kdtransfer.control.hybrid.kernel.graph import TICK_OUTPUT
+from kdtransfer.control.hybrid.kernel.output_function import ACTIVE_LIMITS
 from kdtransfer.control.hybrid.solvers.base import QPSolution
 from kdtransfer.control.shared.contact_laws import STATE
 from kdtransfer.interface.messages import ContactPhase

@@ -18,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from kdtransfer.control.hybrid.kernel.graph import ACTIVE_LIMITS, TICK_OUTPUT, tick_functions
+from kdtransfer.control.hybrid.kernel.graph import TICK_OUTPUT, tick_functions
+from kdtransfer.control.hybrid.kernel.output_function import ACTIVE_LIMITS
 from kdtransfer.control.hybrid.kernel.symbols import frame_parameters, pinocchio_inputs
 from kdtransfer.control.hybrid.kernel.task_set import TaskSet
 from kdtransfer.control.hybrid.limits import TorqueLimit

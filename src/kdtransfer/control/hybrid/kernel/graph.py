@@ -51,7 +51,11 @@ from collections.abc import Mapping, Sequence
 import casadi as ca
 
 from kdtransfer.control.contracts.parameters import ParameterLayout, Shape
+from kdtransfer.control.hybrid.kernel.assembly import intersect, total
 from kdtransfer.control.hybrid.kernel.closed_form import closed_form_solution
+from kdtransfer.control.hybrid.kernel.output_function import (
+    output_function,
+)
 from kdtransfer.control.hybrid.kernel.symbols import (
     TickSymbols,
     tick_parameter_spec,
@@ -96,10 +100,7 @@ QP_PARAMETERS: dict[str, int | Shape] = {
     "mu_u": 2,  # μ̂ û of the friction model (surface x, y)
     "f_t": 2,  # measured tangential force used as a known disturbance, N
 }
-TORQUE_DECIMALS = 9  # τ is rounded to 1e-9 N·m before the clip (bit-reproducible runs)
-ACTIVE_TOL = 1e-7  # a bound is active when the solution is this close to it (rad/s², N·m, N)
 OVERSPEED_FACTOR = 1.05  # joint speed / its limit above which the tick goes to the braking hold
-ACTIVE_LIMITS = ("joint", "torque", "torque_rate", "force_cap")  # the output's ``active``
 TICK_OUTPUT = (
     "state_ok",
     "setpoint_ok",
@@ -139,16 +140,6 @@ def layout_for(parts: TaskSet, nv: int) -> ParameterLayout:
     for role, spec in parts.specs().items():
         layout.add_all(role, spec)
     return layout
-
-
-def _intersect(bounds: list[tuple[ca.SX, ca.SX]]) -> tuple[ca.SX, ca.SX]:
-    """Element-wise intersection of a block's bounds (one bound: itself); ub wins on lb > ub."""
-    lo, hi = bounds[0]
-    if len(bounds) == 1:
-        return lo, hi
-    for lo_k, hi_k in bounds[1:]:
-        lo, hi = ca.fmax(lo, lo_k), ca.fmin(hi, hi_k)
-    return ca.fmin(lo, hi), hi
 
 
 def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]:
@@ -258,7 +249,7 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
         rows_w.append(ca.repmat(p["weight"], task.rows, 1))
     eps = qp["eps"]
     eye = ca.SX.eye(nv)
-    w_p = _sum([w for w, _ in identity_terms])
+    w_p = total([w for w, _ in identity_terms])
     if rows_A:
         Jt, r, w = ca.vertcat(*rows_A), ca.vertcat(*rows_r), ca.vertcat(*rows_w)
         JtW = Jt * ca.repmat(w, 1, nv)
@@ -268,8 +259,8 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
         H_qq, g_q = (w_p + eps) * eye, ca.SX.zeros(nv)
     for w_k, qdd_k in identity_terms:
         g_q = g_q - w_k * qdd_k
-    w_f = _sum([w for w, _ in force_terms])
-    g_f = _sum([-w * f for w, f in force_terms])
+    w_f = total([w for w, _ in force_terms])
+    g_f = total([-w * f for w, f in force_terms])
     H = ca.diagcat(H_qq, eps * eye, w_f + eps)
     g = ca.vertcat(g_q, ca.SX.zeros(nv), g_f)
 
@@ -288,7 +279,7 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
     for lim in parts.limits:
         blocks[lim.block].append(lim.bounds(s, params[parts.role_of(lim)]))
     (qdd_lo, qdd_hi), (tau_lo, tau_hi), (f_lo, f_hi) = (
-        _intersect(blocks[k]) for k in ("qdd", "tau", "force")
+        intersect(blocks[k]) for k in ("qdd", "tau", "force")
     )
     lb = ca.vertcat(qdd_lo, tau_lo, f_lo)
     ub = ca.vertcat(qdd_hi, tau_hi, f_hi)
@@ -322,44 +313,7 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
         ["tick", "H", "g", "At", "b", "lb", "ub", "x"],
     )
 
-    n = 2 * nv + 1
-    x, xl, xu = ca.SX.sym("x", n), ca.SX.sym("lb", n), ca.SX.sym("ub", n)
-    scale = 10.0**TORQUE_DECIMALS
-    tau = ca.floor(x[nv : 2 * nv] * scale + 0.5) / scale
-    tau = ca.fmin(ca.fmax(tau, xl[nv : 2 * nv]), xu[nv : 2 * nv])
-    x_ok = ca.mmin(ca.fabs(x) <= 1e300)  # false for NaN and ±inf
-    # active limits: counts of bounds the solution sits on (within ACTIVE_TOL)
-    tau_max = ca.SX.sym("tau_max", nv)
-    at_lo = x <= xl + ACTIVE_TOL
-    at_hi = x >= xu - ACTIVE_TOL
-    on_box = ca.logic_or(at_lo, at_hi)
-    qdd_active = ca.sum1(on_box[:nv])
-    tau_x = x[nv : 2 * nv]
-    at_peak = ca.fabs(tau_x) >= tau_max - ACTIVE_TOL
-    torque_active = ca.sum1(ca.logic_and(on_box[nv : 2 * nv], at_peak))
-    rate_active = ca.sum1(ca.logic_and(on_box[nv : 2 * nv], ca.logic_not(at_peak)))
-    f = 2 * nv
-    cap_active = ca.logic_and(at_hi[f], xu[f] > 0.0)
-    active = ca.vertcat(qdd_active, torque_active, rate_active, cap_active)
-    tau, x_ok, active = ca.densify(tau), ca.densify(x_ok), ca.densify(active)
-    out_fn = ca.Function(
-        "kd_output",
-        [x, xl, xu, tau_max],
-        [tau, x_ok, active],
-        ["x", "lb", "ub", "tau_max"],
-        ["tau", "ok", "active"],
-    )
-    return layout, [tick_fn, out_fn]
-
-
-def _sum(terms: list) -> ca.SX:
-    """Σ terms (0 for none; the one term itself for one, so a single task is unchanged)."""
-    if not terms:
-        return ca.SX(0.0)
-    total = terms[0]
-    for t in terms[1:]:
-        total = total + t
-    return total
+    return layout, [tick_fn, output_function(nv)]
 
 
 _CACHE: dict[tuple, tuple[ParameterLayout, list[ca.Function]]] = {}
