@@ -7,13 +7,15 @@ discrete-time law as the built-in joint limit (:class:`kd.control.JointLimit`: p
 velocity and braking-viability bounds at the control period), so the band holds on every tick.
 q̈ bounds are soft in the controller's relaxed problem, like the built-in joint limits.
 
-On the Gen2 the 12 cm line swings the elbow (joint 3) through more than ±0.3 rad. With the
-band the elbow stays inside it (to the accuracy of the controller's model of the arm) and the
-other joints take over as far as the arm's one redundant degree of freedom allows, at the price
-of a larger path error; the script prints both runs, and the ticks the controller flagged
-``TRACKING_DEGRADED``.
+On the Gen2 the 12 cm line turns the base joint (joint 1) by a few mrad. With a band of
+±2 mrad the base stays inside it and the arm's one redundant degree of freedom (the rotation
+about the pen axis) takes over; the script prints both runs, the ticks the controller flagged
+``TRACKING_DEGRADED`` and the largest joint speed over its limit. A band the stroke cannot be
+drawn within (e.g. the elbow held to less than its swing) makes the QP infeasible; the relaxed
+problem then softens every q̈ bound at once, and the joint speeds are no longer guaranteed:
+keep a user limit within what the task set can satisfy.
 
-    python examples/joint_centering_limit.py [--duration 3] [--band 0.3]
+    python examples/joint_centering_limit.py [--duration 3] [--band 0.002]
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import numpy as np
 import kdtransfer as kd
 from kdtransfer.control import ControlFlag, JointLimit, Limit, default_limits
 
-JOINT = 2  # the Gen2's elbow
+JOINT = 0  # the Gen2's base joint
 
 
 class JointBandLimit(Limit):
@@ -53,7 +55,7 @@ class JointBandLimit(Limit):
         return JointLimit.expressions(s.q, s.v, p)  # the built-in discrete-time law
 
 
-def run(duration: float = 3.0, band: float = 0.3) -> dict[str, dict[str, float]]:
+def run(duration: float = 3.0, band: float = 0.002) -> dict[str, dict[str, float]]:
     """Per run: the joint's largest excursion beyond the band (rad, 0 inside), the ticks
     flagged TRACKING_DEGRADED, the draw completion and the path RMSE (mm)."""
     robot = kd.robot.kinova_gen2()
@@ -77,6 +79,7 @@ def run(duration: float = 3.0, band: float = 0.3) -> dict[str, dict[str, float]]
             "degraded_ticks": float(degraded),
             "draw_completion": float(result.metrics["draw_completion"]),
             "path_rmse_mm": 1e3 * float(result.metrics["path_rmse"]),
+            "speed_over_limit": float(np.max(np.abs(result.v) / robot.limits.velocity)),
         }
     return out
 
@@ -84,14 +87,14 @@ def run(duration: float = 3.0, band: float = 0.3) -> dict[str, dict[str, float]]
 def main(argv: Sequence[str] | None = None) -> dict[str, dict[str, float]]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=3.0)
-    ap.add_argument("--band", type=float, default=0.3)
+    ap.add_argument("--band", type=float, default=0.002)
     args = ap.parse_args(argv)
     res = run(args.duration, args.band)
     for label, m in res.items():
         print(
             f"{label:15s}  beyond the band {m['beyond_band_rad']:.4f} rad   TRACKING_DEGRADED "
             f"ticks {m['degraded_ticks']:.0f}   drawn {100 * m['draw_completion']:.0f} %   "
-            f"path RMSE {m['path_rmse_mm']:.2f} mm"
+            f"path RMSE {m['path_rmse_mm']:.2f} mm   max |v|/limit {m['speed_over_limit']:.2f}"
         )
     return res
 

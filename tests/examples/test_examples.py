@@ -29,10 +29,11 @@ def test_elbow_posture_task_holds_the_elbow_swivel_without_hurting_the_stroke():
 
 @pytest.mark.slow
 def test_joint_centering_limit_keeps_the_joint_in_its_band():
-    res = _load("joint_centering_limit").main(["--duration", "2", "--band", "0.3"])
-    assert res["default limits"]["beyond_band_rad"] > 0.05  # the stroke would leave the band
-    assert res["+ band limit"]["beyond_band_rad"] < 1e-3
+    res = _load("joint_centering_limit").main(["--duration", "2", "--band", "0.002"])
+    assert res["default limits"]["beyond_band_rad"] > 1e-3  # the stroke would leave the band
+    assert res["+ band limit"]["beyond_band_rad"] < 1e-4
     assert res["+ band limit"]["draw_completion"] >= 0.99
+    assert res["+ band limit"]["speed_over_limit"] <= 1.0
 
 
 @pytest.mark.slow
