@@ -32,12 +32,14 @@ log = logging.getLogger(__name__)
 
 FLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared")
 MODE_ENV = "KDTRANSFER_KERNELS"
-_LOADED: dict[str, Path] = {}  # kernel name → library this process loaded it from
+_LOADED: dict[str, Path] = {}  # library file name → the file this process loaded kernels from
 
 
 def loaded_libraries() -> dict[str, Path]:
-    """Kernel name → cached library file this process has loaded (e.g. to ship the compiled
-    kernels to workers that share no disk: copy the files into their :func:`cache_dir`)."""
+    """Library file name → cached library file, for every library this process has loaded
+    kernels from (one per kernel name and structure: controllers with different task sets load
+    different tick kernels). E.g. to ship the compiled kernels to workers that share no disk:
+    copy the files into their :func:`cache_dir`."""
     return dict(_LOADED)
 
 
@@ -110,7 +112,7 @@ def compile_functions(name: str, functions: Sequence[ca.Function]) -> list[ca.Fu
                 target.parent.mkdir(parents=True, exist_ok=True)
                 _build(source, target, cc)
                 loaded = [ca.external(f.name(), str(target)) for f in functions]
-            _LOADED[name] = target
+            _LOADED[target.name] = target
             return loaded
     except (OSError, subprocess.SubprocessError, RuntimeError) as exc:
         detail = getattr(exc, "stderr", "") or exc
