@@ -10,16 +10,22 @@ from kdtransfer.control.hybrid.limits import JointLimit, TorqueLimit
 
 
 def _reference_joint_bounds(lim: JointLimit, q: np.ndarray, v: np.ndarray):
-    """The module docstring's three bounds, written out per joint in plain Python."""
+    """The module docstring's three bounds, written out per joint in plain Python (with the
+    slow return, at 0.1 v̄, of a joint already outside its shrunk range)."""
     val = {k: np.asarray(x, float) for k, x in lim.values.items()}
     dt, a = float(val["dt"][0]), float(val["braking"][0])
     lo_out, hi_out = [], []
     for i in range(lim.nv):
         vm, room_hi = val["v_max"][i], val["q_hi"][i] - q[i] - v[i] * dt
         room_lo = q[i] + v[i] * dt - val["q_lo"][i]
-        hi = min((vm - v[i]) / dt, 2 * room_hi / dt**2)
+        pos_hi, pos_lo = 2 * room_hi / dt**2, -2 * room_lo / dt**2
+        if q[i] > val["q_hi"][i]:
+            pos_hi = max(pos_hi, (-0.1 * vm - v[i]) / dt)
+        if q[i] < val["q_lo"][i]:
+            pos_lo = min(pos_lo, (0.1 * vm - v[i]) / dt)
+        hi = min((vm - v[i]) / dt, pos_hi)
         hi = min(hi, (np.sqrt(2 * a * room_hi) - v[i]) / dt if room_hi > 0 else -v[i] / dt)
-        lo = max((-vm - v[i]) / dt, -2 * room_lo / dt**2)
+        lo = max((-vm - v[i]) / dt, pos_lo)
         lo = max(lo, (-np.sqrt(2 * a * room_lo) - v[i]) / dt if room_lo > 0 else -v[i] / dt)
         lo_out.append(min(lo, hi))
         hi_out.append(hi)

@@ -23,6 +23,7 @@ from kdtransfer.control.hybrid.limits import ForceLimit, JointLimit, TorqueLimit
 from kdtransfer.control.hybrid.limits.joint_limits import (
     BRAKING_ACCELERATION_RAD_S2,
     POSITION_MARGIN_RAD,
+    RETURN_SPEED_FRACTION,
     SPEED_MARGIN,
 )
 from kdtransfer.control.shared.input_checks import (
@@ -57,21 +58,31 @@ def expected_joint_bounds(limits, dt: float, q, v) -> tuple[np.ndarray, np.ndarr
         q̈ ≤ min((v̄ − v)/dt, 2 (q⁺ − m − q₁)/dt², (√(2 ā max(q⁺ − m − q₁, 0)) − v)/dt)
         q̈ ≥ max((−v̄ − v)/dt, 2 (q⁻ + m − q₁)/dt², (−√(2 ā max(q₁ − q⁻ − m, 0)) − v)/dt)
 
-    and the lower bound never above the upper one (the upper one wins)."""
+    where a position q already beyond q± ∓ m asks for a return at v_ret = 0.1 v̄ instead of
+    the whole distance in one tick (the position term becomes max(2 (q⁺ − m − q₁)/dt²,
+    (−v_ret − v)/dt), and symmetrically), and the lower bound never above the upper one (the
+    upper one wins)."""
     lo, hi = [], []
     for i in range(len(limits.velocity)):
         top = float(limits.position_upper[i]) - POSITION_MARGIN_RAD
         bottom = float(limits.position_lower[i]) + POSITION_MARGIN_RAD
         vbar, qi, vi = float(SPEED_MARGIN * limits.velocity[i]), float(q[i]), float(v[i])
         q1 = qi + vi * dt
+        v_ret = RETURN_SPEED_FRACTION * vbar
+        pos_up = 2.0 * (top - q1) / dt**2
+        pos_down = 2.0 * (bottom - q1) / dt**2
+        if qi > top:
+            pos_up = max(pos_up, (-v_ret - vi) / dt)
+        if qi < bottom:
+            pos_down = min(pos_down, (v_ret - vi) / dt)
         up = min(
             (vbar - vi) / dt,
-            2.0 * (top - q1) / dt**2,
+            pos_up,
             (math.sqrt(2.0 * BRAKING_ACCELERATION_RAD_S2 * max(top - q1, 0.0)) - vi) / dt,
         )
         down = max(
             (-vbar - vi) / dt,
-            2.0 * (bottom - q1) / dt**2,
+            pos_down,
             (-math.sqrt(2.0 * BRAKING_ACCELERATION_RAD_S2 * max(q1 - bottom, 0.0)) - vi) / dt,
         )
         hi.append(up)
@@ -143,6 +154,27 @@ def test_joint_bounds_at_rest_on_the_margin_forbid_moving_outwards(robot, dt, si
     outward, inward = (hi, -lo) if side > 0 else (-lo, hi)
     np.testing.assert_allclose(outward, 0.0, atol=1e-9)
     np.testing.assert_allclose(inward, vbar / dt, rtol=1e-12)
+
+
+@pytest.mark.parametrize("side", SIDES, ids=_id)
+@pytest.mark.parametrize("dt", RATES, ids=_id)
+def test_joint_bounds_beyond_the_margin_ask_for_a_slow_return(robot, dt, side):
+    """A joint at rest halfway into the margin (a start on its stop) must come back at
+    v_ret = 0.1 v̄ within one tick, no faster, and may not move further out; the others keep
+    their full speed step."""
+    lim, vbar = JointLimit(robot.limits, dt), SPEED_MARGIN * robot.limits.velocity
+    q = limit_side(robot.limits, side) + side * 0.5 * POSITION_MARGIN_RAD
+    lo, hi = lim.numeric_bounds(q, np.zeros(6))
+    exp_lo, exp_hi = expected_joint_bounds(robot.limits, dt, q, np.zeros(6))
+    np.testing.assert_allclose(lo, exp_lo, rtol=1e-12)
+    np.testing.assert_allclose(hi, exp_hi, rtol=1e-12)
+    back = RETURN_SPEED_FRACTION * vbar / dt
+    if side > 0:
+        np.testing.assert_allclose(hi, -back, rtol=1e-12)  # at least v_ret back, no more
+        np.testing.assert_allclose(lo, -vbar / dt, rtol=1e-12)
+    else:
+        np.testing.assert_allclose(lo, back, rtol=1e-12)
+        np.testing.assert_allclose(hi, vbar / dt, rtol=1e-12)
 
 
 @pytest.mark.parametrize("sign", SIDES, ids=_id)

@@ -12,8 +12,18 @@ dynamics — so the measured speed stays within the true limit) and a braking ac
 * viability:  the next velocity must still allow stopping before the limit with ā:
               v + q̈ dt ≤ √(2 ā max(q⁺ − q − v dt, 0))  (and symmetrically at q⁻)
 
-If a state is already outside (lower bound above the upper one), the upper bound wins, which
-is the braking direction for an arm past its upper limit and is always a valid value.
+Outside the shrunk range (q itself past q⁺, e.g. a start on the joint's stop, inside
+``margin``) the position bound would ask for the whole distance back within one tick,
+2 |q⁺ − q_next| / dt² — a jerk of thousands of rad/s² that a torque-rate box cannot follow and
+that drives the coupled joints past their speed limits. There it asks instead for a return at
+the speed v_ret = ``RETURN_SPEED_FRACTION`` v̄,
+
+    q̈ ≤ max(2 (q⁺ − q − v dt)/dt², (−v_ret − v)/dt)   (q > q⁺; symmetrically at q⁻)
+
+which never lets the joint move further out. Inside the range (q ≤ q⁺ while q + v dt > q⁺)
+the one-tick stop of the position bound stays: it is what keeps the joint inside. If the
+bounds still cross (lower bound above the upper one), the upper bound wins, which is the
+braking direction for an arm past its upper limit and is always a valid value.
 The bounds are CasADi expressions, compiled into the controller's tick kernel.
 """
 
@@ -32,6 +42,7 @@ from kdtransfer.robot.limits import JointLimits
 
 BRAKING_ACCELERATION_RAD_S2 = 8.0  # ā: our choice, well inside what the Gen2's torques give
 SPEED_MARGIN = 0.97  # v̄ = SPEED_MARGIN × the joint speed limit
+RETURN_SPEED_FRACTION = 0.1  # v_ret / v̄: back into the range from outside it
 
 
 if TYPE_CHECKING:
@@ -71,12 +82,17 @@ class JointLimit(Limit):
         q_next = q + v * dt
         room_hi = p["q_hi"] - q_next
         room_lo = q_next - p["q_lo"]
+        v_ret = RETURN_SPEED_FRACTION * vm
+        pos_hi = 2.0 * inv_dt * inv_dt * room_hi
+        pos_hi = ca.if_else(q > p["q_hi"], ca.fmax(pos_hi, (-v_ret - v) * inv_dt), pos_hi)
+        pos_lo = -2.0 * inv_dt * inv_dt * room_lo
+        pos_lo = ca.if_else(q < p["q_lo"], ca.fmin(pos_lo, (v_ret - v) * inv_dt), pos_lo)
         hi = ca.fmin(
-            ca.fmin((vm - v) * inv_dt, 2.0 * inv_dt * inv_dt * room_hi),
+            ca.fmin((vm - v) * inv_dt, pos_hi),
             (ca.sqrt(two_a * ca.fmax(room_hi, 0.0)) - v) * inv_dt,
         )
         lo = ca.fmax(
-            ca.fmax((-vm - v) * inv_dt, -2.0 * inv_dt * inv_dt * room_lo),
+            ca.fmax((-vm - v) * inv_dt, pos_lo),
             (-ca.sqrt(two_a * ca.fmax(room_lo, 0.0)) - v) * inv_dt,
         )
         return ca.fmin(lo, hi), hi
