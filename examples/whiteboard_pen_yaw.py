@@ -7,10 +7,14 @@ with z_t the pen axis and x_t the tip frame's x axis (world), d the wanted direc
 z_t from x_t to d⊥,
 
     e = (x_t × d̂⊥) · z_t = sin ψ           (rad, small ψ),
-    α_z* = Kp e − Kd z_tᵀ ω                 (rad/s²),   row S = [0ᵀ  z_tᵀ] of the tip's
+    α_z* = Kp sat(e) − Kd z_tᵀ ω            (rad/s²),   row S = [0ᵀ  z_tᵀ] of the tip's
                                                         spatial acceleration [a; α]
 
-with ω the tip's angular velocity. The script draws a 12 cm line on a vertical whiteboard with
+with ω the tip's angular velocity and sat(e) = e · e_max / max(|e|, e_max) (``max_error``, as
+the built-in pen-axis task): a far target is turned towards at about Kp e_max / Kd rad/s. A
+task of your own must bound its demand like this: the controller's joint-speed bound looks one
+tick ahead and does not know the torque-rate limit, so an unbounded demand can drive a joint
+past its speed limit before the rate box lets it brake. The script draws a 12 cm line on a vertical whiteboard with
 the Gen2 twice: with the default tasks, and with the pen-yaw task asking for x_t turned by
 ``--turn`` degrees about the pen axis from where it starts; it prints the yaw error at the
 end of the stroke and the force and path errors.
@@ -39,10 +43,18 @@ class PenYawTask(TipTask):
 
     rows = 1
 
-    def __init__(self, direction: Sequence[float], kp: float, kd: float, weight: float) -> None:
-        super().__init__(weight, {"kp": 1, "kd": 1, "direction": 3})
+    def __init__(
+        self,
+        direction: Sequence[float],
+        kp: float,
+        kd: float,
+        weight: float,
+        max_error: float = 0.03,
+    ) -> None:
+        super().__init__(weight, {"kp": 1, "kd": 1, "direction": 3, "max_error": 1})
         self.set("kp", check_gain("kp_yaw", kp))
         self.set("kd", check_gain("kd_yaw", kd))
+        self.set("max_error", check_gain("max_error_yaw", max_error, 1e-4, 1.0))
         self.set("direction", np.asarray(direction, float) / np.linalg.norm(direction))
 
     def error_expression(self, s, p: Mapping[str, ca.SX]) -> ca.SX:
@@ -53,7 +65,9 @@ class PenYawTask(TipTask):
 
     def expressions(self, s, p: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
         z_t = s.R[:, 2]
-        a_star = p["kp"] * self.error_expression(s, p) - p["kd"] * ca.dot(z_t, s.omega)
+        e = self.error_expression(s, p)
+        e_sat = e * (p["max_error"] / ca.fmax(ca.fabs(e), p["max_error"]))  # bounded demand
+        a_star = p["kp"] * e_sat - p["kd"] * ca.dot(z_t, s.omega)
         return ca.horzcat(ca.SX.zeros(1, 3), z_t.T), a_star
 
 
