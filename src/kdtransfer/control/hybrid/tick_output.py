@@ -84,7 +84,12 @@ def solved_info(
         "qp_status": sol.status,
         "relaxed": relaxed,
         "joint_slack": slack,
-        "active_limits": dict(zip(ACTIVE_LIMITS, active, strict=True)),
+        "active_limits": {
+            "joint": active[0],
+            "torque": active[1],
+            "torque_rate": active[2],
+            "force_cap": active[3],
+        },
         "dynamics_us": (t_dyn - t_start) * 1e6,
         "build_us": (t_build - t_dyn) * 1e6,
         "tick_us": (t_end - t_start) * 1e6,
