@@ -4,7 +4,8 @@
   :class:`Limit`, the two contracts every objective term and bound fulfils;
 * ``hybrid/``: the torque-level hybrid force/position QP controller — its tasks, limits,
   compiled tick kernel, QP solvers, safe hold; :func:`default_tasks` / :func:`default_limits`
-  are its default set, to start your own from;
+  are its default set, to start your own from, and :class:`AxisSelection` chooses force or
+  motion per surface axis (with the :class:`WrenchTask` on a wrist F/T's readings);
 * ``admittance/``: the velocity-level admittance controller (mink IK);
 * ``shared/``: what both share — the contact laws and their settings, input checks, the
   setpoint clock, the tick monitor (flags, tare), the start posture, the kernel compiler.
@@ -26,7 +27,9 @@ from kdtransfer.control.hybrid.tasks import (
     PenAxisTask,
     PlanePositionTask,
     PostureTask,
+    WrenchTask,
 )
+from kdtransfer.control.hybrid.selection import AxisSelection
 from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.control.shared.start_posture import start_posture
 from kdtransfer.control.shared.surface_law import SurfaceEstimateSettings
@@ -44,6 +47,7 @@ from kdtransfer.interface import (
 
 __all__ = [
     "AdmittanceController",
+    "AxisSelection",
     "ContactForceTask",
     "ContactPhase",
     "ControlFlag",
@@ -70,6 +74,7 @@ __all__ = [
     "TipTask",
     "TorqueLimit",
     "TouchdownSettings",
+    "WrenchTask",
     "default_limits",
     "default_tasks",
     "evaluate_task",

@@ -140,11 +140,27 @@ class SurfaceFrame:
         p[: ps.shape[0]] = ps
         return self.origin + self.rotation @ p
 
-    def tool_rotation(self, yaw: float = 0.0) -> FloatArray:
-        """Pen-tip orientation with the pen perpendicular to the surface, pointing into it.
+    def tool_rotation(self, yaw: float = 0.0, tool_axis: str = "z") -> FloatArray:
+        """Tip orientation with the tool's pressing axis along −n̂, pointing into the surface.
 
-        The tip frame's z axis is −n̂; ``yaw`` (rad) rotates the tip frame about the pen axis.
+        ``tool_axis`` (one of :data:`TOOL_AXES`) is the tip-frame axis that points into the
+        surface: ``"z"`` (default) is a pen perpendicular to the surface; ``"x"`` or ``"y"``
+        press with the side of the tool, which then lies parallel to the surface (its z axis
+        along the surface's x axis). ``yaw`` (rad) rotates the tip frame about −n̂. The tip
+        frame's columns are (for yaw = 0, surface axes x̂, ŷ, n̂)::
+
+            "z": (x̂, −ŷ, −n̂)     "x": (−n̂, ŷ, x̂)     "y": (−ŷ, −n̂, x̂)
         """
+        if tool_axis not in TOOL_AXES:
+            raise ParameterError(f"tool_axis must be one of {TOOL_AXES}, got {tool_axis!r}")
         c, s = np.cos(yaw), np.sin(yaw)
         rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        return self.rotation @ rz @ np.diag([1.0, -1.0, -1.0])
+        return self.rotation @ rz @ _TOOL_COLUMNS[tool_axis]
+
+
+TOOL_AXES = ("z", "x", "y")  # tip-frame axes a tool may press with
+_TOOL_COLUMNS = {  # the tip frame's axes in surface coordinates, by pressing axis
+    "z": np.diag([1.0, -1.0, -1.0]),
+    "x": np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]),
+    "y": np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]]),
+}

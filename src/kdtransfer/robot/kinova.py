@@ -72,6 +72,7 @@ class KinovaGen2(RobotModel):
         self.home_q = HOME_Q.copy()
         self.ik_seed = DRAWING_Q.copy()
         self.surface_origin = SURFACE_ORIGIN
+        self.tool_axis = pen.tool_axis
 
 
 def kinova_gen2(pen: PenTool | None = None) -> KinovaGen2:

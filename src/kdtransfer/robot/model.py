@@ -64,6 +64,9 @@ class RobotModel:
     ``arm_inertias`` (link inertias without the tool, joint frames), ``tool``
     (:class:`ToolBody`), ``urdf_path`` and ``package_dirs`` (collision meshes),
     ``surface_origin`` (centre of :meth:`default_surface`, m) and ``ik_seed`` (rad).
+    ``tool_axis`` is the tip-frame axis the tool points along, out of its tip (default "z"; a
+    :class:`PenTool` with another ``tool_axis`` sets it): the start posture, the MuJoCo pen and
+    the hybrid controller's default tool-axis task press with it.
     """
 
     arm_inertias: list[pin.Inertia] | None = None
@@ -72,6 +75,7 @@ class RobotModel:
     package_dirs: tuple[str, ...] = ()
     surface_origin: tuple[float, ...] | None = None
     ik_seed: FloatArray | None = None
+    tool_axis: str = "z"
 
     def __init__(
         self,

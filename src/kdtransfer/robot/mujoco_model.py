@@ -148,6 +148,13 @@ def _geom_xml(obj: pin.GeometryObject, gname: str, meshes: list[str], flags: str
     return None
 
 
+_MOUNT_FROM_TIP = {  # a rotation whose z column is the tip axis along the tool
+    "z": np.eye(3),
+    "x": np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]),
+    "y": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]),
+}
+
+
 def _pen_xml(robot: RobotModel, ind: str) -> tuple[pin.SE3, list[str]]:
     """The pen body (its placement in the joint frame) and its lines."""
     model = robot.model
@@ -158,10 +165,11 @@ def _pen_xml(robot: RobotModel, ind: str) -> tuple[pin.SE3, list[str]]:
         tip_in_mount = mount.actInv(tip)
     else:
         length, radius, inertia = DEFAULT_PEN_LENGTH, 0.006, None
-        mount = tip * pin.SE3(np.eye(3), np.array([0.0, 0.0, -length]))
-        tip_in_mount = pin.SE3(np.eye(3), np.array([0.0, 0.0, length]))
-    tip_z = tip_in_mount.rotation[:, 2]
-    sphere = tip_in_mount.translation - mjcf.PEN_TIP_RADIUS * tip_z
+        along = _MOUNT_FROM_TIP[robot.tool_axis]  # the mount's z runs along the tool axis
+        mount = tip * pin.SE3(along, -length * along[:, 2])
+        tip_in_mount = pin.SE3(along.T.copy(), np.array([0.0, 0.0, length]))
+    pen_axis = tip_in_mount.rotation[:, "xyz".index(robot.tool_axis)]  # mount coordinates
+    sphere = tip_in_mount.translation - mjcf.PEN_TIP_RADIUS * pen_axis
     ind2 = ind + "  "
     lines = [
         f'{ind}<body name="pen" pos="{mjcf._vec(mount.translation)}" '

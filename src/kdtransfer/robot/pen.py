@@ -3,6 +3,11 @@
 The pen is a rigid cylinder aligned with the hand axis (the ``-z`` axis of ``j2s6s200_link_6``).
 Its tip lies ``flange_to_tip`` beyond the link-6 origin. The tip frame's z axis points out of
 the tip along the pen (into the surface when drawing); its x and y axes follow link 6's x and -y.
+A tool whose frame convention points another axis along the pen (``tool_axis`` "x": x forward,
+as many gripper and sensor frames are defined) gets the tip frame rotated about the hand axis so
+that that axis runs along the pen::
+
+    "z": (x_t, y_t, z_t) = (x₆, −y₆, −z₆)      "x": (−z₆, −y₆, −x₆)      "y": (x₆, −z₆, y₆)
 """
 
 from __future__ import annotations
@@ -13,9 +18,17 @@ import numpy as np
 import pinocchio as pin
 
 from kdtransfer.exceptions import ParameterError
+from kdtransfer.interface.surface import TOOL_AXES
 
 # URDF: j2s6s200_joint_end_effector sits 0.16 m along -z of link 6 (the gripper's grasp point).
 GRASP_POINT_FROM_LINK6_M = 0.16
+
+
+_TIP_AXES = {  # the tip frame's axes (columns) in link-6 coordinates, by the axis along the pen
+    "z": np.diag([1.0, -1.0, -1.0]),
+    "x": np.array([[0.0, 0.0, -1.0], [0.0, -1.0, 0.0], [-1.0, 0.0, 0.0]]),
+    "y": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]),
+}
 
 
 @dataclass(frozen=True)
@@ -27,14 +40,18 @@ class PenTool:
         length: m. Default 0.14 m (a standard marker).
         radius: m. Default 0.006 m.
         tip_beyond_grasp: how far the tip sticks out beyond the grasp point, m (default 0.07).
+        tool_axis: the tip-frame axis along the pen, pointing out of the tip (default "z").
     """
 
     mass: float = 0.05
     length: float = 0.14
     radius: float = 0.006
     tip_beyond_grasp: float = 0.07
+    tool_axis: str = "z"
 
     def __post_init__(self) -> None:
+        if self.tool_axis not in TOOL_AXES:
+            raise ParameterError(f"PenTool.tool_axis must be one of {TOOL_AXES}, got {self.tool_axis!r}")
         for name, lo, hi in (
             ("mass", 0.0, 2.0),
             ("length", 0.01, 0.4),
@@ -59,8 +76,9 @@ class PenTool:
 
     def tip_placement(self) -> pin.SE3:
         """Tip frame in link-6 coordinates: at (0, 0, -tip_distance), z axis along link-6 -z."""
-        rot = np.diag([1.0, -1.0, -1.0])
+        rot = _TIP_AXES[self.tool_axis]
         return pin.SE3(rot, np.array([0.0, 0.0, -self.tip_distance]))
+
 
     def inertia(self) -> pin.Inertia:
         """Spatial inertia in link-6 coordinates.

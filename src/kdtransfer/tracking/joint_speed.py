@@ -56,7 +56,7 @@ def posture_along(
     pts = np.asarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise ShapeError(f"posture_along: points must be (n, 2) surface xy, got {pts.shape}")
-    rot = surface.tool_rotation(yaw)
+    rot = surface.tool_rotation(yaw, robot.tool_axis)
     q = (
         start_posture(robot, surface, xy=pts[0], height=0.0, yaw=yaw)
         if q0 is None

@@ -14,12 +14,14 @@ from kdtransfer.control.contracts.limit import Limit
 from kdtransfer.control.contracts.task import Task
 from kdtransfer.control.hybrid.gains import HybridGains
 from kdtransfer.control.hybrid.limits import ForceLimit, JointLimit, TorqueLimit
+from kdtransfer.control.hybrid.selection import AxisSelection
 from kdtransfer.control.hybrid.tasks import (
     ContactForceTask,
     NormalMotionTask,
     PenAxisTask,
     PlanePositionTask,
     PostureTask,
+    WrenchTask,
 )
 from kdtransfer.control.shared.contact_laws import PHASE_SETTINGS
 from kdtransfer.control.shared.phases import PhaseSettings
@@ -29,6 +31,7 @@ from kdtransfer.control.shared.tick_monitor import (
     CARTESIAN_SPEED_LIMIT_M_S,
 )
 from kdtransfer.control.shared.touchdown import TouchdownSettings
+from kdtransfer.exceptions import ParameterError
 from kdtransfer.robot.model import RobotModel
 
 APPROACH_SPEED_M_S = 0.01  # v_touch: downward speed near the surface before contact
@@ -45,11 +48,26 @@ MAX_HEIGHT_LEAD_M = 0.01  # a free-space height target never leads the tip by mo
 EXCESS_FORCE_TO_ACCEL = 0.5  # m/s² per N: a negative force demand becomes a lift (≈ 1/m_tip)
 
 
-def default_tasks(robot: RobotModel, dt: float, gains: HybridGains | None = None) -> list[Task]:
+def default_tasks(
+    robot: RobotModel,
+    dt: float,
+    gains: HybridGains | None = None,
+    selection: AxisSelection | None = None,
+) -> list[Task]:
     """Today's tasks with ``gains`` (default ``HybridGains.for_period(dt)``): in-plane PD(+I)
     tracking, normal motion, pen axis, posture (its reference is the first valid state's q
-    unless the controller is given one), contact force."""
+    unless the controller is given one), contact force.
+
+    ``selection`` (:class:`~.selection.AxisSelection`, default: the path along x̂ and ŷ, the
+    force along n̂, the robot's tool axis along −n̂) chooses force or motion per axis: the
+    in-plane task then tracks only the motion axes, the tool-axis task presses with the
+    selection's tool axis (weight 0 when the tilt is torque-controlled), and a
+    :class:`~.tasks.wrench.WrenchTask` on the other force/torque axes is appended."""
     g = HybridGains.for_period(dt) if gains is None else gains
+    sel = AxisSelection() if selection is None else selection
+    if not isinstance(sel, AxisSelection):
+        raise ParameterError(f"selection must be an AxisSelection, got {type(sel).__name__}")
+    tool_axis = robot.tool_axis if sel.tool_axis is None else sel.tool_axis
     # far targets are approached at ≤ Kp e_max / Kd = ω e_max / 2 ≤ APPROACH_PLANE_SPEED
     plane = PlanePositionTask(
         g.omega_xy**2,
@@ -59,14 +77,22 @@ def default_tasks(robot: RobotModel, dt: float, gains: HybridGains | None = None
         max_error=min(0.02, 2.0 * APPROACH_PLANE_SPEED_M_S / max(g.omega_xy, 1e-9)),
         max_speed=CARTESIAN_SPEED_LIMIT_M_S,
         max_accel=CARTESIAN_ACCEL_LIMIT_M_S2,
+        axes=sel.motion_axes,
     )
-    return [
+    w_axis = 0.0 if sel.tilt_compliant else g.w_axis
+    tasks: list[Task] = [
         plane,
         NormalMotionTask(g.omega_normal**2, 2 * g.omega_normal, g.kc_normal, g.w_normal),
-        PenAxisTask(g.omega_axis**2, 2 * g.omega_axis, g.w_axis),
+        PenAxisTask(g.omega_axis**2, 2 * g.omega_axis, w_axis, tool_axis=tool_axis),
         PostureTask(robot.nv, g.omega_posture**2, 2 * g.omega_posture, g.w_posture),
         ContactForceTask(g.w_force),
     ]
+    if sel.wrench_axes:
+        wrench = WrenchTask(
+            sel.wrench_axes, sel.k_force, sel.k_torque, sel.kd, wrench_ref=sel.wrench_ref
+        )
+        tasks.append(wrench)
+    return tasks
 
 
 def default_limits(robot: RobotModel, dt: float, force_cap: float = 15.0) -> list[Limit]:

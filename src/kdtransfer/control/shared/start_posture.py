@@ -96,10 +96,13 @@ def start_posture(
     seed_q: FloatArray | None = None,
     tol: float = 1e-6,
     max_iter: int = 800,
+    tool_axis: str | None = None,
 ) -> FloatArray:
     """Joint angles (rad) that put ``robot``'s tip ``height`` m above surface point ``xy`` (m,
     surface frame) with the pen perpendicular to ``surface`` (default: the robot's
-    ``default_surface()``), rotated by ``yaw`` rad about the pen axis.
+    ``default_surface()``), rotated by ``yaw`` rad about the pen axis. ``tool_axis``: the tip
+    axis that points into the surface (:meth:`SurfaceFrame.tool_rotation`; default: the
+    robot's ``tool_axis``, "z" for a pen).
 
     Raises WorkspaceError (a KdTransferError) when no seed gives a valid posture (see the module
     docstring): the point is outside the arm's reachable workspace with the pen perpendicular,
@@ -110,9 +113,10 @@ def start_posture(
     surface = robot.default_surface() if surface is None else surface
     if not isinstance(surface, SurfaceFrame):
         raise ParameterError(f"surface must be a SurfaceFrame, got {type(surface).__name__}")
+    tool_axis = robot.tool_axis if tool_axis is None else tool_axis
     model = mujoco_model(robot)
     target = mink.SE3.from_rotation_and_translation(
-        mink.SO3.from_matrix(surface.tool_rotation(yaw)),
+        mink.SO3.from_matrix(surface.tool_rotation(yaw, tool_axis)),
         surface.to_world(np.array([xy[0], xy[1], height])),
     )
     point = surface.to_world(np.array([xy[0], xy[1], height]))
@@ -141,7 +145,7 @@ def start_posture(
             continue
         return q
     raise WorkspaceError(
-        f"{robot.name}: no start posture with the pen perpendicular to the surface (normal "
+        f"{robot.name}: no start posture with the tip's {tool_axis} axis into the surface (normal "
         f"{np.round(surface.normal, 3).tolist()}) at surface point {where}, height {height} m "
         f"(world {np.round(point, 4).tolist()}): is it inside the arm's reachable workspace? Tried "
         f"{len(failures)} seeds: " + "; ".join(failures)

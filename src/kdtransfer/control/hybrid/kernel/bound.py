@@ -90,6 +90,9 @@ class TickKernel:
         self._i_has_tan = layout.offset("input.has_tangential")
         self._i_sp_force = layout.offset("input.sp_force")
         self._tan_in = inp["tangential"]
+        self._wrench_in = inp["wrench"]
+        self._i_has_wrench = layout.offset("input.has_wrench")
+        self._had_wrench = False
         pv = parts.first(PlanePositionTask).values
         self._p_in, self._pv_in, self._pa_in = pv["p_ref"], pv["v_ref"], pv["a_ref"]
         # the laws' state: one contiguous slice of params
@@ -158,6 +161,14 @@ class TickKernel:
         else:
             self._tan_in[:] = tan
             P[self._i_has_tan] = 1.0
+        wrench = getattr(state, "wrench", None)
+        if wrench is not None:  # (checked by the input checker: the slow path above)
+            self._wrench_in[:] = wrench
+            P[self._i_has_wrench] = 1.0
+            self._had_wrench = True
+        elif self._had_wrench:
+            P[self._i_has_wrench] = 0.0
+            self._had_wrench = False
 
         p, vr, ar = getattr(sp, "p", None), getattr(sp, "v", None), getattr(sp, "a", None)
         if (

@@ -94,6 +94,8 @@ INPUT_PARAMETERS: dict[str, int | Shape] = {
     "tangential": 2,  # measured tangential force (surface x, y), N
     "has_tangential": 1,  # 1 when the state carries a tangential force
     "sp_force": 1,  # requested normal force of the setpoint, N
+    "wrench": 6,  # measured wrench on the tool at the tip (world; N, N·m), RobotState.wrench
+    "has_wrench": 1,  # 1 when the state carries a wrench
 }
 QP_PARAMETERS: dict[str, int | Shape] = {
     "eps": 1,  # regularisation ε on the whole decision vector
@@ -197,7 +199,8 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
         plane_p[key] = ca.mtimes(on_plane, plane_p[key])
     axis_p["normal"] = ca.mtimes(s.R_s, n_s)  # the pen-axis task's target: −n̂(g), world
     axis_error = ca.norm_2(axis.error_expression(s, axis_p))
-    plane_error = ca.norm_2(plane.error_expression(s, plane_p))
+    plane_offset = plane.error_expression(s, plane_p)
+    plane_error = ca.norm_2(plane_offset)  # the start gate: the tip above its first setpoint
     ready = ca.logic_and(axis_error <= mo["ready_axis"], plane_error <= mo["ready_dist"])
     # the touch-down law's landing speed near the believed plane
     mo_app = {**mo, "v_approach": landing_speed(height, f_des, mo["v_approach"], td)}
@@ -217,6 +220,7 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
         zdot_ref=zdot_ref,
         a_bias=ca.if_else(ca.logic_and(contact, u < 0.0), mo["excess_to_accel"] * -u, 0.0),
         f_target=ca.if_else(contact, ca.fmax(u, 0.0), 0.0),
+        **_measured_wrench(s, inputs, f_vec),
     )
     qp = group("qp")
     v_ref = plane_p["v_ref"]
@@ -292,7 +296,7 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
         closed_ok,
         s.p_s,
         u,
-        plane_error,
+        ca.norm_2(plane.tracked(plane_offset)),  # distance along the tracked axes
         ref_speed,
         ref_accel,
         overspeed,
@@ -314,6 +318,20 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
     )
 
     return layout, [tick_fn, output_function(nv)]
+
+
+def _measured_wrench(s: TickSymbols, inputs: Mapping[str, ca.SX], f_vec: ca.SX) -> dict:
+    """The decisions "wrench" (6,: the measured wrench on the tool in the surface frame, N and
+    N·m: ``RobotState.wrench`` rotated, or [tangential, force, 0, 0, 0] without one) and
+    "wrench_measured" (6,: 1 for each component measured this tick)."""
+    has_w = inputs["has_wrench"] > 0.5
+    w = inputs["wrench"]
+    R_t = s.R_s.T
+    sensed = ca.vertcat(ca.mtimes(R_t, w[:3]), ca.mtimes(R_t, w[3:]))
+    wrench = ca.if_else(has_w, sensed, ca.vertcat(f_vec, ca.SX.zeros(3)))
+    tangential = ca.logic_or(has_w, inputs["has_tangential"] > 0.5)
+    measured = ca.vertcat(tangential, tangential, 1.0, has_w, has_w, has_w)
+    return {"wrench": wrench, "wrench_measured": measured}
 
 
 _CACHE: dict[tuple, tuple[ParameterLayout, list[ca.Function]]] = {}

@@ -12,6 +12,7 @@ from kdtransfer.control.hybrid.tasks.normal_motion import NormalMotionTask
 from kdtransfer.control.hybrid.tasks.pen_axis import PenAxisTask
 from kdtransfer.control.hybrid.tasks.plane_position import PlanePositionTask
 from kdtransfer.control.hybrid.tasks.posture import PostureTask
+from kdtransfer.control.hybrid.tasks.wrench import WRENCH_AXES, WrenchTask
 
 __all__ = [
     "ContactForceTask",
@@ -21,4 +22,6 @@ __all__ = [
     "PlanePositionTask",
     "PostureTask",
     "TipTask",
+    "WRENCH_AXES",
+    "WrenchTask",
 ]

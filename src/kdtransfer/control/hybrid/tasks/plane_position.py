@@ -13,7 +13,9 @@ path lag — sliding friction the model gets wrong, an arm heavier than its mode
 only within ``i_band`` = e_I (m) of the path and its contribution is bounded by ``i_limit`` =
 a_I (m/s²), so jumps and holds do not wind it up.
 
-Selection rows: the surface x̂ and ŷ axes on the linear part (S = [x̂ᵀ 0; ŷᵀ 0]). The position
+Selection rows: the surface x̂ and ŷ axes on the linear part (S = [x̂ᵀ 0; ŷᵀ 0]), or only one
+of them (``axes`` "x" or "y": the other axis is left to a force task,
+:class:`~.wrench.WrenchTask`; the integral then stays 0 on it). The position
 error is saturated at ``max_error`` (m), so a far or jumping target produces a bounded
 acceleration demand instead of a torque spike; the reference's feed-forward is saturated at
 ``max_speed`` (m/s, the arm's Cartesian speed limit) and ``max_accel`` (m/s²), so a reference
@@ -30,13 +32,19 @@ import casadi as ca
 
 from kdtransfer.control.contracts.parameters import check_gain
 from kdtransfer.control.contracts.task import TipTask
+from kdtransfer.exceptions import ParameterError
 from kdtransfer.interface.arrays import FloatArray
 
 if TYPE_CHECKING:
     from kdtransfer.control.hybrid.kernel.symbols import TickSymbols
 
 
+_AXES = {"xy": (0, 1), "x": (0,), "y": (1,)}
+
+
 class PlanePositionTask(TipTask):
+    """In-plane PD(+I) tracking along ``axes`` ("xy", "x" or "y"; structural)."""
+
     rows = 2
 
     def __init__(
@@ -50,7 +58,12 @@ class PlanePositionTask(TipTask):
         ki: float = 0.0,
         i_limit: float = 8.0,
         i_band: float = 0.005,
+        axes: str = "xy",
     ) -> None:
+        if axes not in _AXES:
+            raise ParameterError(f"PlanePositionTask.axes must be one of {tuple(_AXES)}, got {axes!r}")
+        self.axes = axes
+        self.rows = len(_AXES[axes])
         spec = {
             "kp": 1,
             "kd": 1,
@@ -84,8 +97,14 @@ class PlanePositionTask(TipTask):
     def error_expression(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> ca.SX:
         return p["p_ref"] - s.p_s[:2]
 
+    def tracked(self, e: ca.SX) -> ca.SX:
+        """``e`` (2,) with the axes this task does not track set to 0."""
+        if self.axes == "xy":
+            return e
+        return e * ca.DM([1.0 if k in _AXES[self.axes] else 0.0 for k in (0, 1)])
+
     def saturated_error(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> ca.SX:
-        e = self.error_expression(s, p)
+        e = self.tracked(self.error_expression(s, p))
         e_max = p["max_error"]
         return e * (e_max / ca.fmax(ca.norm_2(e), e_max))
 
@@ -95,6 +114,7 @@ class PlanePositionTask(TipTask):
         e = self.error_expression(s, p)
         # integrate only near the path: a large error (a jump, the end of a hold) is the PD's
         # job, and integrating it would wind the integral up and overshoot afterwards
+        e = self.tracked(e)  # only a tracked axis integrates
         near = ca.norm_2(e) <= p["i_band"]
         i1 = s.decisions["integral"] + dt * ca.if_else(near, e, ca.DM.zeros(2))
         return ca.fmin(ca.fmax(i1, -bound), bound)
@@ -112,4 +132,7 @@ class PlanePositionTask(TipTask):
         )
         zeros = ca.SX.zeros(2, 3)
         S = ca.horzcat(s.R_s[:, :2].T, zeros)
-        return S, a_star
+        if self.axes == "xy":
+            return S, a_star
+        idx = list(_AXES[self.axes])
+        return S[idx, :], a_star[idx]
