@@ -145,11 +145,13 @@ class SurfaceFrame:
 
         ``tool_axis`` (one of :data:`TOOL_AXES`) is the tip-frame axis that points into the
         surface: ``"z"`` (default) is a pen perpendicular to the surface; ``"x"`` or ``"y"``
-        press with the side of the tool, which then lies parallel to the surface (its z axis
-        along the surface's x axis). ``yaw`` (rad) rotates the tip frame about −n̂. The tip
-        frame's columns are (for yaw = 0, surface axes x̂, ŷ, n̂)::
+        are for a tool frame that points that axis out of the tip. ``yaw`` (rad) rotates the tip frame about −n̂. The tip frame's
+        columns are (for yaw = 0, surface axes x̂, ŷ, n̂)::
 
-            "z": (x̂, −ŷ, −n̂)     "x": (−n̂, ŷ, x̂)     "y": (−ŷ, −n̂, x̂)
+            "z": (x̂, −ŷ, −n̂)     "x": (−n̂, −ŷ, −x̂)     "y": (x̂, −n̂, ŷ)
+
+        the same tool pose for each: a frame that names its pressing axis x or y is the pen
+        frame relabelled (:class:`~kdtransfer.robot.pen.PenTool` ``tool_axis``).
         """
         if tool_axis not in TOOL_AXES:
             raise ParameterError(f"tool_axis must be one of {TOOL_AXES}, got {tool_axis!r}")
@@ -161,6 +163,6 @@ class SurfaceFrame:
 TOOL_AXES = ("z", "x", "y")  # tip-frame axes a tool may press with
 _TOOL_COLUMNS = {  # the tip frame's axes in surface coordinates, by pressing axis
     "z": np.diag([1.0, -1.0, -1.0]),
-    "x": np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]),
-    "y": np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]]),
+    "x": np.array([[0.0, 0.0, -1.0], [0.0, -1.0, 0.0], [-1.0, 0.0, 0.0]]),
+    "y": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]),
 }

@@ -188,6 +188,8 @@ def _pen_lines(robot: KinovaGen2, ind: str) -> list[str]:
     tip = pen.tip_distance
     back = tip - pen.length
     ind2 = ind + "  "
+    # the tip site carries the tip frame's orientation ("0 1 0 0": the pen frame, z along it)
+    quat = "0 1 0 0" if pen.tool_axis == "z" else _quat(pen.tip_placement().rotation)
     return [
         f'{ind}<body name="pen" pos="0 0 0">',
         f'{ind2}<inertial pos="{_vec(y.lever)}" mass="{_f(y.mass)}" '
@@ -199,7 +201,7 @@ def _pen_lines(robot: KinovaGen2, ind: str) -> list[str]:
         f'{ind2}<geom name="pen_tip" type="sphere" size="{_f(PEN_TIP_RADIUS)}" '
         f'pos="0 0 {_f(-(tip - PEN_TIP_RADIUS))}" rgba="0.1 0.1 0.6 1" mass="0" '
         f'friction="{_f(PEN_FRICTION)} 0.005 0.0001"/>',
-        f'{ind2}<site name="pen_tip" pos="0 0 {_f(-tip)}" quat="0 1 0 0" size="0.002"/>',
+        f'{ind2}<site name="pen_tip" pos="0 0 {_f(-tip)}" quat="{quat}" size="0.002"/>',
         f"{ind}</body>",
     ]
 

@@ -89,7 +89,12 @@ def default_tasks(
     ]
     if sel.wrench_axes:
         wrench = WrenchTask(
-            sel.wrench_axes, sel.k_force, sel.k_torque, sel.kd, wrench_ref=sel.wrench_ref
+            sel.wrench_axes,
+            sel.k_force,
+            sel.k_torque,
+            sel.kd,
+            wrench_ref=sel.wrench_ref,
+            in_contact_only=True,
         )
         tasks.append(wrench)
     return tasks

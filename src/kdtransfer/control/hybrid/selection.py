@@ -42,16 +42,16 @@ class AxisSelection:
         wrench_ref: w* (6,) of the force/torque axes other than n̂ (N, N·m; the environment's
             wrench on the tool, surface frame; :class:`~.tasks.wrench.WrenchTask`); the
             normal force comes from the setpoint.
-        k_force, k_torque, kd: the wrench task's gains (m/s² per N, rad/s² per N·m, 1/s).
+        k_force, k_torque, kd: the wrench task's gains (dimensionless, dimensionless, 1/s).
     """
 
     force: Sequence[str] = ("n",)
     torque: Sequence[str] = ()
     tool_axis: str | None = None
     wrench_ref: Sequence[float] = field(default=(0.0,) * 6)
-    k_force: float = 0.5
-    k_torque: float = 5.0
-    kd: float = 20.0
+    k_force: float = 1.0
+    k_torque: float = 1.0
+    kd: float = 50.0
 
     def __post_init__(self) -> None:
         force, torque = tuple(self.force), tuple(self.torque)

@@ -13,9 +13,11 @@ path lag — sliding friction the model gets wrong, an arm heavier than its mode
 only within ``i_band`` = e_I (m) of the path and its contribution is bounded by ``i_limit`` =
 a_I (m/s²), so jumps and holds do not wind it up.
 
-Selection rows: the surface x̂ and ŷ axes on the linear part (S = [x̂ᵀ 0; ŷᵀ 0]), or only one
-of them (``axes`` "x" or "y": the other axis is left to a force task,
-:class:`~.wrench.WrenchTask`; the integral then stays 0 on it). The position
+Selection rows: the surface x̂ and ŷ axes on the linear part (S = [x̂ᵀ 0; ŷᵀ 0]). With
+``axes`` "x" or "y" the other axis is left to a force task (:class:`~.wrench.WrenchTask`) while
+in contact (``s.decisions["contact"]``): its row is multiplied by 1 − contact, so out of contact
+(approach, lift) the whole path is tracked and in contact only the chosen axis; the integral
+integrates the chosen axis only. The position
 error is saturated at ``max_error`` (m), so a far or jumping target produces a bounded
 acceleration demand instead of a torque spike; the reference's feed-forward is saturated at
 ``max_speed`` (m/s, the arm's Cartesian speed limit) and ``max_accel`` (m/s²), so a reference
@@ -45,7 +47,7 @@ _AXES = {"xy": (0, 1), "x": (0,), "y": (1,)}
 class PlanePositionTask(TipTask):
     """In-plane PD(+I) tracking along ``axes`` ("xy", "x" or "y"; structural)."""
 
-    rows = 2
+    rows = 2  # (an untracked axis keeps its row, weighted 0 in contact)
 
     def __init__(
         self,
@@ -63,7 +65,6 @@ class PlanePositionTask(TipTask):
         if axes not in _AXES:
             raise ParameterError(f"PlanePositionTask.axes must be one of {tuple(_AXES)}, got {axes!r}")
         self.axes = axes
-        self.rows = len(_AXES[axes])
         spec = {
             "kp": 1,
             "kd": 1,
@@ -97,14 +98,17 @@ class PlanePositionTask(TipTask):
     def error_expression(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> ca.SX:
         return p["p_ref"] - s.p_s[:2]
 
-    def tracked(self, e: ca.SX) -> ca.SX:
-        """``e`` (2,) with the axes this task does not track set to 0."""
-        if self.axes == "xy":
-            return e
-        return e * ca.DM([1.0 if k in _AXES[self.axes] else 0.0 for k in (0, 1)])
+    def keep(self, s: TickSymbols) -> ca.SX:
+        """(2,) 1 on a tracked axis; 1 − contact on the other (followed out of contact only)."""
+        free = 1.0 - s.decisions["contact"]
+        return ca.vertcat(*(1.0 if k in _AXES[self.axes] else free for k in (0, 1)))
+
+    def tracked(self, e: ca.SX, s: TickSymbols) -> ca.SX:
+        """``e`` (2,) along the axes tracked this tick (see :meth:`keep`)."""
+        return e if self.axes == "xy" else e * self.keep(s)
 
     def saturated_error(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> ca.SX:
-        e = self.tracked(self.error_expression(s, p))
+        e = self.tracked(self.error_expression(s, p), s)
         e_max = p["max_error"]
         return e * (e_max / ca.fmax(ca.norm_2(e), e_max))
 
@@ -114,7 +118,8 @@ class PlanePositionTask(TipTask):
         e = self.error_expression(s, p)
         # integrate only near the path: a large error (a jump, the end of a hold) is the PD's
         # job, and integrating it would wind the integral up and overshoot afterwards
-        e = self.tracked(e)  # only a tracked axis integrates
+        if self.axes != "xy":  # only the chosen axis integrates
+            e = e * ca.DM([1.0 if k in _AXES[self.axes] else 0.0 for k in (0, 1)])
         near = ca.norm_2(e) <= p["i_band"]
         i1 = s.decisions["integral"] + dt * ca.if_else(near, e, ca.DM.zeros(2))
         return ca.fmin(ca.fmax(i1, -bound), bound)
@@ -134,5 +139,5 @@ class PlanePositionTask(TipTask):
         S = ca.horzcat(s.R_s[:, :2].T, zeros)
         if self.axes == "xy":
             return S, a_star
-        idx = list(_AXES[self.axes])
-        return S[idx, :], a_star[idx]
+        keep = self.keep(s)
+        return S * ca.repmat(keep, 1, 6), a_star * keep

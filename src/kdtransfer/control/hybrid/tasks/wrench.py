@@ -9,15 +9,25 @@ or ``tangential`` and ``force`` when only those are measured), w* the wanted one
 the tool along +x̂ against a wall is w*_x < 0) and ν the tip twist in the surface frame, the
 desired acceleration along a chosen axis i is
 
-    a*_i = sat(k_i (w_i − w*_i), ā_i) − K_d ν_i          (m/s² or rad/s²)
+    a*_i = sat( (−w*_i + k (w_i − w*_i)) / λ_i , ā_i ) − K_d ν_i        (m/s² or rad/s²)
+    λ_i = 1 / (ê_iᵀ J_i M⁻¹ J_iᵀ ê_i)
 
-with k_i = ``k_force`` (m/s² per N) on force axes and ``k_torque`` (rad/s² per N·m) on torque
-axes, ā_i = ``max_accel`` or ``max_angular_accel`` (the saturation bounds the demand; in free
-space the tool moves towards the wanted contact at ā/K_d at most) and damping K_d (1/s).
-Against a contact of stiffness k_e along the axis (w = −k_e δ, δ the tool's travel into it)
-the loop is δ̈ + K_d δ̇ + k k_e δ = −k w*: stable for any k, K_d > 0, at rest where w = w*
-(Raibert and Craig's hybrid position/force selection; explicit force control resolved in
-acceleration, Siciliano and Villani, *Robot Force Control*, 1999, ch. 5).
+with λ_i the tip's effective mass (kg) or inertia (kg·m²) along the axis (J_i the linear or
+angular rows of the tip Jacobian, M the joint-space inertia), k the dimensionless force-error
+gain (``k_force`` on force axes, ``k_torque`` on torque axes), ā_i = ``max_accel`` or
+``max_angular_accel`` (the saturation bounds the demand; in free space the tool moves towards
+the wanted contact at ā/K_d at most) and damping K_d (1/s). The first term is the feed-forward:
+the acceleration whose reaction on a resisting environment is the wanted wrench. Resting against
+an environment (the real acceleration a = a* + w/λ = 0), the error obeys
+(1 + k)(w − w*) = λ K_d ν: the wrench is held exactly at rest and within λ K_d ν/(1 + k) while
+creeping (Raibert and Craig's hybrid position/force selection; explicit force control resolved
+in acceleration with an inertia-scaled force feed-forward, Siciliano and Villani, *Robot Force
+Control*, 1999, ch. 5). The QP does not model the contact along these axes: the measured
+wrench closes the loop.
+
+With ``in_contact_only`` (structural; what :class:`~kdtransfer.control.hybrid.selection.AxisSelection`
+uses for the in-plane force axes, which only a pressed contact makes meaningful) the rows act
+only while the contact laws are in contact (``s.decisions["contact"]``) and are 0 otherwise.
 
 An axis whose wrench component is not measured this tick (no ``wrench`` in the state: the
 torques, and the tangential forces without ``tangential``) is only damped, a*_i = −K_d ν_i:
@@ -52,8 +62,8 @@ class WrenchTask(TipTask):
 
     Args:
         axes: the surface-frame axes under force/torque control, e.g. ``("x",)``.
-        k_force: k on force axes, m/s² per N.
-        k_torque: k on torque axes, rad/s² per N·m.
+        k_force: k on force axes (dimensionless force-error gain).
+        k_torque: k on torque axes (dimensionless).
         kd: damping K_d, 1/s.
         weight: the task weight.
         max_accel: ā on force axes, m/s².
@@ -65,15 +75,17 @@ class WrenchTask(TipTask):
     def __init__(
         self,
         axes: Sequence[str],
-        k_force: float = 0.5,
-        k_torque: float = 5.0,
-        kd: float = 20.0,
+        k_force: float = 1.0,
+        k_torque: float = 1.0,
+        kd: float = 50.0,
         weight: float = 1.0,
-        max_accel: float = 2.0,
-        max_angular_accel: float = 5.0,
+        max_accel: float = 10.0,
+        max_angular_accel: float = 20.0,
         wrench_ref: Sequence[float] = (0.0,) * 6,
+        in_contact_only: bool = False,
     ) -> None:
         axes = tuple(axes)
+        self.in_contact_only = bool(in_contact_only)
         if not axes or len(set(axes)) != len(axes) or any(a not in WRENCH_AXES for a in axes):
             raise ParameterError(
                 f"WrenchTask.axes must be distinct names from {WRENCH_AXES}, got {axes!r}"
@@ -108,17 +120,25 @@ class WrenchTask(TipTask):
         idx = self._indices()
         R_s = s.R_s
         twist_s = ca.vertcat(s.v_s, ca.mtimes(R_s.T, s.omega))  # surface-frame tip twist
-        measured = s.decisions["wrench_measured"]
+        measured = s.decisions["wrench"], s.decisions["wrench_measured"]
         rows, accel = [], []
         for i in idx:
             angular = i >= 3
             k = p["k_torque"] if angular else p["k_force"]
             a_max = p["max_angular_accel"] if angular else p["max_accel"]
-            push = k * (s.decisions["wrench"][i] - p["wrench_ref"][i])
-            push = ca.fmin(ca.fmax(push, -a_max), a_max)
-            a_i = ca.if_else(measured[i] > 0.5, push, 0.0) - p["kd"] * twist_s[i]
             e_i = R_s[:, i % 3].T
             zeros = ca.SX.zeros(1, 3)
-            rows.append(ca.horzcat(zeros, e_i) if angular else ca.horzcat(e_i, zeros))
+            row = ca.horzcat(zeros, e_i) if angular else ca.horzcat(e_i, zeros)
+            j_row = ca.mtimes(row, s.J)  # (1, nv)
+            inv_mass = ca.mtimes(j_row, ca.solve(s.M, j_row.T))  # 1/λ_i
+            w_i, w_ref = measured[0][i], p["wrench_ref"][i]
+            push = (-w_ref + k * (w_i - w_ref)) * inv_mass
+            push = ca.fmin(ca.fmax(push, -a_max), a_max)
+            a_i = ca.if_else(measured[1][i] > 0.5, push, 0.0) - p["kd"] * twist_s[i]
+            rows.append(row)
             accel.append(a_i)
-        return ca.vertcat(*rows), ca.vertcat(*accel)
+        S, a_star = ca.vertcat(*rows), ca.vertcat(*accel)
+        if self.in_contact_only:
+            on = s.decisions["contact"]
+            return S * on, a_star * on
+        return S, a_star
