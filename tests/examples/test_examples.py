@@ -42,3 +42,14 @@ def test_whiteboard_pen_yaw_task_turns_the_pen_about_its_axis():
     assert abs(res["default tasks"]["yaw_error_deg"]) > 3.0
     assert abs(res["+ pen-yaw task"]["yaw_error_deg"]) < 1.0
     assert res["+ pen-yaw task"]["path_rmse_mm"] < 1.0
+
+
+@pytest.mark.slow
+def test_tool_x_force_axis_presses_with_the_tool_x_and_pushes_sideways():
+    res = _load("tool_x_force_axis").main(["--duration", "2"])
+    pressed, side = res["tool x presses"], res["+ sideways force"]
+    assert pressed["axis_angle_deg"] < 1.0  # the tip x axis stays along −n̂
+    assert pressed["draw_completion"] >= 0.99
+    assert pressed["force_rel_rmse"] < 0.02 and pressed["path_rmse_mm"] < 0.5
+    assert side["side_force_n"] == pytest.approx(1.5, rel=0.1)  # the wanted sideways push
+    assert side["draw_completion"] >= 0.99 and side["force_rel_rmse"] < 0.05

@@ -21,6 +21,7 @@ from kdtransfer.control.hybrid import HybridForcePositionController, HybridGains
 from kdtransfer.control.hybrid.defaults import default_limits, default_tasks
 from kdtransfer.control.hybrid.kernel.probe import evaluate_task
 from kdtransfer.control.hybrid.limits import ForceLimit, JointLimit, TorqueLimit
+from kdtransfer.control.hybrid.selection import AxisSelection
 from kdtransfer.control.hybrid.tasks import (
     ContactForceTask,
     NormalMotionTask,
@@ -29,7 +30,6 @@ from kdtransfer.control.hybrid.tasks import (
     PostureTask,
     WrenchTask,
 )
-from kdtransfer.control.hybrid.selection import AxisSelection
 from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.control.shared.start_posture import start_posture
 from kdtransfer.control.shared.surface_law import SurfaceEstimateSettings

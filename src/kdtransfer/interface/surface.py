@@ -145,8 +145,8 @@ class SurfaceFrame:
 
         ``tool_axis`` (one of :data:`TOOL_AXES`) is the tip-frame axis that points into the
         surface: ``"z"`` (default) is a pen perpendicular to the surface; ``"x"`` or ``"y"``
-        are for a tool frame that points that axis out of the tip. ``yaw`` (rad) rotates the tip frame about −n̂. The tip frame's
-        columns are (for yaw = 0, surface axes x̂, ŷ, n̂)::
+        are for a tool frame that points that axis out of the tip. ``yaw`` (rad) rotates the tip
+        frame about −n̂. The tip frame's columns are (for yaw = 0, surface axes x̂, ŷ, n̂)::
 
             "z": (x̂, −ŷ, −n̂)     "x": (−n̂, −ŷ, −x̂)     "y": (x̂, −n̂, ŷ)
 

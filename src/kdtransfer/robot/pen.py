@@ -51,7 +51,9 @@ class PenTool:
 
     def __post_init__(self) -> None:
         if self.tool_axis not in TOOL_AXES:
-            raise ParameterError(f"PenTool.tool_axis must be one of {TOOL_AXES}, got {self.tool_axis!r}")
+            raise ParameterError(
+                f"PenTool.tool_axis must be one of {TOOL_AXES}, got {self.tool_axis!r}"
+            )
         for name, lo, hi in (
             ("mass", 0.0, 2.0),
             ("length", 0.01, 0.4),
@@ -78,7 +80,6 @@ class PenTool:
         """Tip frame in link-6 coordinates: at (0, 0, -tip_distance), z axis along link-6 -z."""
         rot = _TIP_AXES[self.tool_axis]
         return pin.SE3(rot, np.array([0.0, 0.0, -self.tip_distance]))
-
 
     def inertia(self) -> pin.Inertia:
         """Spatial inertia in link-6 coordinates.

@@ -76,7 +76,8 @@ class AxisSelection:
             )
         if self.tool_axis is not None and self.tool_axis not in TOOL_AXES:
             raise ParameterError(
-                f"AxisSelection.tool_axis must be None or one of {TOOL_AXES}, got {self.tool_axis!r}"
+                f"AxisSelection.tool_axis must be None or one of {TOOL_AXES}, "
+                f"got {self.tool_axis!r}"
             )
         object.__setattr__(self, "force", force)
         object.__setattr__(self, "torque", torque)

@@ -15,6 +15,7 @@ from kdtransfer.control.hybrid.tasks.posture import PostureTask
 from kdtransfer.control.hybrid.tasks.wrench import WRENCH_AXES, WrenchTask
 
 __all__ = [
+    "WRENCH_AXES",
     "ContactForceTask",
     "NormalMotionTask",
     "Parametrised",
@@ -22,6 +23,5 @@ __all__ = [
     "PlanePositionTask",
     "PostureTask",
     "TipTask",
-    "WRENCH_AXES",
     "WrenchTask",
 ]

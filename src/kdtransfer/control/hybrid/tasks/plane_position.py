@@ -63,7 +63,9 @@ class PlanePositionTask(TipTask):
         axes: str = "xy",
     ) -> None:
         if axes not in _AXES:
-            raise ParameterError(f"PlanePositionTask.axes must be one of {tuple(_AXES)}, got {axes!r}")
+            raise ParameterError(
+                f"PlanePositionTask.axes must be one of {tuple(_AXES)}, got {axes!r}"
+            )
         self.axes = axes
         spec = {
             "kp": 1,

@@ -25,8 +25,9 @@ in acceleration with an inertia-scaled force feed-forward, Siciliano and Villani
 Control*, 1999, ch. 5). The QP does not model the contact along these axes: the measured
 wrench closes the loop.
 
-With ``in_contact_only`` (structural; what :class:`~kdtransfer.control.hybrid.selection.AxisSelection`
-uses for the in-plane force axes, which only a pressed contact makes meaningful) the rows act
+With ``in_contact_only`` (structural; what
+:class:`~kdtransfer.control.hybrid.selection.AxisSelection` uses for the in-plane force axes,
+which only a pressed contact makes meaningful) the rows act
 only while the contact laws are in contact (``s.decisions["contact"]``) and are 0 otherwise.
 
 An axis whose wrench component is not measured this tick (no ``wrench`` in the state: the
