@@ -15,9 +15,9 @@ the built-in pen-axis task): a far target is turned towards at about Kp e_max / 
 task of your own must bound its demand like this: the controller's joint-speed bound looks one
 tick ahead and does not know the torque-rate limit, so an unbounded demand can drive a joint
 past its speed limit before the rate box lets it brake. The script draws a 12 cm line on a
-vertical whiteboard with the Gen2 twice: with the default tasks, and with the pen-yaw task asking for x_t turned by
-``--turn`` degrees about the pen axis from where it starts; it prints the yaw error at the
-end of the stroke and the force and path errors.
+vertical whiteboard with the Gen2 twice: with the default tasks, and with the pen-yaw task
+asking for x_t turned by ``--turn`` degrees about the pen axis from where it starts; it prints
+the yaw error at the end of the stroke and the force and path errors.
 
     python examples/whiteboard_pen_yaw.py [--duration 3] [--turn 20]
 """
