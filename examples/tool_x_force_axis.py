@@ -53,7 +53,9 @@ def run(duration: float = 3.0, side_force: float = 1.5, side_length: float = 0.0
     ctrl = HybridForcePositionController(
         robot, dt, tasks=default_tasks(robot, dt, selection=selection)
     )
-    res = kd.sim.simulate(kd.sim.Scenario.line_drawing(5.0, duration=duration), controller=ctrl)
+    # the scene simulates this robot (its pen frame is recorded in TrialResult.tip_rot)
+    scenario = kd.sim.Scenario.line_drawing(5.0, duration=duration, robot=robot)
+    res = kd.sim.simulate(scenario, controller=ctrl)
     out["tool x presses"] = {
         "axis_angle_deg": _axis_angle_deg(res, 0),
         "draw_completion": float(res.metrics["draw_completion"]),
@@ -63,7 +65,9 @@ def run(duration: float = 3.0, side_force: float = 1.5, side_length: float = 0.0
     # the sideways push: environment's force on the tool along ŷ is −side_force
     side = AxisSelection(force=("n", "y"), tool_axis="x", wrench_ref=(0, -side_force, 0, 0, 0, 0))
     ctrl = HybridForcePositionController(robot, dt, tasks=default_tasks(robot, dt, selection=side))
-    scenario = kd.sim.Scenario.line_drawing(8.0, length=side_length, duration=duration)
+    scenario = kd.sim.Scenario.line_drawing(
+        8.0, length=side_length, duration=duration, robot=robot
+    )
     res = kd.sim.simulate(scenario, controller=ctrl)
     draw = _draw_ticks(res)
     tangential = np.asarray(res.measured_tangential)[draw]

@@ -233,7 +233,7 @@ def resolve_robot(scenario: Scenario, controller: Any, robot: RobotModel | None)
                 f"simulate(robot=...) is {_describe(robot)} but the scenario {scenario.name!r} "
                 f"was made for {_describe(scn_robot)}"
             )
-    chosen = robot or scn_robot or ctrl_robot or default_robot()
+    chosen = robot or scn_robot or default_robot()
     if ctrl_robot is not None and ctrl_robot is not chosen:
         if ctrl_robot.nv != chosen.nv or ctrl_robot.joint_names != chosen.joint_names:
             raise ParameterError(

@@ -141,8 +141,9 @@ class Scenario:
     Attributes:
         reference: the stroke (surface frame); None = ``line_reference()`` (12 cm, 8 N, 3 s).
         name: label used in reports.
-        robot: the arm to simulate (None: the one given to ``simulate``, else the controller's
-            ``robot``, else the Gen2).
+        robot: the arm to simulate (None: the one given to ``simulate``, else the Gen2; a
+            controller's own ``robot`` is only checked against it, see
+            :func:`kdtransfer.sim.runner.resolve_robot`).
         surface: the drawing surface as the controller is told about it, world frame (None:
             the robot's ``default_surface()``); the scene places the surface and the mat there,
             and the start posture, the force feedback and the metrics use its frame.
