@@ -65,9 +65,7 @@ def run(duration: float = 3.0, side_force: float = 1.5, side_length: float = 0.0
     # the sideways push: environment's force on the tool along ŷ is −side_force
     side = AxisSelection(force=("n", "y"), tool_axis="x", wrench_ref=(0, -side_force, 0, 0, 0, 0))
     ctrl = HybridForcePositionController(robot, dt, tasks=default_tasks(robot, dt, selection=side))
-    scenario = kd.sim.Scenario.line_drawing(
-        8.0, length=side_length, duration=duration, robot=robot
-    )
+    scenario = kd.sim.Scenario.line_drawing(8.0, length=side_length, duration=duration, robot=robot)
     res = kd.sim.simulate(scenario, controller=ctrl)
     draw = _draw_ticks(res)
     tangential = np.asarray(res.measured_tangential)[draw]

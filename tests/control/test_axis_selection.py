@@ -184,9 +184,27 @@ def test_selection_validates_and_composes_the_task_list():
 
 def test_saturation_counts_only_the_tracked_axis_in_contact(posture):
     v = np.zeros(ROBOT.nv)
-    only_x = PlanePositionTask(100.0, 20.0, axes="x", max_error=0.02)
-    only_x.set_reference(np.array([0.01, -0.5]), np.zeros(2), np.zeros(2))
+    only_x = PlanePositionTask(100.0, 20.0, axes="x", max_error=0.012)
     p_x = ROBOT.tip_pose(posture).translation[0] - SURFACE.origin[0]
+    p_y = ROBOT.tip_pose(posture).translation[1] - SURFACE.origin[1]
+    # |e| = 1.8 cm > e_max over both axes, but the released y (within the band) does not count
+    only_x.set_reference(np.array([0.01, p_y - 0.015]), np.zeros(2), np.zeros(2))
     out = evaluate_task(only_x, ROBOT, posture, v, SURFACE, {"contact": 1.0})
-    # the far y target does not shrink the x demand: a* = Kp (x_ref − x), unsaturated
+    # the y offset does not shrink the x demand: a* = Kp (x_ref − x), unsaturated
     assert out["desired"][0] == pytest.approx(100.0 * (0.01 - p_x), rel=1e-9)
+
+
+@pytest.mark.parametrize("offset, expected", [(0.005, 0.0), (0.03, 0.5), (0.045, 1.0)])
+def test_a_force_axis_is_taken_back_beyond_its_release_band(posture, offset, expected):
+    v = np.zeros(ROBOT.nv)
+    only_x = PlanePositionTask(100.0, 20.0, axes="x", release_band=0.02)
+    p_y = ROBOT.tip_pose(posture).translation[1] - SURFACE.origin[1]
+    only_x.set_reference(np.array([0.0, p_y + offset]), np.zeros(2), np.zeros(2))
+    both = PlanePositionTask(100.0, 20.0)
+    both.set_reference(np.array([0.0, p_y + offset]), np.zeros(2), np.zeros(2))
+    got = evaluate_task(only_x, ROBOT, posture, v, SURFACE, {"contact": 1.0})
+    ref = evaluate_task(both, ROBOT, posture, v, SURFACE, {"contact": 1.0})
+    np.testing.assert_allclose(got["selection"][1], expected * ref["selection"][1], atol=1e-12)
+    # (κ scales the saturated demand of the y row: compare the rows' ratio, not the values)
+    out_of_contact = evaluate_task(only_x, ROBOT, posture, v, SURFACE, {"contact": 0.0})
+    np.testing.assert_allclose(out_of_contact["selection"], ref["selection"], atol=1e-12)

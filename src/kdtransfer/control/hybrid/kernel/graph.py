@@ -296,7 +296,7 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
         closed_ok,
         s.p_s,
         u,
-        ca.norm_2(plane.tracked(plane_offset, s)),  # distance along the tracked axes
+        ca.norm_2(plane.tracked(plane_offset, s, plane_p)),  # distance along the tracked axes
         ref_speed,
         ref_accel,
         overspeed,

@@ -14,10 +14,16 @@ only within ``i_band`` = e_I (m) of the path and its contribution is bounded by 
 a_I (m/s²), so jumps and holds do not wind it up.
 
 Selection rows: the surface x̂ and ŷ axes on the linear part (S = [x̂ᵀ 0; ŷᵀ 0]). With
-``axes`` "x" or "y" the other axis is left to a force task (:class:`~.wrench.WrenchTask`) while
-in contact (``s.decisions["contact"]``): its row is multiplied by 1 − contact, so out of contact
-(approach, lift) the whole path is tracked and in contact only the chosen axis; the integral
-integrates the chosen axis only. The position
+``axes`` "x" or "y" the other axis o is left to a force task (:class:`~.wrench.WrenchTask`) while
+in contact (``s.decisions["contact"]``) and within ``release_band`` b (m) of the path: its row is
+multiplied by
+
+    κ_o = 1 − contact · clip(2 − |e_o| / b, 0, 1)
+
+so out of contact (approach, lift) the whole path is tracked, in contact only the chosen axis,
+and a force axis that runs away (a push the contact cannot hold: sliding friction caps a
+tangential force at μ f_n) is taken back to the path between b and 2b. The integral integrates
+the chosen axis only. The position
 error is saturated at ``max_error`` (m), so a far or jumping target produces a bounded
 acceleration demand instead of a torque spike; the reference's feed-forward is saturated at
 ``max_speed`` (m/s, the arm's Cartesian speed limit) and ``max_accel`` (m/s²), so a reference
@@ -61,6 +67,7 @@ class PlanePositionTask(TipTask):
         i_limit: float = 8.0,
         i_band: float = 0.005,
         axes: str = "xy",
+        release_band: float = 0.02,
     ) -> None:
         if axes not in _AXES:
             raise ParameterError(
@@ -80,7 +87,11 @@ class PlanePositionTask(TipTask):
             "v_ref": 2,
             "a_ref": 2,
         }
+        if axes != "xy":
+            spec["release_band"] = 1  # (only a force-axis task has it: the default is unchanged)
         super().__init__(weight, spec)
+        if axes != "xy":
+            self.set("release_band", check_gain("release_band", release_band, 1e-4, 1.0))
         self.set("kp", check_gain("kp_xy", kp))
         self.set("kd", check_gain("kd_xy", kd))
         self.set("ki", check_gain("ki_xy", ki))
@@ -100,17 +111,24 @@ class PlanePositionTask(TipTask):
     def error_expression(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> ca.SX:
         return p["p_ref"] - s.p_s[:2]
 
-    def keep(self, s: TickSymbols) -> ca.SX:
-        """(2,) 1 on a tracked axis; 1 − contact on the other (followed out of contact only)."""
-        free = 1.0 - s.decisions["contact"]
-        return ca.vertcat(*(1.0 if k in _AXES[self.axes] else free for k in (0, 1)))
+    def keep(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> ca.SX:
+        """(2,) 1 on a tracked axis; κ_o (module docstring) on the other."""
+        e = self.error_expression(s, p)
+        out = []
+        for k in (0, 1):
+            if k in _AXES[self.axes]:
+                out.append(1.0)
+                continue
+            released = ca.fmin(ca.fmax(2.0 - ca.fabs(e[k]) / p["release_band"], 0.0), 1.0)
+            out.append(1.0 - s.decisions["contact"] * released)
+        return ca.vertcat(*out)
 
-    def tracked(self, e: ca.SX, s: TickSymbols) -> ca.SX:
+    def tracked(self, e: ca.SX, s: TickSymbols, p: Mapping[str, ca.SX]) -> ca.SX:
         """``e`` (2,) along the axes tracked this tick (see :meth:`keep`)."""
-        return e if self.axes == "xy" else e * self.keep(s)
+        return e if self.axes == "xy" else e * self.keep(s, p)
 
     def saturated_error(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> ca.SX:
-        e = self.tracked(self.error_expression(s, p), s)
+        e = self.tracked(self.error_expression(s, p), s, p)
         e_max = p["max_error"]
         return e * (e_max / ca.fmax(ca.norm_2(e), e_max))
 
@@ -141,5 +159,5 @@ class PlanePositionTask(TipTask):
         S = ca.horzcat(s.R_s[:, :2].T, zeros)
         if self.axes == "xy":
             return S, a_star
-        keep = self.keep(s)
+        keep = self.keep(s, p)
         return S * ca.repmat(keep, 1, 6), a_star * keep
