@@ -13,7 +13,8 @@ force-controlled, x follows the path (``AxisSelection(force=("n", "y"))``), and 
 along +ŷ with ``--side-force`` N on the wrist F/T's tangential reading
 (:class:`kd.control.WrenchTask`), while the stroke is a short one (``--side-length``, m) so that
 the pen rests on the paper: sliding friction would cap the sideways force at μ f_n along the
-direction of slip. It prints the mean sideways force measured in DRAW.
+direction of slip. It prints the mean sideways force measured in DRAW and how far the pen crept
+sideways (the in-plane task takes a force axis back beyond ``release_band``, 2 cm).
 
     python examples/tool_x_force_axis.py [--duration 3] [--side-force 1.5] [--side-length 0.002]
 """
@@ -69,8 +70,10 @@ def run(duration: float = 3.0, side_force: float = 1.5, side_length: float = 0.0
     res = kd.sim.simulate(scenario, controller=ctrl)
     draw = _draw_ticks(res)
     tangential = np.asarray(res.measured_tangential)[draw]
+    side_y = [res.surface.to_surface(p)[1] for p in np.asarray(res.tip_pos)[draw]]
     out["+ sideways force"] = {
         "side_force_n": float(-np.mean(tangential[:, 1])) if draw.any() else float("nan"),
+        "side_travel_mm": 1e3 * float(np.ptp(side_y)) if draw.any() else float("nan"),
         "draw_completion": float(res.metrics["draw_completion"]),
         "force_rel_rmse": float(res.metrics["force_rel_rmse"]),
         "axis_angle_deg": _axis_angle_deg(res, 0),

@@ -114,14 +114,14 @@ class PlanePositionTask(TipTask):
     def keep(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> ca.SX:
         """(2,) 1 on a tracked axis; κ_o (module docstring) on the other."""
         e = self.error_expression(s, p)
-        out = []
+        out: list[ca.SX | float] = []
         for k in (0, 1):
             if k in _AXES[self.axes]:
                 out.append(1.0)
                 continue
             released = ca.fmin(ca.fmax(2.0 - ca.fabs(e[k]) / p["release_band"], 0.0), 1.0)
             out.append(1.0 - s.decisions["contact"] * released)
-        return ca.vertcat(*out)
+        return ca.SX(ca.vertcat(*out))
 
     def tracked(self, e: ca.SX, s: TickSymbols, p: Mapping[str, ca.SX]) -> ca.SX:
         """``e`` (2,) along the axes tracked this tick (see :meth:`keep`)."""
