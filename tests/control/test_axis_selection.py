@@ -208,3 +208,17 @@ def test_a_force_axis_is_taken_back_beyond_its_release_band(posture, offset, exp
     # (κ scales the saturated demand of the y row: compare the rows' ratio, not the values)
     out_of_contact = evaluate_task(only_x, ROBOT, posture, v, SURFACE, {"contact": 0.0})
     np.testing.assert_allclose(out_of_contact["selection"], ref["selection"], atol=1e-12)
+
+
+def test_parts_that_press_with_the_tip_z_refuse_another_tool_axis():
+    robot = kd.robot.kinova_gen2(kd.robot.PenTool(tool_axis="x"))
+    with pytest.raises(ParameterError, match="tool_axis must be 'z' for the admittance"):
+        kd.control.AdmittanceController(robot)
+    from kdtransfer.exceptions import UnsupportedScenarioError
+    from kdtransfer.sim.drake.engine import check_robot
+
+    with pytest.raises(UnsupportedScenarioError, match="tool_axis = 'x'"):
+        check_robot(robot)
+    assert check_robot(kd.robot.kinova_gen2()).tool_axis == "z"
+    with pytest.raises(ParameterError, match="PenTool.tool_axis"):
+        kd.robot.PenTool(tool_axis="w")

@@ -27,6 +27,11 @@ def check_arguments(
     or None, ``approach_timeout`` in [0.1, 60] s."""
     if not isinstance(robot, RobotModel):
         raise ParameterError("robot must be a kdtransfer RobotModel (kd.robot.kinova_gen2())")
+    if robot.tool_axis != "z":
+        raise ParameterError(
+            f"robot.tool_axis must be 'z' for the admittance controller (it keeps the tip's z "
+            f"axis along −n̂), got {robot.tool_axis!r}: use the hybrid controller"
+        )
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and 1e-3 <= dt <= 0.05):
         raise ParameterError(f"dt must be in [1e-3, 0.05] s, got {dt}")
     if surface is not None and not isinstance(surface, SurfaceFrame):

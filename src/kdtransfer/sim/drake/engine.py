@@ -101,6 +101,11 @@ def check_robot(robot: Any) -> KinovaGen2:
             f"robot {name!r} ({type(robot).__name__}) is not supported by engine='drake' (it "
             "builds the Kinova Gen2's MJCF and collision geometry); expected a KinovaGen2"
         )
+    if robot.tool_axis != "z":
+        raise UnsupportedScenarioError(
+            f"robot.tool_axis = {robot.tool_axis!r} is not supported by engine='drake' (its tip "
+            "frame is the pen frame, z along the pen); expected 'z'"
+        )
     return robot
 
 
