@@ -220,5 +220,5 @@ def test_parts_that_press_with_the_tip_z_refuse_another_tool_axis():
     with pytest.raises(UnsupportedScenarioError, match="tool_axis = 'x'"):
         check_robot(robot)
     assert check_robot(kd.robot.kinova_gen2()).tool_axis == "z"
-    with pytest.raises(ParameterError, match="PenTool.tool_axis"):
+    with pytest.raises(ParameterError, match=r"PenTool\.tool_axis"):
         kd.robot.PenTool(tool_axis="w")
