@@ -222,3 +222,89 @@ def test_parts_that_press_with_the_tip_z_refuse_another_tool_axis():
     assert check_robot(kd.robot.kinova_gen2()).tool_axis == "z"
     with pytest.raises(ParameterError, match=r"PenTool\.tool_axis"):
         kd.robot.PenTool(tool_axis="w")
+
+
+def test_the_measured_wrench_decision_rotates_a_sensor_wrench_and_falls_back_to_the_forces():
+    import casadi as ca
+    from types import SimpleNamespace
+
+    from kdtransfer.control.hybrid.kernel.graph import _measured_wrench
+
+    frame = SurfaceFrame.from_normal((0.5, 0.0, 0.3), (-1.0, 0.0, 0.0))
+    s = SimpleNamespace(R_s=ca.SX(ca.DM(frame.rotation)))
+    w_world = np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3])
+    f_vec = ca.SX(ca.DM([0.5, -0.25, 7.0]))
+    for has_w, has_tan in ((1.0, 0.0), (0.0, 1.0), (0.0, 0.0)):
+        inputs = {
+            "wrench": ca.SX(ca.DM(w_world)),
+            "has_wrench": ca.SX(has_w),
+            "has_tangential": ca.SX(has_tan),
+        }
+        out = _measured_wrench(s, inputs, f_vec)
+        wrench = np.asarray(ca.evalf(out["wrench"])).ravel()
+        measured = np.asarray(ca.evalf(out["wrench_measured"])).ravel()
+        if has_w:
+            R = frame.rotation
+            expected = np.concatenate([R.T @ w_world[:3], R.T @ w_world[3:]])
+            np.testing.assert_allclose(wrench, expected, atol=1e-12)
+            np.testing.assert_array_equal(measured, [1, 1, 1, 1, 1, 1])
+        else:
+            np.testing.assert_allclose(wrench, [0.5, -0.25, 7.0, 0, 0, 0], atol=1e-12)
+            np.testing.assert_array_equal(measured, [has_tan, has_tan, 1, 0, 0, 0])
+
+
+def test_a_state_wrench_reaches_the_kernel_and_is_cleared_when_it_is_gone(posture):
+    from kdtransfer.control import RobotState, Setpoint
+
+    dt = 1e-3
+
+    def controller():
+        task = WrenchTask(("rn",), k_torque=1.0, kd=5.0)  # acts in free space too
+        return kd.control.HybridForcePositionController(
+            ROBOT, dt, tasks=[*default_tasks(ROBOT, dt), task]
+        )
+
+    sp = Setpoint(p=np.zeros(2), v=np.zeros(2), a=np.zeros(2), force=0.0, t=0.0)
+    plain = RobotState(q=posture.copy(), v=np.zeros(ROBOT.nv), force=0.0, t=0.0)
+    sensed = RobotState(
+        q=posture.copy(),
+        v=np.zeros(ROBOT.nv),
+        force=0.0,
+        t=0.0,
+        wrench=np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.5]),
+    )
+    a, b = controller(), controller()
+    tau_plain = a.step(plain, sp).tau.copy()
+    tau_sensed = b.step(sensed, sp).tau.copy()
+    assert np.max(np.abs(tau_sensed - tau_plain)) > 1e-4  # the torque about n̂ acted
+    b.reset()
+    np.testing.assert_array_equal(b.step(plain, sp).tau, tau_plain)  # and is gone again
+
+
+@pytest.mark.parametrize("axis", ["x", "y"])
+def test_a_relabelled_tool_frame_is_the_same_pen_pose(axis):
+    frame = SurfaceFrame.from_normal((0.5, 0.0, 0.3), (-1.0, 0.0, 0.0))
+    T_z = kd.robot.PenTool().tip_placement().rotation
+    T_a = kd.robot.PenTool(tool_axis=axis).tip_placement().rotation
+    for yaw in (0.0, 0.7):
+        np.testing.assert_allclose(
+            frame.tool_rotation(yaw, axis), frame.tool_rotation(yaw, "z") @ T_z.T @ T_a, atol=1e-12
+        )
+    robot = kd.robot.kinova_gen2(kd.robot.PenTool(tool_axis=axis))
+    q_a = start_posture(robot, robot.default_surface(), xy=(0.02, 0.01), height=0.01)
+    q_z = start_posture(ROBOT, ROBOT.default_surface(), xy=(0.02, 0.01), height=0.01)
+    np.testing.assert_allclose(q_a, q_z, atol=1e-5)
+
+
+def test_torque_axis_damping_acts_on_the_surface_frame_rate(posture):
+    frame = SurfaceFrame(
+        origin=SURFACE.origin,
+        rotation=np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
+    )
+    v = np.linspace(0.3, -0.2, ROBOT.nv)
+    task = WrenchTask(("rx",), kd=7.0)
+    off = _wrench_decisions(np.zeros(6), measured=(0, 0, 1, 0, 0, 0))
+    out = evaluate_task(task, ROBOT, posture, v, frame, off)
+    omega = (ROBOT.tip_jacobian(posture) @ v)[3:]
+    assert out["desired"][0] == pytest.approx(-7.0 * (frame.rotation.T @ omega)[0], rel=1e-9)
+    np.testing.assert_allclose(out["selection"][0, 3:], frame.rotation[:, 0], atol=1e-12)
