@@ -225,8 +225,9 @@ def test_parts_that_press_with_the_tip_z_refuse_another_tool_axis():
 
 
 def test_the_measured_wrench_decision_rotates_a_sensor_wrench_and_falls_back_to_the_forces():
-    import casadi as ca
     from types import SimpleNamespace
+
+    import casadi as ca
 
     from kdtransfer.control.hybrid.kernel.graph import _measured_wrench
 
