@@ -122,22 +122,23 @@ class WrenchTask(TipTask):
         R_s = s.R_s
         twist_s = ca.vertcat(s.v_s, ca.mtimes(R_s.T, s.omega))  # surface-frame tip twist
         measured = s.decisions["wrench"], s.decisions["wrench_measured"]
-        rows, accel = [], []
-        for i in idx:
+        zeros = ca.SX.zeros(1, 3)
+        rows = [
+            ca.horzcat(zeros, R_s[:, i % 3].T) if i >= 3 else ca.horzcat(R_s[:, i].T, zeros)
+            for i in idx
+        ]
+        J_rows = ca.mtimes(ca.vertcat(*rows), s.J)  # (r, nv)
+        # 1/λ_i = (J_rows M⁻¹ J_rowsᵀ)_ii, one factorisation of M for all rows
+        inv_mass = ca.diag(ca.mtimes(J_rows, ca.solve(s.M, J_rows.T)))
+        accel = []
+        for r, i in enumerate(idx):
             angular = i >= 3
             k = p["k_torque"] if angular else p["k_force"]
             a_max = p["max_angular_accel"] if angular else p["max_accel"]
-            e_i = R_s[:, i % 3].T
-            zeros = ca.SX.zeros(1, 3)
-            row = ca.horzcat(zeros, e_i) if angular else ca.horzcat(e_i, zeros)
-            j_row = ca.mtimes(row, s.J)  # (1, nv)
-            inv_mass = ca.mtimes(j_row, ca.solve(s.M, j_row.T))  # 1/λ_i
             w_i, w_ref = measured[0][i], p["wrench_ref"][i]
-            push = (-w_ref + k * (w_i - w_ref)) * inv_mass
+            push = (-w_ref + k * (w_i - w_ref)) * inv_mass[r]
             push = ca.fmin(ca.fmax(push, -a_max), a_max)
-            a_i = ca.if_else(measured[1][i] > 0.5, push, 0.0) - p["kd"] * twist_s[i]
-            rows.append(row)
-            accel.append(a_i)
+            accel.append(ca.if_else(measured[1][i] > 0.5, push, 0.0) - p["kd"] * twist_s[i])
         S, a_star = ca.vertcat(*rows), ca.vertcat(*accel)
         if self.in_contact_only:
             on = s.decisions["contact"]
