@@ -166,3 +166,15 @@ def test_scaling_and_run_all_scripts(tmp_path):
     assert (
         "| scaling | --quick --reps 1 --ticks 150" in summary and "Tick time against DoF" in summary
     )
+
+
+def test_selection_tick_script(tmp_path, monkeypatch):
+    import benchmarks.common as common
+    from benchmarks import selection_tick
+
+    monkeypatch.setattr(common, "RESULTS_DIR", tmp_path)
+    report = selection_tick.main(["--quick"])
+    text = "".join(report.sections)
+    for name in selection_tick.VARIANTS:
+        assert name in text
+    assert (tmp_path / "selection_tick-quick.md").exists()
