@@ -170,6 +170,7 @@ def test_scaling_and_run_all_scripts(tmp_path):
 
 def test_selection_tick_script(tmp_path, monkeypatch):
     import benchmarks.common as common
+
     from benchmarks import selection_tick
 
     monkeypatch.setattr(common, "RESULTS_DIR", tmp_path)
