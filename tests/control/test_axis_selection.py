@@ -229,7 +229,7 @@ def test_the_measured_wrench_decision_rotates_a_sensor_wrench_and_falls_back_to_
 
     import casadi as ca
 
-    from kdtransfer.control.hybrid.kernel.graph import _measured_wrench
+    from kdtransfer.control.hybrid.kernel.wrench_inputs import measured_wrench
 
     frame = SurfaceFrame.from_normal((0.5, 0.0, 0.3), (-1.0, 0.0, 0.0))
     s = SimpleNamespace(R_s=ca.SX(ca.DM(frame.rotation)))
@@ -241,7 +241,7 @@ def test_the_measured_wrench_decision_rotates_a_sensor_wrench_and_falls_back_to_
             "has_wrench": ca.SX(has_w),
             "has_tangential": ca.SX(has_tan),
         }
-        out = _measured_wrench(s, inputs, f_vec)
+        out = measured_wrench(s, inputs, f_vec)
         wrench = np.asarray(ca.evalf(out["wrench"])).ravel()
         measured = np.asarray(ca.evalf(out["wrench_measured"])).ravel()
         if has_w:

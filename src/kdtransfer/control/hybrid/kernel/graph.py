@@ -61,6 +61,7 @@ from kdtransfer.control.hybrid.kernel.symbols import (
     tick_parameter_spec,
 )
 from kdtransfer.control.hybrid.kernel.task_set import TaskSet
+from kdtransfer.control.hybrid.kernel.wrench_inputs import measured_wrench
 from kdtransfer.control.hybrid.limits import ForceLimit, JointLimit
 from kdtransfer.control.hybrid.limits.joint_limits import SPEED_MARGIN
 from kdtransfer.control.hybrid.tasks import PenAxisTask, PlanePositionTask
@@ -220,7 +221,7 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
         zdot_ref=zdot_ref,
         a_bias=ca.if_else(ca.logic_and(contact, u < 0.0), mo["excess_to_accel"] * -u, 0.0),
         f_target=ca.if_else(contact, ca.fmax(u, 0.0), 0.0),
-        **_measured_wrench(s, inputs, f_vec),
+        **measured_wrench(s, inputs, f_vec),
     )
     qp = group("qp")
     v_ref = plane_p["v_ref"]
@@ -318,20 +319,6 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
     )
 
     return layout, [tick_fn, output_function(nv)]
-
-
-def _measured_wrench(s: TickSymbols, inputs: Mapping[str, ca.SX], f_vec: ca.SX) -> dict:
-    """The decisions "wrench" (6,: the measured wrench on the tool in the surface frame, N and
-    N·m: ``RobotState.wrench`` rotated, or [tangential, force, 0, 0, 0] without one) and
-    "wrench_measured" (6,: 1 for each component measured this tick)."""
-    has_w = inputs["has_wrench"] > 0.5
-    w = inputs["wrench"]
-    R_t = s.R_s.T
-    sensed = ca.vertcat(ca.mtimes(R_t, w[:3]), ca.mtimes(R_t, w[3:]))
-    wrench = ca.if_else(has_w, sensed, ca.vertcat(f_vec, ca.SX.zeros(3)))
-    tangential = ca.logic_or(has_w, inputs["has_tangential"] > 0.5)
-    measured = ca.vertcat(tangential, tangential, 1.0, has_w, has_w, has_w)
-    return {"wrench": wrench, "wrench_measured": measured}
 
 
 _CACHE: dict[tuple, tuple[ParameterLayout, list[ca.Function]]] = {}
