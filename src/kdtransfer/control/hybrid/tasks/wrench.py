@@ -25,6 +25,11 @@ in acceleration with an inertia-scaled force feed-forward, Siciliano and Villani
 Control*, 1999, ch. 5). The QP does not model the contact along these axes: the measured
 wrench closes the loop.
 
+In free space (w = 0) the saturated push moves the tool towards the wanted contact at up to
+ā/K_d (0.2 m/s with the defaults, the Cartesian speed limit): faster than the hybrid
+controller's own approach (its touch-down law lands at about 10 mm/s), so a contact met this way
+can overshoot the force cap on impact. Use ``in_contact_only``, or a lower ā, where that matters.
+
 With ``in_contact_only`` (structural; what
 :class:`~kdtransfer.control.hybrid.selection.AxisSelection` uses for the in-plane force axes,
 which only a pressed contact makes meaningful) the rows act
