@@ -121,3 +121,20 @@ def test_bad_input_and_options_are_rejected() -> None:
         kd.emg.envelope(x, FS, normalize=np.array([1.0, 0.0]))
     with pytest.raises(ShapeError):
         kd.emg.CausalEnvelope(2, FS, scale=None).process(np.zeros((3, 5)))
+
+
+def test_causal_dc_estimate_is_not_seeded_by_the_first_sample() -> None:
+    """A zero-mean stream whose first sample is a 40σ outlier: the causal DC level is the
+    weighted mean of every sample so far, so the envelope is the noise's mean |x| within 15 %
+    from 0.5 s on (seeding the DC level with the first sample left ≈ 24σ of offset there)."""
+    x = noise([10.0, 20.0], k=1200)
+    x[:, 0] = [400.0, -800.0]
+    truth = np.sqrt(2 / np.pi) * np.array([10.0, 20.0])
+    for env in (
+        kd.emg.envelope(x, FS, causal=True, normalize=None),
+        kd.emg.CausalEnvelope(2, FS, scale=None).process(x),
+    ):
+        late = env[:, round(0.5 * FS) :]
+        assert np.all(np.abs(late.mean(axis=1) / truth - 1) < 0.15), late.mean(axis=1) / truth
+        assert np.all(np.abs(late.max(axis=1) / truth - 1) < 0.6)
+    assert np.allclose(kd.emg.CausalEnvelope(2, FS, scale=None).update(x[:, 0]), 0.0)

@@ -139,10 +139,11 @@ def test_drift_is_flagged_on_other_sessions(model, extra_seed) -> None:
     assert mon.flag_times_.get("gain_drift", np.inf) <= 10.0
 
 
-@pytest.mark.parametrize("extra_seed", [19, 25])
+@pytest.mark.parametrize("extra_seed", [9, 19, 25])
 def test_other_clean_sessions_raise_no_drift_flag(model, extra_seed) -> None:
     """The force synergy's main-channel gain γ̂ stays within 1 ± 0.2 over 30 s (19 is the
-    session with the lowest γ̂ but one among 20; the lowest, 9, dips to 0.74: README)."""
+    session with the lowest γ̂ among 24; 9 dipped to 0.74 while the causal envelope's DC level
+    was seeded by the first sample: README)."""
     more = kd.datasets.pilot_session(0, extra_seed=extra_seed)
     mon = _monitor(model, dataclasses.replace(more, trials=more.trials[10:]), seconds=30.0)
     f = model.force_synergy_
@@ -194,3 +195,47 @@ def test_group_gain_recovers_a_known_gain() -> None:
         g = np.ones(16)
         g[ch] = gamma
         assert abs(group_gain(w, (g[:, None] * w) @ c, ch) - gamma) < GAMMA_TOL
+
+
+def _gain_data(rng, gamma, k=150, smooth=1):
+    from kdtransfer.synergy.group_gain import main_channels
+
+    w = rng.uniform(0.0, 0.2, (16, 3))
+    w[8:13, 0] = [0.9, 0.8, 0.85, 0.7, 0.6]
+    w /= np.linalg.norm(w, axis=0)
+    ch = main_channels(w, 0)
+    g = np.ones(16)
+    g[ch] = gamma
+    e = rng.standard_normal((16, k + smooth - 1))
+    e = np.stack([np.convolve(r, np.ones(smooth) / np.sqrt(smooth), "valid") for r in e])
+    m = (g[:, None] * w) @ rng.uniform(0.2, 1.0, (3, k)) + 0.02 * e
+    return w, np.maximum(m, 0.0), ch
+
+
+def test_drift_statistic_is_chi_square_without_drift_and_large_with_it() -> None:
+    """Λ against γ = 1: about χ²₁ on white noise without drift (mean ≈ 1, ≈ 5 % above 3.84),
+    no larger on autocorrelated noise (n_eff, not N, residual samples), far above 3.84 for a
+    20 % gain loss."""
+    from kdtransfer.synergy import group_gain_test
+
+    rng = np.random.default_rng(5)
+    white = np.array([group_gain_test(*_gain_data(rng, 1.0)).statistic for _ in range(60)])
+    assert 0.5 < white.mean() < 1.6 and np.mean(white > 3.84) <= 0.12, white.mean()
+    coloured = [group_gain_test(*_gain_data(rng, 1.0, smooth=5)) for _ in range(30)]
+    assert np.mean([t.statistic for t in coloured]) < 1.6
+    assert min(t.rho for t in coloured) > 0.6
+    lost = group_gain_test(*_gain_data(rng, 0.8))
+    assert abs(lost.gamma - 0.8) < 0.02 and lost.statistic > 30.0
+
+
+def test_monitor_needs_significance_to_flag(model, new_session) -> None:
+    """The drift flag needs Λ above χ²₁(1 − drift_p) as well as |γ̂ − 1| above the tolerance:
+    at a near-zero drift_p the 30 % loss is seen (γ̂ ≈ 0.7) but not flagged."""
+    drifted = _drifted(model, new_session, 0.7)
+    mon = _monitor(model, drifted, seconds=8.0, drift_p=1e-12)
+    f = model.force_synergy_
+    assert mon.state_ is not None and mon.state_.group_gains[f] < 0.8
+    assert mon.state_.drift_statistics[f] > 3.84
+    assert "gain_drift" not in mon.flags_
+    with pytest.raises(kd.exceptions.ParameterError, match="drift_p"):
+        SessionMonitor(model.components_, fs=200.0, drift_p=1.0)

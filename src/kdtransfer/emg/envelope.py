@@ -7,8 +7,8 @@ For raw EMG ``x`` (channels × samples) at ``fs`` Hz the envelope is
 with ``m_i`` the channel's DC level, ``h`` the optional band-pass (Butterworth, order 4) and
 mains notch (IIR notch, Q = 30), and ``window(t)`` either centred on t (offline, zero phase:
 filters run forwards and backwards) or the N samples ending at t (``causal=True``: every filter
-runs forwards only and the DC level is an exponential running mean with time constant
-``DC_TAU_S``). The paper uses exactly rectification + moving average.
+runs forwards only and the DC level is the exponentially weighted mean, time constant
+``DC_TAU_S``, of the samples so far). The paper uses exactly rectification + moving average.
 
 ``fs`` is required: an EMG system's rate (Myo 200 Hz, Delsys Trigno ~2 kHz, ...) decides the
 window length in samples, the filters and the DC time constant, and a wrong rate silently
@@ -196,11 +196,22 @@ def normalize_channels(env: FloatArray, normalize: Normalize) -> tuple[FloatArra
     return env / scale[:, None], scale
 
 
+def dc_weight(a: float, n: ArrayLike) -> FloatArray:
+    """Total weight 1 − aⁿ of the exponential running mean after n ≥ 1 samples."""
+    return np.asarray(-np.expm1(np.asarray(n, dtype=float) * np.log(a)), dtype=float)
+
+
 def _running_dc(x: FloatArray, fs: float) -> FloatArray:
-    """Causal DC estimate: exponential running mean (τ = DC_TAU_S) started at the first sample."""
-    a = np.exp(-1.0 / (DC_TAU_S * fs))
-    zi = (a * x[:, :1]).reshape(-1, 1)
-    return np.asarray(lfilter([1.0 - a], [1.0, -a], x, axis=1, zi=zi)[0], dtype=float)
+    """Causal DC estimate: the exponentially weighted mean (τ = DC_TAU_S) of the samples so far.
+
+    m(n) = Σ_{k≤n} aⁿ⁻ᵏ (1 − a) x(k) / (1 − aⁿ⁺¹), a = exp(−1 / (τ fs)): the running mean
+    started from zero and divided by its total weight, so the first estimates average every
+    sample seen instead of trusting the first one (seeding the mean with x(0) left that one
+    noisy sample's offset in the rectified signal for about τ).
+    """
+    a = float(np.exp(-1.0 / (DC_TAU_S * fs)))
+    ema = lfilter([1.0 - a], [1.0, -a], x, axis=1)
+    return np.asarray(ema / dc_weight(a, np.arange(1, x.shape[1] + 1)), dtype=float)
 
 
 def _trailing_mean(x: FloatArray, n: int) -> FloatArray:

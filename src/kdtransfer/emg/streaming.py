@@ -18,6 +18,7 @@ from kdtransfer.emg.envelope import (
     DC_TAU_S,
     as_emg,
     check_rate,
+    dc_weight,
     resolve_filters,
     window_samples,
 )
@@ -68,7 +69,8 @@ class CausalEnvelope:
     def reset(self) -> None:
         """Forget all history (the next sample is treated as the first)."""
         d = self.n_channels
-        self._dc: FloatArray | None = None
+        self._dc: FloatArray | None = None  # unnormalised running mean, started at 0
+        self._n = 0  # raw samples seen
         self._sos_zi = None if self._sos is None else np.zeros((self._sos.shape[0], d, 2))
         self._ba_zi = None if self._ba is None else np.zeros((d, len(self._ba[1]) - 1))
         self._hist = np.zeros((d, 0))  # last ≤ N−1 rectified samples
@@ -80,9 +82,11 @@ class CausalEnvelope:
             raise ShapeError(f"raw must have {self.n_channels} channels, got {x.shape[0]}")
         a = self._a
         if self._dc is None:
-            self._dc = x[:, :1].copy()
-        dc, zf = lfilter([1.0 - a], [1.0, -a], x, axis=1, zi=a * self._dc)
+            self._dc = np.zeros((self.n_channels, 1))
+        ema, zf = lfilter([1.0 - a], [1.0, -a], x, axis=1, zi=a * self._dc)
         self._dc = zf / a  # state of y[n] = (1-a) x + a y[n-1] is a·y_last
+        dc = ema / dc_weight(a, self._n + np.arange(1, x.shape[1] + 1))
+        self._n += x.shape[1]
         y = x - dc
         if self._sos is not None:
             y, self._sos_zi = sosfilt(self._sos, y, axis=1, zi=self._sos_zi)
@@ -111,8 +115,10 @@ class CausalEnvelope:
         if not np.all(np.isfinite(x)):
             raise NonFiniteError("raw sample holds NaN/inf")
         a = self._a
-        dc = x if self._dc is None else a * self._dc[:, 0] + (1.0 - a) * x
-        self._dc = dc[:, None]
+        ema = (1.0 - a) * x if self._dc is None else a * self._dc[:, 0] + (1.0 - a) * x
+        self._dc = ema[:, None]
+        self._n += 1
+        dc = ema / dc_weight(a, self._n)
         window = np.concatenate([self._hist, np.abs(x - dc)[:, None]], axis=1)
         n = self.n_window
         self._hist = window[:, -(n - 1) :] if n > 1 else window[:, :0]

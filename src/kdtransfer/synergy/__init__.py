@@ -18,7 +18,7 @@ from kdtransfer.synergy.force_command import (
     ForceCalibration,
     ForceCommand,
 )
-from kdtransfer.synergy.group_gain import group_gain, main_channels
+from kdtransfer.synergy.group_gain import GainTest, group_gain, group_gain_test, main_channels
 from kdtransfer.synergy.monitor import MonitorState, SessionMonitor, channel_gains
 from kdtransfer.synergy.nnls import FixedNNLS, nnls_columns
 from kdtransfer.synergy.online import OnlineActivation
@@ -38,6 +38,7 @@ __all__ = [
     "FixedNNLS",
     "ForceCalibration",
     "ForceCommand",
+    "GainTest",
     "MonitorState",
     "OnlineActivation",
     "RankRule",
@@ -50,6 +51,7 @@ __all__ = [
     "find_rotation",
     "force_synergy_scores",
     "group_gain",
+    "group_gain_test",
     "main_channels",
     "muscle_vaf",
     "nnls_columns",

@@ -18,18 +18,36 @@ synergy's channels and to the other synergies moves γ̂. It is estimated on all
 the stream began (up to ``SessionMonitor.drift_window_s``), so its error falls as the session
 grows.
 
+Test (:func:`group_gain_test`). With RSS(γ) the profile residual sum of squares, the
+likelihood-ratio statistic of Gaussian residuals against "no drift" (γ = 1) is
+
+    Λ = n_eff · ln(RSS(1) / RSS(γ̂)),   n_eff = N (1 − ρ) / (1 + ρ)
+
+(Wilks: Λ ~ χ²₁ under γ = 1), N = d · k residual entries and ρ their pooled lag-1
+autocorrelation: the envelopes are moving averages, so neighbouring residuals are not
+independent, and n_eff is the effective sample size of an AR(1) sequence (Bartlett). The noise
+level is the session's own residual RSS(γ̂) / N — whatever the fixed W does not explain,
+misfit included — so Λ is small when the samples carry little information on γ (a window of
+weak presses, where the main channels are barely active).
+
 Decision law (``SessionMonitor``): flag ``"gain_drift"`` when |γ̂ − 1| > ``gain_tolerance``
-(0.2). A false alarm needs the clean session's γ̂ error to exceed the tolerance; a drift of
-size δ > tolerance is flagged once the error falls below δ − tolerance. The measured
-false-alarm and detection counts are in README ("Re-donning and drift").
+(0.2, the effect size) and Λ > χ²₁(1 − p) (significance, p = 0.05). A false alarm needs the
+clean session's γ̂ error to exceed the tolerance; a drift of size δ > tolerance is flagged
+once the error falls below δ − tolerance and Λ has passed its threshold. The measured
+false-alarm and detection rates are in README ("Re-donning and drift";
+``python -m benchmarks.drift_flag``).
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from kdtransfer.exceptions import ParameterError, ShapeError
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.synergy.nnls import FixedNNLS
 
 GROUP_SHARE = 0.8
@@ -53,20 +71,60 @@ def main_channels(W: ArrayLike, j: int, share: float = GROUP_SHARE) -> NDArray[n
     return np.sort(order[: min(k, w.shape[0])]).astype(np.int64)
 
 
+@dataclass(frozen=True)
+class GainTest:
+    """The drift test of one channel group (module docstring, "Test").
+
+    gamma: γ̂.  statistic: Λ = n_eff · ln(RSS(1) / RSS(γ̂)).  n_eff: effective number of
+    independent residual samples.  rho: pooled lag-1 autocorrelation of the residual at γ̂.
+    """
+
+    gamma: float
+    statistic: float
+    n_eff: float
+    rho: float
+
+
 def group_gain(W: ArrayLike, M: ArrayLike, channels: ArrayLike) -> float:
     """γ̂, the profile least-squares common gain of ``channels`` (module docstring)."""
+    w, m, idx = _inputs(W, M, channels)
+    return _search(lambda gamma: float(np.sum(_residual(w, m, idx, gamma) ** 2)))
+
+
+def group_gain_test(W: ArrayLike, M: ArrayLike, channels: ArrayLike) -> GainTest:
+    """γ̂ and its likelihood-ratio statistic Λ against γ = 1 (module docstring, "Test")."""
+    w, m, idx = _inputs(W, M, channels)
+    gamma = _search(lambda g: float(np.sum(_residual(w, m, idx, g) ** 2)))
+    r = _residual(w, m, idx, gamma)
+    rss1 = float(np.sum(r * r))
+    rss0 = float(np.sum(_residual(w, m, idx, 1.0) ** 2))
+    lag = float(np.sum(r[:, 1:] * r[:, :-1]))
+    rho = float(np.clip(lag / rss1, 0.0, 0.999)) if rss1 > 0 else 0.0
+    n_eff = r.size * (1.0 - rho) / (1.0 + rho)
+    stat = n_eff * float(np.log(rss0 / rss1)) if rss1 > 0 and rss0 > rss1 else 0.0
+    return GainTest(gamma=gamma, statistic=stat, n_eff=float(n_eff), rho=rho)
+
+
+def _inputs(
+    W: ArrayLike, M: ArrayLike, channels: ArrayLike
+) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
     w = np.asarray(W, dtype=float)
     m = np.maximum(np.asarray(M, dtype=float), 0.0)
     if m.ndim != 2 or m.shape[0] != w.shape[0]:
         raise ShapeError(f"M must be ({w.shape[0]}, k), got {m.shape}")
-    idx = np.asarray(channels, dtype=np.int64)
+    return w, m, np.asarray(channels, dtype=np.int64)
 
-    def rss(gamma: float) -> float:
-        g = np.ones(w.shape[0])
-        g[idx] = gamma
-        wg = g[:, None] * w
-        return float(np.sum((m - wg @ FixedNNLS(wg).solve_many(m)) ** 2))
 
+def _residual(w: FloatArray, m: FloatArray, idx: NDArray[np.int64], gamma: float) -> FloatArray:
+    """M − diag(g(γ)) W C with C ≥ 0 the exact NNLS activations for that gain."""
+    g = np.ones(w.shape[0])
+    g[idx] = gamma
+    wg = g[:, None] * w
+    return np.asarray(m - wg @ FixedNNLS(wg).solve_many(m))
+
+
+def _search(rss: Callable[[float], float]) -> float:
+    """Golden-section minimum of ``rss`` on ``GAMMA_RANGE`` to ``GAMMA_TOL``."""
     lo, hi = GAMMA_RANGE
     a, b = hi - _GOLD * (hi - lo), lo + _GOLD * (hi - lo)
     fa, fb = rss(a), rss(b)

@@ -24,9 +24,12 @@ seconds, once ``min_s`` seconds are in, computes on that window
 - the drift statistic: for each watched synergy the common gain γ̂_j of its main channels,
   a profile least-squares estimate on every sample since the start (at most
   ``drift_window_s``, kept at ``DRIFT_RATE``), from ``drift_min_s`` on
-  (:mod:`kdtransfer.synergy.group_gain`, where its false-alarm and detection numbers are);
-  flag ``"gain_drift"`` when any watched |γ̂_j − 1| > ``gain_tolerance`` (0.2). Watch the
-  force synergy (``watch``): weakly active synergies have poorly determined gains.
+  (:mod:`kdtransfer.synergy.group_gain`), with its likelihood-ratio statistic Λ_j against
+  γ = 1; flag ``"gain_drift"`` when for a watched synergy both |γ̂_j − 1| > ``gain_tolerance``
+  (0.2, the effect worth a recalibration) and Λ_j > χ²₁(1 − ``drift_p``) (3.84 at the default
+  0.05: the data determine γ̂ well enough to tell it from 1). README ("Re-donning and drift")
+  has the measured false-alarm and detection rates. Watch the force synergy (``watch``):
+  weakly active synergies have poorly determined gains.
 
 A flag, once raised, stays in ``flags_`` with the time it was first raised
 (``flag_times_``); ``state_`` holds the last estimate. The usual remedies: re-donning
@@ -40,12 +43,13 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.stats import chi2
 from threadpoolctl import threadpool_limits
 
 from kdtransfer.emg.envelope import check_rate
 from kdtransfer.exceptions import ParameterError, ShapeError
 from kdtransfer.interface.arrays import FloatArray
-from kdtransfer.synergy.group_gain import group_gain, main_channels
+from kdtransfer.synergy.group_gain import group_gain_test, main_channels
 from kdtransfer.synergy.nnls import FixedNNLS
 from kdtransfer.synergy.vaf import vaf
 
@@ -53,6 +57,7 @@ MAX_RATE = 50.0  # samples per second kept in the monitor's window
 VAF_FLOOR = 0.85
 GAIN_TOLERANCE = 0.2
 DRIFT_RATE = 25.0  # samples per second kept for the drift statistic
+DRIFT_P = 0.05  # significance level of one drift test (χ²₁ threshold 3.84)
 
 
 def channel_gains(
@@ -91,6 +96,7 @@ class MonitorState:
     flags: tuple[str, ...]
     synergy_gains: FloatArray | None = None
     group_gains: FloatArray | None = None  # γ̂ per synergy (NaN: not watched or not yet)
+    drift_statistics: FloatArray | None = None  # Λ per synergy (NaN: not watched or not yet)
 
 
 class SessionMonitor:
@@ -106,6 +112,7 @@ class SessionMonitor:
         watch: synergy indices whose channel gain is checked (None: all).
         drift_window_s: longest stretch of stream the drift statistic uses, s.
         drift_min_s: stream needed before the drift statistic is computed, s.
+        drift_p: significance level of the drift test (threshold χ²₁(1 − drift_p) on Λ).
     """
 
     def __init__(
@@ -121,6 +128,7 @@ class SessionMonitor:
         watch: int | list[int] | None = None,
         drift_window_s: float = 30.0,
         drift_min_s: float = 6.0,
+        drift_p: float = DRIFT_P,
     ) -> None:
         self.W = np.asarray(W, dtype=float)
         n = self.W.shape[1]
@@ -158,6 +166,10 @@ class SessionMonitor:
         self._groups = {j: main_channels(self.W, j) for j in self.watch}
         self.vaf_floor = float(vaf_floor)
         self.gain_tolerance = float(gain_tolerance)
+        if not (np.isfinite(drift_p) and 0.0 < drift_p < 1.0):
+            raise ParameterError(f"drift_p must be a probability in (0, 1), got {drift_p}")
+        self.drift_p = float(drift_p)
+        self.drift_threshold = float(chi2.isf(self.drift_p, 1))
         self.reset()
 
     def reset(self) -> None:
@@ -202,16 +214,18 @@ class SessionMonitor:
         self._gains = g
         groups = (self.W**2).T @ g
         gamma = np.full(self.W.shape[1], np.nan)
+        stat = np.full(self.W.shape[1], np.nan)
         if self._drift_buf.shape[1] >= self.drift_min:
             drift = np.maximum(self._drift_buf, 0.0)
             with threadpool_limits(1):
                 for j, ch in self._groups.items():
-                    gamma[j] = group_gain(self.W, drift, ch)
+                    test = group_gain_test(self.W, drift, ch)
+                    gamma[j], stat[j] = test.gamma, test.statistic
         flags = []
         if v < self.vaf_floor:
             flags.append("low_vaf")
-        watched = gamma[self.watch]
-        if np.any(np.abs(watched[np.isfinite(watched)] - 1.0) > self.gain_tolerance):
+        off = np.abs(gamma[self.watch] - 1.0) > self.gain_tolerance
+        if np.any(off & (stat[self.watch] > self.drift_threshold)):
             flags.append("gain_drift")
         for f in flags:
             if f not in self.flags_:
@@ -224,6 +238,7 @@ class SessionMonitor:
             flags=tuple(flags),
             synergy_gains=groups,
             group_gains=gamma,
+            drift_statistics=stat,
         )
         self.history_.append(self.state_)
         return self.state_
