@@ -11,6 +11,9 @@ Tables (accuracy, not timing):
    (``"fresh"``); n = 3, 3 NMF replicates (the tests' settings) and the default 10.
 2. clocks: the same on one recording at 60 and 200 Hz against 30 Hz (F̂ read at the 30 Hz
    instants).
+3. the cause: F̂ = α c_F / s of the first ten trials recomputed with one term — the channel
+   reference r, the activation scale s, the synergies W — from the 20-trial fit and the rest
+   from the 10-trial fit, and with W from other NMF starts on the same ten trials.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
 import kdtransfer as kd
 from benchmarks.common import Report
@@ -80,6 +84,71 @@ def bench_more(report: Report, quick: bool) -> None:
     )
 
 
+def _matched(w_ref: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Column order of w that best matches w_ref (largest total cosine)."""
+    _, col = linear_sum_assignment(-(w_ref.T @ w))
+    return np.asarray(col)
+
+
+def _f_hat(w: np.ndarray, ref: np.ndarray, raw_fit: np.ndarray, raw: np.ndarray, f: int):
+    """F̂ (α = 20) of raw envelopes ``raw`` on synergies w, channel reference ref, with the
+    activation scale taken over the fitting envelopes ``raw_fit``."""
+    c_fit = kd.synergy.FixedNNLS(w).solve_many(raw_fit / ref[:, None])
+    s = kd.synergy.activation_scale(c_fit)[f]
+    return 20.0 * kd.synergy.FixedNNLS(w).solve_many(raw / ref[:, None])[f] / s
+
+
+def bench_cause(report: Report, quick: bool) -> None:
+    """Which term of F̂ = α c_F / s moves when ten trials join: swap one at a time."""
+    seeds = range(1000, 1002) if quick else range(1000, 1008)
+    params = {"n_synergies": 3, "n_replicates": 3}
+    base = kd.datasets.pilot_session(0)
+    m10 = kd.KinodynamicTransfer(**params).fit(base)
+    a10 = m10.aligned_
+    raw10 = a10.M * m10.emg_scale_[:, None]
+    w10, r10, f = m10.components_, m10.emg_scale_, m10.force_synergy_
+
+    def stats(fh: np.ndarray) -> np.ndarray:
+        return np.asarray([(fh[sl].max(), fh[sl].mean()) for sl in map(a10.trial_slice, range(10))])
+
+    s10 = stats(_f_hat(w10, r10, raw10, raw10, f))
+    rows: dict[str, list[tuple[float, float]]] = {}
+    for seed in seeds:
+        more = kd.datasets.pilot_session(0, extra_seed=seed, extra_forces="same")
+        m20 = kd.KinodynamicTransfer(**params).fit(more)
+        raw20 = m20.aligned_.M * m20.emg_scale_[:, None]
+        w20 = m20.components_[:, _matched(w10, m20.components_)]
+        r20 = m20.emg_scale_
+        cases = {
+            "channel reference r (rms over 20 trials)": _f_hat(w10, r20, raw10, raw10, f),
+            "activation scale s (rms over 20 trials)": _f_hat(w10, r10, raw20, raw10, f),
+            "synergies W (fitted on 20 trials)": _f_hat(w20, r10, raw10, raw10, f),
+            "all three (the 20-trial fit)": _f_hat(w20, r20, raw20, raw10, f),
+        }
+        for name, fh in cases.items():
+            rows.setdefault(name, []).append(change(s10, stats(fh)))
+    for rs in range(1, 3 if quick else 9):
+        m = kd.KinodynamicTransfer(random_state=rs, **params).fit(base)
+        w = m.components_[:, _matched(w10, m.components_)]
+        name = "synergies W of the same 10 trials, other NMF starts (random_state 1-8)"
+        rows.setdefault(name, []).append(change(s10, stats(_f_hat(w, r10, raw10, raw10, f))))
+    report.table(
+        f"3. The cause: largest change of the first ten trials' F̂ (peaks / means, %) when one "
+        f"term is taken from the fit on 20 trials (extra seeds {seeds.start}-{seeds.stop - 1}, "
+        "same press levels, 3 replicates), the others from the 10-trial fit",
+        ["term changed", "peaks", "means", "max peak / mean"],
+        [
+            [
+                name,
+                " ".join(f"{p:.1f}" for p, _ in v),
+                " ".join(f"{m:.1f}" for _, m in v),
+                f"{max(p for p, _ in v):.1f} / {max(m for _, m in v):.1f}",
+            ]
+            for name, v in rows.items()
+        ],
+    )
+
+
 def bench_clock(report: Report, quick: bool) -> None:
     s = kd.datasets.pilot_session(0)
     rows = []
@@ -108,6 +177,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         warnings.simplefilter("ignore")
         bench_more(report, args.quick)
         bench_clock(report, args.quick)
+        bench_cause(report, args.quick)
     report.write(None if args.out is None else Path(args.out))
     return 0
 

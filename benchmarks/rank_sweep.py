@@ -11,7 +11,8 @@ Tables, all measured in this process:
    iteration cap that ``SynergyExtractor`` uses, keeping the best replicate per rank. Rows:
    ``SynergyExtractor`` over the same full sweep (``early_stop=False``), with the paper's VAF
    rule and early stop (it stops one rank after the choice), and with the default noise-floor
-   rule (which needs the full sweep). Best of 3 interleaved repetitions; identical VAF checked.
+   rule over the full sweep and with its early stop (ranks top and top − 3 for the noise
+   level, then 1..n + 1). Best of 3 interleaved repetitions; identical VAF checked.
 2. the rank rules on the tests' known-rank generator (``kdtransfer.datasets.known_rank``; 3, 4 and 5
    synergies, 10 draws each) and on the pilot (true n = 3, seeds 0-19): how often each rule
    picks the true n (sweep to 8, 3 replicates, tol 1e-3).
@@ -87,9 +88,12 @@ def bench_sweep(report: Report, quick: bool) -> None:
         "SynergyExtractor, 90 % VAF + early stop": lambda: kd.synergy.SynergyExtractor(
             rank_rule="vaf", **kw
         ).fit(m),
-        "SynergyExtractor, default rule (noise floor)": lambda: kd.synergy.SynergyExtractor(
-            **kw
+        "SynergyExtractor, noise-floor rule, full sweep": lambda: kd.synergy.SynergyExtractor(
+            early_stop=False, **kw
         ).fit(m),
+        "SynergyExtractor, default rule (noise floor, early stop)": (
+            lambda: kd.synergy.SynergyExtractor(**kw).fit(m)
+        ),
     }
     best = dict.fromkeys(variants, np.inf)
     out: dict[str, object] = {}
@@ -106,7 +110,7 @@ def bench_sweep(report: Report, quick: bool) -> None:
         if isinstance(res, kd.synergy.SynergyExtractor):
             fitted = np.isfinite(res.vaf_curve_)
             diff = float(np.max(np.abs(res.vaf_curve_[fitted] - base_vaf[fitted])))
-            ranks, n = f"1..{res.n_fitted_}", str(res.n_synergies_)
+            ranks, n = _ranks(res.ranks_fitted_), str(res.n_synergies_)
         else:
             diff, ranks, n = 0.0, f"1..{top}", ""
         rows.append(
@@ -118,6 +122,16 @@ def bench_sweep(report: Report, quick: bool) -> None:
         ["variant", "ranks fitted", "n", "s", "vs plain loop", "max |VAF − plain|"],
         rows,
     )
+
+
+def _ranks(ranks: list[int]) -> str:
+    """"1..4" for a run of ranks, "1..5, 8" with a gap."""
+    parts, start = [], ranks[0]
+    for a, b in zip(ranks, [*ranks[1:], None], strict=True):
+        if b != a + 1:
+            parts.append(str(a) if a == start else f"{start}..{a}")
+            start = b
+    return ", ".join(parts)
 
 
 def _choices(curves: dict[str, np.ndarray], top: int) -> dict[str, int]:

@@ -15,6 +15,7 @@ from kdtransfer.synergy.rank_rules import (
     elbow,
     full_sweep_rank,
     linear_fit_mse,
+    noise_floor_rank,
     rank_decision,
 )
 
@@ -71,11 +72,34 @@ def test_early_stop_fits_one_rank_past_the_choice() -> None:
     assert full.n_fitted_ == 8 and full.n_synergies_ == 3
     np.testing.assert_allclose(full.vaf_curve_[:4], ext.vaf_curve_[:4])
     np.testing.assert_allclose(full.components_, ext.components_)
-    # the default rule needs the whole curve and picks the pilot's 3 too
+    # the default rule reads its noise level off ranks 5 and 8, then stops one past its 3
     default = kd.synergy.SynergyExtractor(**SWEEP).fit(m)
-    assert default.n_fitted_ == 8 and default.n_synergies_ == 3
-    assert np.all(np.isfinite(default.centred_vaf_curve_))
-    assert np.all(default.centred_vaf_curve_ < default.vaf_curve_)  # no credit for baselines
+    assert default.ranks_fitted_ == [1, 2, 3, 4, 5, 8] and default.n_synergies_ == 3
+    fitted = np.isfinite(default.vaf_curve_)
+    assert np.all(default.centred_vaf_curve_[fitted] < default.vaf_curve_[fitted])
+    swept = kd.synergy.SynergyExtractor(early_stop=False, **SWEEP).fit(m)
+    assert swept.ranks_fitted_ == list(range(1, 9)) and swept.n_synergies_ == 3
+    np.testing.assert_array_equal(swept.vaf_curve_[fitted], default.vaf_curve_[fitted])
+    np.testing.assert_array_equal(swept.components_, default.components_)
+
+
+def test_noise_floor_early_stop_gives_the_full_sweeps_choice() -> None:
+    """Curves with steps of 0.1 up to n and 0.003 after (noise level 0.003): the choice from
+    ranks 1..n + 1 and the noise ranks 5 and 8 alone is the full curve's, n; without rank
+    n + 1 the rule does not decide yet (unless rank n + 1 is itself a noise rank)."""
+    rule = RankRule()
+    for n_true in range(1, 5):
+        steps = np.where(np.arange(1, 8) < n_true, 0.1, 0.003)
+        curve = np.concatenate([[0.5], 0.5 + np.cumsum(steps)])
+        assert noise_floor_rank(rule, curve) == n_true
+        partial = np.full(8, np.nan)
+        partial[[4, 7]] = curve[[4, 7]]
+        partial[: n_true + 1] = curve[: n_true + 1]
+        assert noise_floor_rank(rule, partial) == n_true
+        partial[n_true] = curve[n_true] if n_true == 4 else np.nan
+        assert noise_floor_rank(rule, partial) == (4 if n_true == 4 else None)
+    flat_tail = np.array([0.5, 0.6, 0.7, 0.8, 0.9, 0.9, 0.9, 0.9])  # s = 0: nothing is below
+    assert noise_floor_rank(rule, flat_tail) is None
 
 
 @pytest.mark.slow

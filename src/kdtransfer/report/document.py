@@ -85,7 +85,7 @@ def build_blocks(run: RunLog, figures: dict[str, str]) -> list[Block]:
     """The report's content (``figures``: name → path relative to the report)."""
     demo, meta = run.demonstration, run.meta
     paper = table.rows(run.trials["paper"])
-    curve = ", ".join(f"{100 * v:.1f}" for v in demo.vaf_curve)
+    curve = ", ".join(f"{100 * v:.1f}" if math.isfinite(v) else "–" for v in demo.vaf_curve)
     fhat = _group_ranges(paper, "fhat")
     blocks: list[Block] = [
         ("h1", "kdtransfer demo — muscle-synergy kinodynamic transfer"),
@@ -100,8 +100,8 @@ def build_blocks(run: RunLog, figures: dict[str, str]) -> list[Block]:
         (
             "ul",
             [
-                f"VAF curve (n = 1…{demo.vaf_curve.size}): {curve} %; the 90 % rule gives "
-                f"n = {demo.n_synergies}.",
+                f"VAF curve (n = 1…{demo.vaf_curve.size}; –: rank not fitted): {curve} %; "
+                f"the rank rule gives n = {demo.n_synergies}.",
                 f"Force synergy by eq. (2), argmax_i F_h c_iᵀ: w_{demo.force_synergy + 1}.",
                 f"α = {demo.alpha:g}: F̂ ranges "
                 + "; ".join(f"{k} {_fmt_range(*v)}" for k, v in fhat.items())

@@ -8,11 +8,13 @@ descent; replicate 0 starts from NNDSVDa, the others from random starts drawn fr
 smallest reconstruction error is kept and, with ``refine=True``, polished from where it stopped
 with a 100× tighter tolerance. The rank is chosen by ``rank_rule``
 (:mod:`kdtransfer.synergy.rank_rules`: the VAF increment at the noise floor by default, which
-needs the whole sweep; ``"vaf"`` is the paper's 90 % rule, with the optional per-muscle floor
+needs its top ranks; ``"vaf"`` is the paper's 90 % rule, with the optional per-muscle floor
 ``muscle_vaf_threshold``). With ``early_stop=True`` (default) a rule that can decide early
 (``"vaf"``, ``"vaf_muscle"``, ``"centred"``, ``"linear_fit"``) stops the sweep as soon as it
-has, after fitting one rank more than the chosen one (so that n + 1 can be compared); entries
-of the curves for ranks not fitted are NaN. ``n_synergies`` fixes the rank instead (then only
+has, after fitting one rank more than the chosen one (so that n + 1 can be compared);
+``"noise_floor"`` first fits the two ranks its noise level needs (the top and the top − 3),
+then ranks 1, 2, ... until its choice + 1 is fitted, which gives the full sweep's choice
+without the ranks in between. Entries of the curves for ranks not fitted are NaN. ``n_synergies`` fixes the rank instead (then only
 that rank is fitted).
 
 Scale: NMF leaves ``W D`` and ``D⁻¹ C`` equivalent for any positive diagonal D; the columns of
@@ -43,6 +45,7 @@ from kdtransfer.synergy.rank_rules import (
     RankRule,
     fallback_rank,
     full_sweep_rank,
+    noise_floor_rank,
     rank_decision,
 )
 from kdtransfer.synergy.vaf import centred_vaf, muscle_vaf, vaf
@@ -100,7 +103,7 @@ class SynergyExtractor(BaseEstimator):
         vaf_curve_: (max_rank,) best VAF for n = 1..max_rank (NaN where not fitted).
         centred_vaf_curve_: (max_rank,) centred VAF (R²).
         muscle_vaf_curve_: (max_rank, d).  replicate_vaf_: (max_rank, n_replicates).
-        n_fitted_: the ranks fitted (the sweep's last rank).
+        n_fitted_: the highest rank fitted.  ranks_fitted_: the ranks fitted, sorted.
         solutions_: {n: (W, C)} for every rank tried.  threshold_reached_: bool.
         n_features_in_: d.
     """
@@ -189,16 +192,20 @@ class SynergyExtractor(BaseEstimator):
         self.solutions_: dict[int, tuple[FloatArray, FloatArray]] = {}
         rule = self._rule()
         chosen = None
+        noise_first = self.n_synergies is None and rule.name == "noise_floor" and self.early_stop
+        if noise_first:  # the noise level s needs only these two ranks (rank_rules)
+            for n in (top - rule.noise_ranks, top):
+                self._record(x, m, n, seeds)
         first = top if self.n_synergies is not None else 1  # a fixed rank is fitted alone
         for n in range(first, top + 1):
-            w, c = self._fit_rank(x, n, seeds)
-            recon = w @ c
-            self.solutions_[n] = (w, c)
-            self.vaf_curve_[n - 1] = vaf(m, recon)
-            self.centred_vaf_curve_[n - 1] = centred_vaf(m, recon)
-            self.muscle_vaf_curve_[n - 1] = muscle_vaf(m, recon)
-            self.n_fitted_ = n
-            if self.n_synergies is not None or rule.needs_full_sweep:
+            if n not in self.solutions_:
+                self._record(x, m, n, seeds)
+            if self.n_synergies is not None or (rule.needs_full_sweep and not noise_first):
+                continue
+            if noise_first:
+                chosen = noise_floor_rank(rule, self.vaf_curve_[:top]) if n >= 2 else None
+                if chosen is not None:
+                    break
                 continue
             if chosen is None:
                 chosen = rank_decision(
@@ -206,9 +213,11 @@ class SynergyExtractor(BaseEstimator):
                 )
             if chosen is not None and self.early_stop and n >= chosen + 1:
                 break
+        self.ranks_fitted_ = sorted(self.solutions_)
+        self.n_fitted_ = self.ranks_fitted_[-1]
         if self.n_synergies is not None:
             chosen = int(self.n_synergies)
-        elif rule.needs_full_sweep:
+        elif rule.needs_full_sweep and not noise_first:
             chosen = full_sweep_rank(rule, self.vaf_curve_, top)
         self.threshold_reached_ = chosen is not None
         if chosen is None:
@@ -225,6 +234,15 @@ class SynergyExtractor(BaseEstimator):
         self.n_features_in_ = d
         self._solver = FixedNNLS(self.components_)
         return self
+
+    def _record(self, x: FloatArray, m: FloatArray, n: int, seeds: NDArray[np.int64]) -> None:
+        """Fit rank n and store its solution and curve entries."""
+        w, c = self._fit_rank(x, n, seeds)
+        recon = w @ c
+        self.solutions_[n] = (w, c)
+        self.vaf_curve_[n - 1] = vaf(m, recon)
+        self.centred_vaf_curve_[n - 1] = centred_vaf(m, recon)
+        self.muscle_vaf_curve_[n - 1] = muscle_vaf(m, recon)
 
     def _fit_rank(
         self, x: FloatArray, n: int, seeds: NDArray[np.int64]

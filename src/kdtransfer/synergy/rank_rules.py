@@ -18,6 +18,9 @@ All rules look at the goodness-of-fit curves over n = 1, 2, ... (``RankCurves``)
   with d(n) < ``noise_factor`` · s (3). It needs the whole sweep, whose top must lie at least 4
   ranks above the true n (``KinodynamicTransfer`` sweeps to 8); the increment criteria of the
   synergy literature use a fixed increment (e.g. < 1 %) instead, which depends on the noise.
+  s telescopes to (VAF(top) − VAF(top − 3)) / 3, so only those two of the noise ranks are
+  needed: with early stop the sweep fits them first, then ranks 1, 2, ... up to the choice + 1
+  (the full sweep's choice exactly, ranks in between left out).
 - ``"linear_fit"`` — the linear-fit criterion of Cheung et al. (2005): the curve of
   VAF against n is a straight line once n has passed the true rank (each further synergy only
   explains noise, about the same amount each). Here it is applied to a window: the smallest n
@@ -148,15 +151,35 @@ def rank_decision(
     return None  # "elbow": decided on the whole curve by the caller
 
 
-def noise_floor_rank(rule: RankRule, vaf_curve: FloatArray) -> int | None:
-    """The ``"noise_floor"`` rank of a complete curve (None if the curve is too short)."""
-    d = np.diff(np.asarray(vaf_curve, dtype=float))
+def noise_level(rule: RankRule, vaf_curve: FloatArray, top: int) -> float:
+    """s, the mean VAF increment of the sweep's last ``noise_ranks`` steps.
+
+    The increments telescope, s = (VAF(top) − VAF(top − k)) / k, so s needs only the ranks
+    ``top`` and ``top − k``: :class:`SynergyExtractor` fits those two first and then stops
+    the sweep from rank 1 up as soon as the rule's n is known, without the ranks between.
+    """
     k = int(rule.noise_ranks)
-    if d.size < k + 1:
+    y = np.asarray(vaf_curve, dtype=float)
+    return float((y[top - 1] - y[top - 1 - k]) / k)
+
+
+def noise_floor_rank(rule: RankRule, vaf_curve: FloatArray) -> int | None:
+    """The ``"noise_floor"`` rank of a curve of ranks 1..len (None if too short or undecided).
+
+    Ranks between the choice + 1 and the noise ranks may be NaN (not fitted): the rule reads
+    d(n) from n = 1 up and stops at its choice."""
+    y = np.asarray(vaf_curve, dtype=float)
+    k = int(rule.noise_ranks)
+    if y.size < k + 2:
         return None
-    s = float(np.mean(d[-k:]))
-    below = np.flatnonzero(d < rule.noise_factor * max(s, 0.0))
-    return int(below[0]) + 1 if below.size else None
+    level = rule.noise_factor * max(noise_level(rule, y, y.size), 0.0)
+    for n in range(1, y.size):
+        d = y[n] - y[n - 1]
+        if not np.isfinite(d):
+            return None
+        if d < level:
+            return n
+    return None
 
 
 def full_sweep_rank(rule: RankRule, vaf_curve: FloatArray, top: int) -> int | None:
