@@ -9,8 +9,9 @@ Each new session is the ten extra trials of ``pilot_session(0, extra_seed=s)`` s
 ``CausalEnvelope`` and ``SessionMonitor`` (watching the force synergy) in 0.1 s chunks, weak and
 strong trials alternating; "drifted" multiplies the raw EMG of the force synergy's five largest
 channels by ``1 - loss``. Tables (accuracy, not timing): per loss, how many sessions raised
-``gain_drift`` (clean: within 30 s; drifted: within 10 s), the flag times and the range of γ̂
-(the force synergy's main-channel gain) and of Λ (its likelihood-ratio statistic).
+``gain_drift`` (clean: within 30 s; drifted: within 10 s), the flag times, the range of γ̂
+(the force synergy's main-channel gain) and of Λ (its likelihood-ratio statistic), and how
+many raised ``low_vaf``.
 """
 
 from __future__ import annotations
@@ -70,10 +71,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     for loss, seconds in ((0.0, 30.0), (0.3, 10.0), (0.25, 10.0)):
         g = np.ones(16)
         g[top] = 1.0 - loss
-        times, gam, lam = [], [], []
+        times, gam, lam, low = [], [], [], 0
         for s in seeds:
             mon = stream(model, new_session(s, g), seconds)
             times.append(mon.flag_times_.get("gain_drift", np.nan))
+            low += "low_vaf" in mon.flags_
             h = [x for x in mon.history_ if np.isfinite(x.group_gains[f])]
             gam += [x.group_gains[f] for x in h]
             lam += [x.drift_statistics[f] for x in h]
@@ -87,11 +89,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"{np.nanmin(t):.1f}-{np.nanmax(t):.1f}" if hit.any() else "-",
                 f"{min(gam):.2f}-{max(gam):.2f}",
                 f"{min(lam):.1f}-{max(lam):.1f}",
+                f"{low}/{t.size}",
             ]
         )
     report.table(
         f"Sessions extra_seed {seeds.start}-{seeds.stop - 1} (gain_tolerance 0.2, drift_p 0.05)",
-        ["session", "streamed", "flagged", "flag time, s", "γ̂ (all estimates)", "Λ"],
+        ["session", "streamed", "gain_drift", "flag time, s", "γ̂ (all estimates)", "Λ", "low_vaf"],
         rows,
     )
     report.write(None if args.out is None else Path(args.out))

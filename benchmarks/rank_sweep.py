@@ -125,7 +125,7 @@ def bench_sweep(report: Report, quick: bool) -> None:
 
 
 def _ranks(ranks: list[int]) -> str:
-    """"1..4" for a run of ranks, "1..5, 8" with a gap."""
+    """ "1..4" for a run of ranks, "1..5, 8" with a gap."""
     parts, start = [], ranks[0]
     for a, b in zip(ranks, [*ranks[1:], None], strict=True):
         if b != a + 1:
