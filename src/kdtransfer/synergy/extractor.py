@@ -14,8 +14,8 @@ needs its top ranks; ``"vaf"`` is the paper's 90 % rule, with the optional per-m
 has, after fitting one rank more than the chosen one (so that n + 1 can be compared);
 ``"noise_floor"`` first fits the two ranks its noise level needs (the top and the top − 3),
 then ranks 1, 2, ... until its choice + 1 is fitted, which gives the full sweep's choice
-without the ranks in between. Entries of the curves for ranks not fitted are NaN. ``n_synergies`` fixes the rank instead (then only
-that rank is fitted).
+without the ranks in between. Entries of the curves for ranks not fitted are NaN.
+``n_synergies`` fixes the rank instead (then only that rank is fitted).
 
 Scale: NMF leaves ``W D`` and ``D⁻¹ C`` equivalent for any positive diagonal D; the columns of
 W are normalised to unit Euclidean norm and C rescaled to compensate (the paper's inter-channel
