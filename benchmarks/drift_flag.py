@@ -1,10 +1,12 @@
 """The gain-drift flag on new sessions of the pilot's subject: false alarms and detection time.
 
 Usage:
-    python -m benchmarks.drift_flag            # 24 clean + 24 drifted sessions (~1 min)
+    python -m benchmarks.drift_flag            # 24 clean + 48 drifted at 200 Hz, 24 + 24 at 1 kHz
     python -m benchmarks.drift_flag --quick    # 3 + 3 (smoke run)
 
-The model is fitted on the pilot (seed 0; n = 3 by the 90 % rule, 3 replicates, as the tests).
+The model is fitted on the pilot (seed 0; at 200 Hz n = 3 by the 90 % rule swept to 4 with 3
+replicates, as the tests; the pilot generated at 1 kHz, where that rule gives n = 2, with the
+default noise-floor rule).
 Each new session is the ten extra trials of ``pilot_session(0, extra_seed=s)`` streamed through
 ``CausalEnvelope`` and ``SessionMonitor`` (watching the force synergy) in 0.1 s chunks, weak and
 strong trials alternating; "drifted" multiplies the raw EMG of the force synergy's five largest
@@ -47,33 +49,33 @@ def stream(model: kd.KinodynamicTransfer, session: kd.datasets.Demonstration, se
     return mon
 
 
-def new_session(seed: int, gains: np.ndarray) -> kd.datasets.Demonstration:
-    more = kd.datasets.pilot_session(0, extra_seed=seed)
+def new_session(seed: int, gains: np.ndarray, rate: float) -> kd.datasets.Demonstration:
+    more = kd.datasets.pilot_session(0, extra_seed=seed, emg_rate=rate)
     trials = [dataclasses.replace(tr, emg=tr.emg * gains[:, None]) for tr in more.trials[10:]]
     return dataclasses.replace(more, trials=trials)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="three sessions each (smoke test)")
-    parser.add_argument("--out", default=None, help="results folder (default benchmarks/results)")
-    args = parser.parse_args(argv)
-    report = Report(NAME, "Gain-drift flag: clean and drifted sessions", argv)
-    seeds = range(7, 10) if args.quick else range(7, 31)
+def bench(report: Report, quick: bool, rate: float) -> None:
+    """One table: clean and drifted sessions with EMG at ``rate`` Hz."""
+    seeds = range(7, 10) if quick else range(7, 31)
+    params: dict = {"n_replicates": 3}
+    if rate == 200.0:  # the tests' model: the 90 % rule with a short sweep gives n = 3 here
+        params.update(max_synergies=4, rank_rule="vaf")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        model = kd.KinodynamicTransfer(n_replicates=3, max_synergies=4, rank_rule="vaf").fit(
-            kd.datasets.pilot_session(0)
-        )
+        model = kd.KinodynamicTransfer(**params).fit(kd.datasets.pilot_session(0, emg_rate=rate))
     f = model.force_synergy_
     top = np.argsort(-model.components_[:, f])[:5]
     rows = []
-    for loss, seconds in ((0.0, 30.0), (0.3, 10.0), (0.25, 10.0)):
+    losses = (
+        ((0.0, 30.0), (0.3, 10.0), (0.25, 10.0)) if rate == 200.0 else ((0.0, 30.0), (0.3, 10.0))
+    )
+    for loss, seconds in losses:
         g = np.ones(16)
         g[top] = 1.0 - loss
         times, gam, lam, low = [], [], [], 0
         for s in seeds:
-            mon = stream(model, new_session(s, g), seconds)
+            mon = stream(model, new_session(s, g, rate), seconds)
             times.append(mon.flag_times_.get("gain_drift", np.nan))
             low += "low_vaf" in mon.flags_
             h = [x for x in mon.history_ if np.isfinite(x.group_gains[f])]
@@ -92,11 +94,23 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"{low}/{t.size}",
             ]
         )
+    rule = "90 % VAF, sweep to 4" if rate == 200.0 else "default noise floor"
     report.table(
-        f"Sessions extra_seed {seeds.start}-{seeds.stop - 1} (gain_tolerance 0.2, drift_p 0.05)",
+        f"EMG at {rate:g} Hz (model: {rule}, n = {model.n_synergies_}); sessions extra_seed "
+        f"{seeds.start}-{seeds.stop - 1} (gain_tolerance 0.2, drift_p 0.05)",
         ["session", "streamed", "gain_drift", "flag time, s", "γ̂ (all estimates)", "Λ", "low_vaf"],
         rows,
     )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="three sessions each (smoke test)")
+    parser.add_argument("--out", default=None, help="results folder (default benchmarks/results)")
+    args = parser.parse_args(argv)
+    report = Report(NAME, "Gain-drift flag: clean and drifted sessions", argv)
+    for rate in (200.0,) if args.quick else (200.0, 1000.0):
+        bench(report, args.quick, rate)
     report.write(None if args.out is None else Path(args.out))
     return 0
 
