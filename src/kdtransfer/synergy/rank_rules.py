@@ -15,7 +15,7 @@ All rules look at the goodness-of-fit curves over n = 1, 2, ... (``RankCurves``)
 - ``"noise_floor"`` (default) — the VAF increment falls to the noise level: with
   d(n) = VAF(n+1) − VAF(n) and s the mean increment over the sweep's last
   ``noise_ranks`` (3) steps, where every further synergy only fits noise, n is the smallest rank
-  with d(n) < ``noise_factor`` · s (3). It needs the whole sweep, whose top must lie at least 4
+  with d(n) < ``noise_factor`` · s (3). It needs the top of the sweep, which must lie at least 4
   ranks above the true n (``KinodynamicTransfer`` sweeps to 8); the increment criteria of the
   synergy literature use a fixed increment (e.g. < 1 %) instead, which depends on the noise.
   s telescopes to (VAF(top) − VAF(top − 3)) / 3, so only those two of the noise ranks are
@@ -96,7 +96,8 @@ class RankRule:
 
     @property
     def needs_full_sweep(self) -> bool:
-        """True for rules that decide on the complete curve (``"elbow"``, ``"noise_floor"``)."""
+        """True for rules that read the top of the curve (``"elbow"``; ``"noise_floor"``, which
+        needs only ranks top and top − 3 of it: :func:`noise_level`)."""
         return self.name in ("elbow", "noise_floor")
 
 
