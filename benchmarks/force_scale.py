@@ -13,12 +13,14 @@ Tables (accuracy, not timing):
    instants).
 3. the cause: F̂ = α c_F / s of the first ten trials recomputed with one term — the channel
    reference r, the activation scale s, the synergies W — from the 20-trial fit and the rest
-   from the 10-trial fit, and with W from other NMF starts on the same ten trials.
+   from the 10-trial fit, and with W from other NMF starts on the same ten trials; and the
+   change from 20 to 30 trials (does W converge with more trials?).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -132,6 +134,16 @@ def bench_cause(report: Report, quick: bool) -> None:
         w = m.components_[:, _matched(w10, m.components_)]
         name = "synergies W of the same 10 trials, other NMF starts (random_state 1-8)"
         rows.setdefault(name, []).append(change(s10, stats(_f_hat(w, r10, raw10, raw10, f))))
+    base20 = kd.datasets.pilot_session(0, extra_seed=seeds.start, extra_forces="same")
+    m20 = kd.KinodynamicTransfer(**params).fit(base20)
+    ref20 = per_trial(m20, m20.aligned_, 10)
+    name = f"not a term: 20 -> 30 trials (base extra seed {seeds.start}, + each other seed)"
+    for seed in seeds[1:]:
+        more = kd.datasets.pilot_session(0, extra_seed=seed, extra_forces="same")
+        m30 = kd.KinodynamicTransfer(**params).fit(
+            dataclasses.replace(base20, trials=base20.trials + more.trials[10:])
+        )
+        rows.setdefault(name, []).append(change(ref20, per_trial(m30, m30.aligned_, 10)))
     report.table(
         f"3. The cause: largest change of the first ten trials' F̂ (peaks / means, %) when one "
         f"term is taken from the fit on 20 trials (extra seeds {seeds.start}-{seeds.stop - 1}, "
