@@ -1,7 +1,7 @@
 """F̂'s scale on the pilot: ten more trials and other clocks, per-channel EMG reference rms vs max.
 
 Usage:
-    python -m benchmarks.force_scale            # full run (~3 min on 2 busy cores)
+    python -m benchmarks.force_scale            # full run (~6 min on 2 busy cores)
     python -m benchmarks.force_scale --quick    # smoke run
 
 Tables (accuracy, not timing):
