@@ -2,7 +2,7 @@
 
 Usage:
     python -m benchmarks.drift_flag            # 24 clean + 48 drifted at 200 Hz, 24 + 24 at 1 kHz
-    python -m benchmarks.drift_flag --quick    # 3 + 3 (smoke run)
+    python -m benchmarks.drift_flag --quick    # 2 + 2 at 200 Hz (smoke run)
 
 The model is fitted on the pilot (seed 0; at 200 Hz n = 3 by the 90 % rule swept to 4 with 3
 replicates, as the tests; the pilot generated at 1 kHz, where that rule gives n = 2, with the
@@ -57,7 +57,7 @@ def new_session(seed: int, gains: np.ndarray, rate: float) -> kd.datasets.Demons
 
 def bench(report: Report, quick: bool, rate: float) -> None:
     """One table: clean and drifted sessions with EMG at ``rate`` Hz."""
-    seeds = range(7, 10) if quick else range(7, 31)
+    seeds = range(7, 9) if quick else range(7, 31)
     params: dict = {"n_replicates": 3}
     if rate == 200.0:  # the tests' model: the 90 % rule with a short sweep gives n = 3 here
         params.update(max_synergies=4, rank_rule="vaf")
@@ -67,9 +67,9 @@ def bench(report: Report, quick: bool, rate: float) -> None:
     f = model.force_synergy_
     top = np.argsort(-model.components_[:, f])[:5]
     rows = []
-    losses = (
-        ((0.0, 30.0), (0.3, 10.0), (0.25, 10.0)) if rate == 200.0 else ((0.0, 30.0), (0.3, 10.0))
-    )
+    losses = [(0.0, 30.0), (0.3, 10.0)]
+    if rate == 200.0 and not quick:
+        losses.append((0.25, 10.0))
     for loss, seconds in losses:
         g = np.ones(16)
         g[top] = 1.0 - loss
@@ -105,7 +105,7 @@ def bench(report: Report, quick: bool, rate: float) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="three sessions each (smoke test)")
+    parser.add_argument("--quick", action="store_true", help="two sessions each (smoke test)")
     parser.add_argument("--out", default=None, help="results folder (default benchmarks/results)")
     args = parser.parse_args(argv)
     report = Report(NAME, "Gain-drift flag: clean and drifted sessions", argv)
