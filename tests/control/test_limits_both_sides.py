@@ -24,6 +24,7 @@ from kdtransfer.control.hybrid.limits.joint_limits import (
     BRAKING_ACCELERATION_RAD_S2,
     POSITION_MARGIN_RAD,
     RETURN_SPEED_FRACTION,
+    REVERSAL_SHARE,
     SPEED_MARGIN,
 )
 from kdtransfer.control.shared.input_checks import (
@@ -51,18 +52,50 @@ def _id(x):
 
 
 # ---------------------------------------------------------------------------- helpers
-def expected_joint_bounds(limits, dt: float, q, v) -> tuple[np.ndarray, np.ndarray]:
-    """The joint-limit module's documented bounds, from ``robot.limits``, joint by joint:
-    with q⁻ + margin ≤ q ≤ q⁺ − margin, q₁ = q + v dt, ā the braking acceleration,
+def expected_speed_bounds(limits, dt: float, v, M=None) -> tuple[np.ndarray, np.ndarray]:
+    """The documented speed bound, joint by joint: x = (v̄ − v)/dt, y = (v̄ + v)/dt and, with
+    the inertia M, δ_i = κ min_j ρ_j dt / |M_ji|,
 
-        q̈ ≤ min((v̄ − v)/dt, 2 (q⁺ − m − q₁)/dt², (√(2 ā max(q⁺ − m − q₁, 0)) − v)/dt)
-        q̈ ≥ max((−v̄ − v)/dt, 2 (q⁻ + m − q₁)/dt², (−√(2 ā max(q₁ − q⁻ − m, 0)) − v)/dt)
+        q̈ ≤ 2x / (1 + √(1 + 2 max(x, 0)/δ)),   q̈ ≥ −2y / (1 + √(1 + 2 max(y, 0)/δ));
+
+    without M (δ = ∞) the one-tick bound (±v̄ − v)/dt."""
+    lo, hi = [], []
+    for i in range(len(limits.velocity)):
+        vbar, vi = float(SPEED_MARGIN * limits.velocity[i]), float(v[i])
+        x, y = (vbar - vi) / dt, (vbar + vi) / dt
+        if M is None:
+            hi.append(x)
+            lo.append(-y)
+            continue
+        delta = REVERSAL_SHARE * min(
+            float(limits.torque_rate[j]) * dt / max(abs(float(M[j][i])), 1e-12)
+            for j in range(len(limits.velocity))
+        )
+        hi.append(2.0 * x / (1.0 + math.sqrt(1.0 + 2.0 * max(x, 0.0) / delta)))
+        lo.append(-2.0 * y / (1.0 + math.sqrt(1.0 + 2.0 * max(y, 0.0) / delta)))
+    return np.array(lo), np.array(hi)
+
+
+def inertia(robot, q) -> np.ndarray:
+    """The joint-space inertia at q (symmetric), kg·m²."""
+    m = pin.crba(robot.model, robot.data, np.asarray(q, float))
+    return np.triu(m) + np.triu(m, 1).T
+
+
+def expected_joint_bounds(limits, dt: float, q, v, M=None) -> tuple[np.ndarray, np.ndarray]:
+    """The joint-limit module's documented bounds, from ``robot.limits``, joint by joint:
+    with q⁻ + margin ≤ q ≤ q⁺ − margin, q₁ = q + v dt, ā the braking acceleration and
+    [q̈⁻_v, q̈⁺_v] the speed bound (:func:`expected_speed_bounds`, rate-aware with M),
+
+        q̈ ≤ min(q̈⁺_v, 2 (q⁺ − m − q₁)/dt², (√(2 ā max(q⁺ − m − q₁, 0)) − v)/dt)
+        q̈ ≥ max(q̈⁻_v, 2 (q⁻ + m − q₁)/dt², (−√(2 ā max(q₁ − q⁻ − m, 0)) − v)/dt)
 
     where a position q already beyond q± ∓ m asks for a return at v_ret = 0.1 v̄ instead of
     the whole distance in one tick (the position term becomes max(2 (q⁺ − m − q₁)/dt²,
     (−v_ret − v)/dt), and symmetrically), and the lower bound never above the upper one (the
     upper one wins)."""
     lo, hi = [], []
+    speed_lo, speed_hi = expected_speed_bounds(limits, dt, v, M)
     for i in range(len(limits.velocity)):
         top = float(limits.position_upper[i]) - POSITION_MARGIN_RAD
         bottom = float(limits.position_lower[i]) + POSITION_MARGIN_RAD
@@ -76,12 +109,12 @@ def expected_joint_bounds(limits, dt: float, q, v) -> tuple[np.ndarray, np.ndarr
         if qi < bottom:
             pos_down = min(pos_down, (v_ret - vi) / dt)
         up = min(
-            (vbar - vi) / dt,
+            float(speed_hi[i]),
             pos_up,
             (math.sqrt(2.0 * BRAKING_ACCELERATION_RAD_S2 * max(top - q1, 0.0)) - vi) / dt,
         )
         down = max(
-            (-vbar - vi) / dt,
+            float(speed_lo[i]),
             pos_down,
             (-math.sqrt(2.0 * BRAKING_ACCELERATION_RAD_S2 * max(q1 - bottom, 0.0)) - vi) / dt,
         )
@@ -139,7 +172,7 @@ def test_compiled_joint_bounds_near_each_limit_match_the_documented_formula(
     ctrl, nv = controllers[dt], robot.nv
     for q, v in states_near(robot.limits, side):
         lb, ub, _ = kernel_tick(ctrl, q, v)
-        ref_lo, ref_hi = expected_joint_bounds(robot.limits, dt, q, v)
+        ref_lo, ref_hi = expected_joint_bounds(robot.limits, dt, q, v, inertia(robot, q))
         np.testing.assert_allclose(lb[:nv], ref_lo, rtol=1e-12, atol=1e-9, err_msg=f"q={q}")
         np.testing.assert_allclose(ub[:nv], ref_hi, rtol=1e-12, atol=1e-9, err_msg=f"q={q}")
 
@@ -260,7 +293,7 @@ def test_controller_step_writes_the_joint_bounds_near_each_limit(
             out = ctrl.step(RobotState(q, v, 0.0, None, t), Setpoint(p=np.zeros(2), t=t))
             if out.status is not ControllerStatus.OK or out.info.get("relaxed"):
                 continue
-            ref_lo, ref_hi = expected_joint_bounds(lim, dt, q, v)
+            ref_lo, ref_hi = expected_joint_bounds(lim, dt, q, v, inertia(robot, q))
             np.testing.assert_allclose(ctrl.lb[:nv], ref_lo, rtol=1e-12, atol=1e-9)
             np.testing.assert_allclose(ctrl.ub[:nv], ref_hi, rtol=1e-12, atol=1e-9)
             checked += 1

@@ -172,7 +172,7 @@ class HybridForcePositionController(LawStateReadout):
         self.force_cap = self.force_limit.f_cap
         self._posture_given = posture is not None
         self.backend = backend or ProxSuiteBackend(2 * self.nv + 1, self.nv)
-        self._soft = SoftJointLimitQP(self.nv)
+        self._soft = SoftJointLimitQP(self.nv, speed_band=self.joint_limit.numeric_speed_bounds)
         self.monitor = TickMonitor(self.dt, self.force_cap, self.approach_timeout)
         safe_hold = SafeHold(
             robot, self.surface.normal, g.joint_damping_hold, g.kc_normal,
@@ -283,7 +283,7 @@ class HybridForcePositionController(LawStateReadout):
             sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
         if not sol.success:  # the joint limits become soft bounds (τ and f boxes stay hard)
             relaxed = True
-            sol = self._soft.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
+            sol = self._soft.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub, v)
             slack = self._soft.max_slack
         t_solve = time.perf_counter()
         solved = sol.success and sol.x is not None

@@ -7,7 +7,7 @@ times ``SPEED_MARGIN``: headroom for what the model does not know — contact fo
 dynamics — so the measured speed stays within the true limit) and a braking acceleration ā
 (rad/s²) the bounds on q̈ are the intersection of
 
-* velocity:   (−v̄ − v)/dt ≤ q̈ ≤ (v̄ − v)/dt
+* velocity:   q̈⁻_v ≤ q̈ ≤ q̈⁺_v, the rate-aware speed bound below (:func:`speed_bounds`)
 * position:   2 (q⁻ − q − v dt)/dt² ≤ q̈ ≤ 2 (q⁺ − q − v dt)/dt²
 * viability:  the next velocity must still allow stopping before the limit with ā:
               v + q̈ dt ≤ √(2 ā max(q⁺ − q − v dt, 0))  (and symmetrically at q⁻)
@@ -25,6 +25,31 @@ the one-tick stop of the position bound stays: it is what keeps the joint inside
 bounds still cross (lower bound above the upper one), the upper bound wins, which is the
 braking direction for an arm past its upper limit and is always a valid value.
 The bounds are CasADi expressions, compiled into the controller's tick kernel.
+
+**Rate-aware speed bound** (our derivation). The one-tick bound v + q̈ dt ≤ v̄ keeps only the
+next velocity under v̄; but the torque-rate box |τ(k) − τ(k−1)| ≤ ρ dt also limits how fast q̈
+can be taken back afterwards, so a large q̈ allowed now can carry the joint far past v̄ over
+the ticks it takes to cancel. Holding the other accelerations, a change Δq̈_i of joint i needs
+Δτ = M_{:,i} Δq̈_i, so per tick q̈_i can be reduced by at most
+
+    δ_i = κ · min_j ρ_j dt / |M_ji|        (rad/s² per tick; κ = ``REVERSAL_SHARE``)
+
+(κ < 1 leaves torque rate for the other joints, the change of h(q, v) and of the contact
+force). If q̈ = a > 0 now and it falls by δ each tick after, the velocity peaks at
+v + dt Σ_k max(a − k δ, 0) ≤ v + dt (a + a²/(2δ)) (the sum of a decreasing sequence is at
+most its first term plus its integral). Requiring that peak ≤ v̄ with x = (v̄ − v)/dt gives
+a²/(2δ) + a − x ≤ 0, i.e.
+
+    q̈ ≤ q̈⁺_v = 2x / (1 + √(1 + 2 max(x, 0)/δ)),      x = (v̄ − v)/dt
+    q̈ ≥ q̈⁻_v = −2y / (1 + √(1 + 2 max(y, 0)/δ)),     y = (v̄ + v)/dt
+
+(the root δ(√(1 + 2x/δ) − 1) in its cancellation-free form). For x ≤ 0 (at or past v̄) it is
+the one-tick bound x itself (braking; the peak is the next velocity); it is ≤ x always, and
+→ x as δ → ∞ (δ = ∞ gives x exactly: no rate box, the one-tick bound). The bound is
+recursively feasible: after a = q̈⁺_v the next tick's x' = a²/(2δ) admits a − δ, since
+(a − δ) + (a − δ)²/(2δ) = a²/(2δ) − δ/2. On the relaxed problem's ticks this speed band stays
+(almost) hard while the position and user bounds are softened
+(:mod:`kdtransfer.control.hybrid.solvers.soft_limits`).
 """
 
 from __future__ import annotations
@@ -43,6 +68,31 @@ from kdtransfer.robot.limits import JointLimits
 BRAKING_ACCELERATION_RAD_S2 = 8.0  # ā: our choice, well inside what the Gen2's torques give
 SPEED_MARGIN = 0.97  # v̄ = SPEED_MARGIN × the joint speed limit
 RETURN_SPEED_FRACTION = 0.1  # v_ret / v̄: back into the range from outside it
+REVERSAL_SHARE = 0.5  # κ: the share of a joint's torque-rate step its own q̈ reversal may use
+_MIN_INERTIA = 1e-12  # kg·m²: |M_ji| below this counts as no coupling (δ from the others)
+
+
+def reversal_rate(M: ca.SX, tau_step: ca.SX) -> ca.SX:
+    """δ_i = κ min_j ρ_j dt / |M_ji| (rad/s² per tick, module docstring): how much q̈_i can be
+    reduced in one tick with the others held, from the torque-rate steps ``tau_step`` = ρ dt
+    (N·m) and the joint-space inertia ``M`` (kg·m²)."""
+    nv = M.shape[0]
+    ratio = ca.repmat(tau_step, 1, nv) / ca.fmax(ca.fabs(M), _MIN_INERTIA)
+    return REVERSAL_SHARE * ca.vertcat(*[ca.mmin(ratio[:, i]) for i in range(nv)])
+
+
+def speed_bounds(
+    v: ca.SX, v_max: ca.SX, dt: ca.SX, delta: ca.SX | None = None
+) -> tuple[ca.SX, ca.SX]:
+    """(q̈⁻_v, q̈⁺_v), rad/s²: the rate-aware speed bound of the module docstring for the
+    reversal rate ``delta`` (rad/s² per tick); None: the one-tick bound (±v̄ − v)/dt."""
+    inv_dt = 1.0 / dt
+    up, down = (v_max - v) * inv_dt, (v_max + v) * inv_dt
+    if delta is None:
+        return -down, up
+    hi = 2.0 * up / (1.0 + ca.sqrt(1.0 + 2.0 * ca.fmax(up, 0.0) / delta))
+    lo = -2.0 * down / (1.0 + ca.sqrt(1.0 + 2.0 * ca.fmax(down, 0.0) / delta))
+    return lo, hi
 
 
 if TYPE_CHECKING:
@@ -50,7 +100,10 @@ if TYPE_CHECKING:
 
 
 class JointLimit(Limit):
-    """Bounds on the q̈ part of the QP box (soft in the relaxed problem)."""
+    """Bounds on the q̈ part of the QP box (the position part soft in the relaxed problem, the
+    speed part, :meth:`numeric_speed_bounds`, kept there at a much higher weight).
+
+    ``rate_aware`` False: the one-tick speed bound (no torque-rate box to respect)."""
 
     block = "qdd"
 
@@ -60,23 +113,31 @@ class JointLimit(Limit):
         dt: float,
         braking: float = BRAKING_ACCELERATION_RAD_S2,
         margin: float = POSITION_MARGIN_RAD,
+        rate_aware: bool = True,
     ) -> None:
         nv = len(limits.velocity)
-        super().__init__({"q_lo": nv, "q_hi": nv, "v_max": nv, "braking": 1, "dt": 1})
+        spec = {"q_lo": nv, "q_hi": nv, "v_max": nv, "braking": 1, "dt": 1, "tau_step": nv}
+        super().__init__(spec)
         self.nv = nv
         self.set("q_lo", limits.position_lower + margin)
         self.set("q_hi", limits.position_upper - margin)
         self.set("v_max", limits.velocity * SPEED_MARGIN)
         self.set("braking", braking)
         self.set("dt", dt)
+        # ρ dt, N·m: the torque-rate step (∞: no rate box, the one-tick speed bound)
+        self.set("tau_step", limits.torque_rate * dt if rate_aware else np.full(nv, np.inf))
         self._numeric: ca.Function | None = None
+        self._numeric_speed: ca.Function | None = None
 
     def bounds(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
-        return self.expressions(s.q, s.v, p)
+        return self.expressions(s.q, s.v, p, reversal_rate(s.M, p["tau_step"]))
 
     @staticmethod
-    def expressions(q: ca.SX, v: ca.SX, p: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
-        """(lower, upper) joint-acceleration bounds, rad/s²."""
+    def expressions(
+        q: ca.SX, v: ca.SX, p: Mapping[str, ca.SX], delta: ca.SX | None = None
+    ) -> tuple[ca.SX, ca.SX]:
+        """(lower, upper) joint-acceleration bounds, rad/s², with the speed bound for the
+        reversal rate ``delta`` (:func:`reversal_rate`; None: the one-tick speed bound)."""
         dt, vm, two_a = p["dt"], p["v_max"], 2.0 * p["braking"]
         inv_dt = 1.0 / dt
         q_next = q + v * dt
@@ -87,23 +148,57 @@ class JointLimit(Limit):
         pos_hi = ca.if_else(q > p["q_hi"], ca.fmax(pos_hi, (-v_ret - v) * inv_dt), pos_hi)
         pos_lo = -2.0 * inv_dt * inv_dt * room_lo
         pos_lo = ca.if_else(q < p["q_lo"], ca.fmin(pos_lo, (v_ret - v) * inv_dt), pos_lo)
+        speed_lo, speed_hi = speed_bounds(v, vm, dt, delta)
         hi = ca.fmin(
-            ca.fmin((vm - v) * inv_dt, pos_hi),
+            ca.fmin(speed_hi, pos_hi),
             (ca.sqrt(two_a * ca.fmax(room_hi, 0.0)) - v) * inv_dt,
         )
         lo = ca.fmax(
-            ca.fmax((-vm - v) * inv_dt, pos_lo),
+            ca.fmax(speed_lo, pos_lo),
             (-ca.sqrt(two_a * ca.fmax(room_lo, 0.0)) - v) * inv_dt,
         )
         return ca.fmin(lo, hi), hi
 
-    def numeric_bounds(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """The bounds for one state, evaluated numerically (tests and diagnostics)."""
+    def _symbols(self) -> tuple[ca.SX, ca.SX, ca.SX, dict[str, ca.SX]]:
+        qs, vs, ms = (
+            ca.SX.sym("q", self.nv),
+            ca.SX.sym("v", self.nv),
+            ca.SX.sym("M", self.nv, self.nv),
+        )
+        return qs, vs, ms, {k: ca.SX.sym(k, int(np.size(val))) for k, val in self.values.items()}
+
+    def numeric_bounds(
+        self, q: FloatArray, v: FloatArray, M: FloatArray | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """The bounds for one state, evaluated numerically (tests and diagnostics). With the
+        joint-space inertia ``M`` (kg·m², symmetric) the kernel's rate-aware bounds; without
+        it the one-tick speed bound (what the safe hold checks its law against)."""
         if self._numeric is None:
-            qs, vs = ca.SX.sym("q", self.nv), ca.SX.sym("v", self.nv)
-            syms = {k: ca.SX.sym(k, int(np.size(val))) for k, val in self.values.items()}
-            lo, hi = self.expressions(qs, vs, syms)
-            self._numeric = ca.Function("joint_bounds", [qs, vs, *syms.values()], [lo, hi])
-        args = [np.asarray(q, float), np.asarray(v, float), *self.values.values()]
-        lo_dm, hi_dm = self._numeric(*args)
+            qs, vs, ms, syms = self._symbols()
+            lo, hi = self.expressions(qs, vs, syms, reversal_rate(ms, syms["tau_step"]))
+            lo1, hi1 = self.expressions(qs, vs, syms)
+            self._numeric = ca.Function(
+                "joint_bounds", [qs, vs, ms, *syms.values()], [lo, hi, lo1, hi1]
+            )
+        rate_aware = M is not None
+        m = np.asarray(M, float) if rate_aware else np.eye(self.nv)
+        out = self._numeric(np.asarray(q, float), np.asarray(v, float), m, *self.values.values())
+        lo_dm, hi_dm = (out[0], out[1]) if rate_aware else (out[2], out[3])
+        return np.asarray(lo_dm).ravel(), np.asarray(hi_dm).ravel()
+
+    def numeric_speed_bounds(self, v: FloatArray, M: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(q̈⁻_v, q̈⁺_v), rad/s²: the rate-aware speed band alone for the velocity ``v``
+        (rad/s) and the inertia ``M`` (kg·m², symmetric), the part of the bounds the relaxed
+        problem keeps (almost) hard."""
+        if self._numeric_speed is None:
+            _, vs, ms, syms = self._symbols()
+            delta = reversal_rate(ms, syms["tau_step"])
+            lo, hi = speed_bounds(vs, syms["v_max"], syms["dt"], delta)
+            self._numeric_speed = ca.Function(
+                "joint_speed_bounds",
+                [vs, ms, syms["v_max"], syms["dt"], syms["tau_step"]],
+                [lo, hi],
+            )
+        val = self.values
+        lo_dm, hi_dm = self._numeric_speed(v, M, val["v_max"], val["dt"], val["tau_step"])
         return np.asarray(lo_dm).ravel(), np.asarray(hi_dm).ravel()
