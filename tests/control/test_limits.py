@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 import kdtransfer as kd
 from kdtransfer.control import RobotState, Setpoint
@@ -83,7 +84,8 @@ def test_compiled_qp_box_is_the_limits_box(robot, q_draw):
         out = ctrl.step(RobotState(q, v, 0.0, None, k * 1e-3), Setpoint(p=np.zeros(2), t=k * 1e-3))
         if not out.info["qp_status"] or out.info["relaxed"]:
             continue
-        lo, hi = ctrl.joint_limit.numeric_bounds(q, v)
+        m = pin.crba(robot.model, robot.data, q)
+        lo, hi = ctrl.joint_limit.numeric_bounds(q, v, np.triu(m) + np.triu(m, 1).T)
         np.testing.assert_allclose(ctrl.lb[:nv], lo, rtol=1e-14, atol=1e-12)
         np.testing.assert_allclose(ctrl.ub[:nv], hi, rtol=1e-14, atol=1e-12)
         t_lo, t_hi = ctrl.torque_limit.box(tau_prev)

@@ -24,9 +24,9 @@ from kdtransfer.control.hybrid.limits.joint_limits import (
     BRAKING_ACCELERATION_RAD_S2,
     POSITION_MARGIN_RAD,
     RETURN_SPEED_FRACTION,
-    REVERSAL_SHARE,
     SPEED_MARGIN,
 )
+from kdtransfer.control.hybrid.limits.speed_bound import REVERSAL_SHARE
 from kdtransfer.control.shared.input_checks import (
     MAX_FORCE_REQUEST,
     MAX_SETPOINT_ACCELERATION,
@@ -438,7 +438,7 @@ def test_step_output_respects_torque_and_rate_limits_on_every_tick(robot, q_draw
     prev = None
     up = down = top = bottom = 0  # ticks x joints on each rate limit and each torque limit
     tick = 0
-    for _block in range(12):
+    for _block in range(16):
         q = q_draw + rng.normal(scale=0.4, size=6)
         v = np.clip(rng.normal(scale=1.2, size=6), -2.5, 2.5) * lim.velocity
         sp = Setpoint(p=rng.uniform(-0.1, 0.1, size=2), force=float(rng.uniform(0.0, 10.0)))

@@ -29,9 +29,10 @@ def _qp_at_limit(robot, q_draw, joint: int, side: int, room: float, speed: float
     return ctrl, out, q, v
 
 
-def _reference(H, g, A, b, lb, ub, nv, w):
+def _reference(H, g, A, b, lb, ub, nv, w, band=None):
     """The same relaxed problem in the textbook slack form, by qpsolvers' DAQP:
-    min ½xᵀHx + gᵀx + ½w‖s⁺‖² + ½w‖s⁻‖², q̈ − s⁺ ≤ q̈⁺, q̈ + s⁻ ≥ q̈⁻, s ≥ 0."""
+    min ½xᵀHx + gᵀx + ½w‖s⁺‖² + ½w‖s⁻‖², q̈ − s⁺ ≤ q̈⁺, q̈ + s⁻ ≥ q̈⁻, s ≥ 0, and with a
+    speed band (q̈⁻_v, q̈⁺_v) the hard rows q̈⁻_v ≤ q̈ ≤ q̈⁺_v."""
     n = H.shape[0]
     ny = n + 2 * nv
     P = np.zeros((ny, ny))
@@ -43,6 +44,10 @@ def _reference(H, g, A, b, lb, ub, nv, w):
     G[:nv, :nv], G[:nv, n : n + nv] = np.eye(nv), -np.eye(nv)
     G[nv:, :nv], G[nv:, n + nv :] = -np.eye(nv), -np.eye(nv)
     h = np.concatenate([ub[:nv], -lb[:nv]])
+    if band is not None:
+        rows = np.zeros((2 * nv, ny))
+        rows[:nv, :nv], rows[nv:, :nv] = np.eye(nv), -np.eye(nv)
+        G, h = np.vstack([G, rows]), np.concatenate([h, band[1], -band[0]])
     lo = np.full(ny, -np.inf)
     hi = np.full(ny, np.inf)
     lo[nv:n], hi[nv:n] = lb[nv:], ub[nv:]
@@ -57,12 +62,13 @@ def _reference(H, g, A, b, lb, ub, nv, w):
 def test_relaxed_problem_keeps_the_boxes_and_violates_the_joint_bounds_least(
     robot, q_draw, joint, room, speed, side
 ):
-    ctrl, out, _, _ = _qp_at_limit(robot, q_draw, joint, side, room, speed)
+    ctrl, out, _, v = _qp_at_limit(robot, q_draw, joint, side, room, speed)
     assert out.status is ControllerStatus.QP_RELAXED and out.info["relaxed"]
     assert out.flags & ControlFlag.JOINT_LIMIT_SOFT
     H, g, A, b, lb, ub = ctrl.H, ctrl.g, ctrl.A_eq, ctrl.b_eq, ctrl.lb, ctrl.ub
-    soft = SoftJointLimitQP(robot.nv)
-    sol = soft.solve(H, g, A, b, lb, ub)
+    speed_band = ctrl.joint_limit.numeric_speed_bounds
+    soft = SoftJointLimitQP(robot.nv, speed_band=speed_band)
+    sol = soft.solve(H, g, A, b, lb, ub, v)
     assert sol.success
     x = sol.x
     nv = robot.nv
@@ -75,7 +81,8 @@ def test_relaxed_problem_keeps_the_boxes_and_violates_the_joint_bounds_least(
         assert x[joint] > ub[joint]
     else:
         assert x[joint] < lb[joint]
-    x_ref, s_ref = _reference(H, g, A, b, lb, ub, nv, VIOLATION_WEIGHT)
+    band = speed_band(v, A[:, :nv]) if soft.speed_held else None
+    x_ref, s_ref = _reference(H, g, A, b, lb, ub, nv, VIOLATION_WEIGHT, band)
     np.testing.assert_allclose(x, x_ref, rtol=1e-6, atol=1e-6)
     assert soft.max_slack == pytest.approx(float(s_ref.max()), rel=1e-6)
     # and the controller's output is that solution's torque

@@ -281,6 +281,8 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
     (qdd_lo, qdd_hi), (tau_lo, tau_hi), (f_lo, f_hi) = (
         intersect(blocks[k]) for k in ("qdd", "tau", "force")
     )
+    if len(blocks["qdd"]) > 1:  # no other q̈ limit may push a joint past its speed band
+        qdd_lo, qdd_hi = JointLimit.within_speed_band(s, jl_p, qdd_lo, qdd_hi)
     lb = ca.vertcat(qdd_lo, tau_lo, f_lo)
     ub = ca.vertcat(qdd_hi, tau_hi, f_hi)
     x_closed, closed_ok = closed_form_solution(H_qq, g_q, w_f + eps, g_f, s.M, j_c, b, eps, lb, ub)

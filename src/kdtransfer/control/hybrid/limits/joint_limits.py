@@ -7,7 +7,7 @@ times ``SPEED_MARGIN``: headroom for what the model does not know — contact fo
 dynamics — so the measured speed stays within the true limit) and a braking acceleration ā
 (rad/s²) the bounds on q̈ are the intersection of
 
-* velocity:   q̈⁻_v ≤ q̈ ≤ q̈⁺_v, the rate-aware speed bound below (:func:`speed_bounds`)
+* velocity:   q̈⁻_v ≤ q̈ ≤ q̈⁺_v, the rate-aware speed bound (:mod:`.speed_bound`)
 * position:   2 (q⁻ − q − v dt)/dt² ≤ q̈ ≤ 2 (q⁺ − q − v dt)/dt²
 * viability:  the next velocity must still allow stopping before the limit with ā:
               v + q̈ dt ≤ √(2 ā max(q⁺ − q − v dt, 0))  (and symmetrically at q⁻)
@@ -26,29 +26,10 @@ bounds still cross (lower bound above the upper one), the upper bound wins, whic
 braking direction for an arm past its upper limit and is always a valid value.
 The bounds are CasADi expressions, compiled into the controller's tick kernel.
 
-**Rate-aware speed bound** (our derivation). The one-tick bound v + q̈ dt ≤ v̄ keeps only the
-next velocity under v̄; but the torque-rate box |τ(k) − τ(k−1)| ≤ ρ dt also limits how fast q̈
-can be taken back afterwards, so a large q̈ allowed now can carry the joint far past v̄ over
-the ticks it takes to cancel. Holding the other accelerations, a change Δq̈_i of joint i needs
-Δτ = M_{:,i} Δq̈_i, so per tick q̈_i can be reduced by at most
-
-    δ_i = κ · min_j ρ_j dt / |M_ji|        (rad/s² per tick; κ = ``REVERSAL_SHARE``)
-
-(κ < 1 leaves torque rate for the other joints, the change of h(q, v) and of the contact
-force). If q̈ = a > 0 now and it falls by δ each tick after, the velocity peaks at
-v + dt Σ_k max(a − k δ, 0) ≤ v + dt (a + a²/(2δ)) (the sum of a decreasing sequence is at
-most its first term plus its integral). Requiring that peak ≤ v̄ with x = (v̄ − v)/dt gives
-a²/(2δ) + a − x ≤ 0, i.e.
-
-    q̈ ≤ q̈⁺_v = 2x / (1 + √(1 + 2 max(x, 0)/δ)),      x = (v̄ − v)/dt
-    q̈ ≥ q̈⁻_v = −2y / (1 + √(1 + 2 max(y, 0)/δ)),     y = (v̄ + v)/dt
-
-(the root δ(√(1 + 2x/δ) − 1) in its cancellation-free form). For x ≤ 0 (at or past v̄) it is
-the one-tick bound x itself (braking; the peak is the next velocity); it is ≤ x always, and
-→ x as δ → ∞ (δ = ∞ gives x exactly: no rate box, the one-tick bound). The bound is
-recursively feasible: after a = q̈⁺_v the next tick's x' = a²/(2δ) admits a − δ, since
-(a − δ) + (a − δ)²/(2δ) = a²/(2δ) − δ/2. On the relaxed problem's ticks this speed band stays
-(almost) hard while the position and user bounds are softened
+The velocity bound is the rate-aware speed bound of :mod:`.speed_bound`: q̈ is bounded so that
+the velocity can still be held at v̄ given how fast the torque-rate box lets q̈ be taken back.
+It also caps the other q̈ limits of a task set (:meth:`JointLimit.within_speed_band`), and the
+relaxed problem keeps it hard while it softens the position and user bounds
 (:mod:`kdtransfer.control.hybrid.solvers.soft_limits`).
 """
 
@@ -61,6 +42,7 @@ import casadi as ca
 import numpy as np
 
 from kdtransfer.control.contracts.limit import Limit
+from kdtransfer.control.hybrid.limits.speed_bound import reversal_rate, speed_bounds, within
 from kdtransfer.control.shared.limit_margins import POSITION_MARGIN_RAD
 from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.robot.limits import JointLimits
@@ -68,31 +50,6 @@ from kdtransfer.robot.limits import JointLimits
 BRAKING_ACCELERATION_RAD_S2 = 8.0  # ā: our choice, well inside what the Gen2's torques give
 SPEED_MARGIN = 0.97  # v̄ = SPEED_MARGIN × the joint speed limit
 RETURN_SPEED_FRACTION = 0.1  # v_ret / v̄: back into the range from outside it
-REVERSAL_SHARE = 0.5  # κ: the share of a joint's torque-rate step its own q̈ reversal may use
-_MIN_INERTIA = 1e-12  # kg·m²: |M_ji| below this counts as no coupling (δ from the others)
-
-
-def reversal_rate(M: ca.SX, tau_step: ca.SX) -> ca.SX:
-    """δ_i = κ min_j ρ_j dt / |M_ji| (rad/s² per tick, module docstring): how much q̈_i can be
-    reduced in one tick with the others held, from the torque-rate steps ``tau_step`` = ρ dt
-    (N·m) and the joint-space inertia ``M`` (kg·m²)."""
-    nv = M.shape[0]
-    ratio = ca.repmat(tau_step, 1, nv) / ca.fmax(ca.fabs(M), _MIN_INERTIA)
-    return REVERSAL_SHARE * ca.vertcat(*[ca.mmin(ratio[:, i]) for i in range(nv)])
-
-
-def speed_bounds(
-    v: ca.SX, v_max: ca.SX, dt: ca.SX, delta: ca.SX | None = None
-) -> tuple[ca.SX, ca.SX]:
-    """(q̈⁻_v, q̈⁺_v), rad/s²: the rate-aware speed bound of the module docstring for the
-    reversal rate ``delta`` (rad/s² per tick); None: the one-tick bound (±v̄ − v)/dt."""
-    inv_dt = 1.0 / dt
-    up, down = (v_max - v) * inv_dt, (v_max + v) * inv_dt
-    if delta is None:
-        return -down, up
-    hi = 2.0 * up / (1.0 + ca.sqrt(1.0 + 2.0 * ca.fmax(up, 0.0) / delta))
-    lo = -2.0 * down / (1.0 + ca.sqrt(1.0 + 2.0 * ca.fmax(down, 0.0) / delta))
-    return lo, hi
 
 
 if TYPE_CHECKING:
@@ -131,6 +88,21 @@ class JointLimit(Limit):
 
     def bounds(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
         return self.expressions(s.q, s.v, p, reversal_rate(s.M, p["tau_step"]))
+
+    @staticmethod
+    def speed_band(s: TickSymbols, p: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
+        """(q̈⁻_v, q̈⁺_v), rad/s²: the rate-aware speed band at the tick's state."""
+        return speed_bounds(s.v, p["v_max"], p["dt"], reversal_rate(s.M, p["tau_step"]))
+
+    @classmethod
+    def within_speed_band(
+        cls, s: TickSymbols, p: Mapping[str, ca.SX], lo: ca.SX, hi: ca.SX
+    ) -> tuple[ca.SX, ca.SX]:
+        """The intersected q̈ bounds (lo, hi) of a task set with limits of its own, moved into
+        the speed band (:func:`.speed_bound.within`): no other limit can push a joint past
+        its speed limit, as the kernel's "ub wins" rule would let a user's upper bound below
+        the band do."""
+        return within(lo, hi, *cls.speed_band(s, p))
 
     @staticmethod
     def expressions(
