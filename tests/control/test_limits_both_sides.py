@@ -56,7 +56,10 @@ def expected_speed_bounds(limits, dt: float, v, M=None) -> tuple[np.ndarray, np.
     """The documented speed bound, joint by joint: x = (v̄ − v)/dt, y = (v̄ + v)/dt and, with
     the inertia M, δ_i = κ min_j ρ_j dt / |M_ji|,
 
-        q̈ ≤ 2x / (1 + √(1 + 2 max(x, 0)/δ)),   q̈ ≥ −2y / (1 + √(1 + 2 max(y, 0)/δ));
+        q̈ ≤ 2x / (1 + √(1 + 2 max(x, 0)/δ)),   q̈ ≥ −2y / (1 + √(1 + 2 max(y, 0)/δ)),
+
+    past +v̄ (x < 0) the lower bound at most the upper one, past −v̄ (y < 0) the upper at least
+    the lower one (the braking side wins);
 
     without M (δ = ∞) the one-tick bound (±v̄ − v)/dt."""
     lo, hi = [], []
@@ -71,8 +74,10 @@ def expected_speed_bounds(limits, dt: float, v, M=None) -> tuple[np.ndarray, np.
             float(limits.torque_rate[j]) * dt / max(abs(float(M[j][i])), 1e-12)
             for j in range(len(limits.velocity))
         )
-        hi.append(2.0 * x / (1.0 + math.sqrt(1.0 + 2.0 * max(x, 0.0) / delta)))
-        lo.append(-2.0 * y / (1.0 + math.sqrt(1.0 + 2.0 * max(y, 0.0) / delta)))
+        up = 2.0 * x / (1.0 + math.sqrt(1.0 + 2.0 * max(x, 0.0) / delta))
+        down = -2.0 * y / (1.0 + math.sqrt(1.0 + 2.0 * max(y, 0.0) / delta))
+        hi.append(max(up, down) if y < 0.0 else up)  # past ∓v̄ the braking side wins
+        lo.append(min(down, up) if x < 0.0 else down)
     return np.array(lo), np.array(hi)
 
 
