@@ -14,6 +14,7 @@ y = [z, τ, f_n, e]::
                 q̈⁻_v − q̈⁻ ≤ e ≤ q̈⁺_v − q̈⁺              (the speed band, hard)
                 τ⁻ ≤ τ ≤ τ⁺,  f⁻ ≤ f_n ≤ f⁺           (torque/rate box and force box, hard)
 
+(where [q̈⁻, q̈⁺] is wider than the band, the lower end of e's range drops to its upper end),
 with [q̈⁻_v, q̈⁺_v] the built-in joint limit's rate-aware speed band
 (:func:`kdtransfer.control.hybrid.limits.joint_limits.speed_bounds`). The bounds on e keep
 q̈ = z + e inside the speed band for every z: z + e ≥ q̈⁻ + q̈⁻_v − q̈⁻ = q̈⁻_v and likewise
@@ -129,10 +130,14 @@ class SoftJointLimitQP:
         res, self.speed_held = None, False
         if self.speed_band is not None and v is not None:
             lo_v, hi_v = self.speed_band(v, A[:, :nv])
-            self.lb[n:] = lo_v - lb[:nv]
-            self.ub[n:] = hi_v - ub[:nv]
-            res = self._banded.solve(Hy, self.g, self.A, b, self.lb, self.ub)
-            self.speed_held = res.success
+            np.subtract(hi_v, ub[:nv], out=self.ub[n:])
+            np.minimum(lo_v - lb[:nv], self.ub[n:], out=self.lb[n:])  # never an empty range
+            try:
+                res = self._banded.solve(Hy, self.g, self.A, b, self.lb, self.ub)
+            except RuntimeError:  # DAQP refused the data (its model is set up afresh next time)
+                self._banded.reset()
+                res = None
+            self.speed_held = res is not None and res.success
             self.lb[n:], self.ub[n:] = -FREE, FREE
         if res is None or not res.success:
             res = self._backend.solve(Hy, self.g, self.A, b, self.lb, self.ub)
