@@ -23,7 +23,7 @@ import kdtransfer as kd
 from kdtransfer.control import Limit, RobotState, Setpoint, default_limits
 from kdtransfer.control.hybrid.limits import JointLimit
 from kdtransfer.control.hybrid.limits.joint_limits import SPEED_MARGIN
-from kdtransfer.control.hybrid.limits.speed_bound import REVERSAL_SHARE, reversal_rate
+from kdtransfer.control.hybrid.limits.speed_bound import REVERSAL_SHARE, inverse_reversal_rate
 from kdtransfer.control.hybrid.solvers.soft_limits import SoftJointLimitQP
 
 RATES = (1e-3, 1e-2)
@@ -62,13 +62,13 @@ def _speeds(limits, rng, n=40):
 def test_reversal_rate_is_the_column_minimum_of_the_torque_rate_steps(robot, q_draw):
     rng = np.random.default_rng(3)
     Ms, ts = ca.SX.sym("M", 6, 6), ca.SX.sym("t", 6)
-    fn = ca.Function("delta", [Ms, ts], [reversal_rate(Ms, ts)])
+    fn = ca.Function("inv_delta", [Ms, ts], [inverse_reversal_rate(Ms, ts)])
     for dt in RATES:
         for q in (q_draw, q_draw + rng.normal(scale=0.3, size=6)):
             M = inertia(robot, q)
             M[0, 5] = M[5, 0] = 0.0  # an uncoupled pair: counts as no bound from it
-            got = np.asarray(fn(M, robot.limits.torque_rate * dt)).ravel()
-            np.testing.assert_allclose(got, expected_delta(robot.limits, dt, M), rtol=1e-14)
+            got = 1.0 / np.asarray(fn(M, 1.0 / (robot.limits.torque_rate * dt))).ravel()
+            np.testing.assert_allclose(got, expected_delta(robot.limits, dt, M), rtol=1e-13)
 
 
 @pytest.mark.parametrize("dt", RATES, ids=_id)

@@ -42,7 +42,7 @@ import casadi as ca
 import numpy as np
 
 from kdtransfer.control.contracts.limit import Limit
-from kdtransfer.control.hybrid.limits.speed_bound import reversal_rate, speed_bounds, within
+from kdtransfer.control.hybrid.limits.speed_bound import inverse_reversal_rate, speed_bounds, within
 from kdtransfer.control.shared.limit_margins import POSITION_MARGIN_RAD
 from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.robot.limits import JointLimits
@@ -73,7 +73,7 @@ class JointLimit(Limit):
         rate_aware: bool = True,
     ) -> None:
         nv = len(limits.velocity)
-        spec = {"q_lo": nv, "q_hi": nv, "v_max": nv, "braking": 1, "dt": 1, "tau_step": nv}
+        spec = {"q_lo": nv, "q_hi": nv, "v_max": nv, "braking": 1, "dt": 1, "inv_tau_step": nv}
         super().__init__(spec)
         self.nv = nv
         self.set("q_lo", limits.position_lower + margin)
@@ -81,18 +81,18 @@ class JointLimit(Limit):
         self.set("v_max", limits.velocity * SPEED_MARGIN)
         self.set("braking", braking)
         self.set("dt", dt)
-        # ρ dt, N·m: the torque-rate step (∞: no rate box, the one-tick speed bound)
-        self.set("tau_step", limits.torque_rate * dt if rate_aware else np.full(nv, np.inf))
+        # 1/(ρ dt), 1/(N·m): the inverse torque-rate step (0: no rate box, the one-tick bound)
+        self.set("inv_tau_step", 1.0 / (limits.torque_rate * dt) if rate_aware else np.zeros(nv))
         self._numeric: ca.Function | None = None
         self._numeric_speed: ca.Function | None = None
 
     def bounds(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
-        return self.expressions(s.q, s.v, p, reversal_rate(s.M, p["tau_step"]))
+        return self.expressions(s.q, s.v, p, inverse_reversal_rate(s.M, p["inv_tau_step"]))
 
     @staticmethod
     def speed_band(s: TickSymbols, p: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
         """(q̈⁻_v, q̈⁺_v), rad/s²: the rate-aware speed band at the tick's state."""
-        return speed_bounds(s.v, p["v_max"], p["dt"], reversal_rate(s.M, p["tau_step"]))
+        return speed_bounds(s.v, p["v_max"], p["dt"], inverse_reversal_rate(s.M, p["inv_tau_step"]))
 
     @classmethod
     def within_speed_band(
@@ -106,10 +106,11 @@ class JointLimit(Limit):
 
     @staticmethod
     def expressions(
-        q: ca.SX, v: ca.SX, p: Mapping[str, ca.SX], delta: ca.SX | None = None
+        q: ca.SX, v: ca.SX, p: Mapping[str, ca.SX], inv_delta: ca.SX | None = None
     ) -> tuple[ca.SX, ca.SX]:
         """(lower, upper) joint-acceleration bounds, rad/s², with the speed bound for the
-        reversal rate ``delta`` (:func:`reversal_rate`; None: the one-tick speed bound)."""
+        inverse reversal rate ``inv_delta`` (:func:`.speed_bound.inverse_reversal_rate`;
+        None: the one-tick speed bound)."""
         dt, vm, two_a = p["dt"], p["v_max"], 2.0 * p["braking"]
         inv_dt = 1.0 / dt
         q_next = q + v * dt
@@ -120,7 +121,7 @@ class JointLimit(Limit):
         pos_hi = ca.if_else(q > p["q_hi"], ca.fmax(pos_hi, (-v_ret - v) * inv_dt), pos_hi)
         pos_lo = -2.0 * inv_dt * inv_dt * room_lo
         pos_lo = ca.if_else(q < p["q_lo"], ca.fmin(pos_lo, (v_ret - v) * inv_dt), pos_lo)
-        speed_lo, speed_hi = speed_bounds(v, vm, dt, delta)
+        speed_lo, speed_hi = speed_bounds(v, vm, dt, inv_delta)
         hi = ca.fmin(
             ca.fmin(speed_hi, pos_hi),
             (ca.sqrt(two_a * ca.fmax(room_hi, 0.0)) - v) * inv_dt,
@@ -147,7 +148,7 @@ class JointLimit(Limit):
         it the one-tick speed bound (what the safe hold checks its law against)."""
         if self._numeric is None:
             qs, vs, ms, syms = self._symbols()
-            lo, hi = self.expressions(qs, vs, syms, reversal_rate(ms, syms["tau_step"]))
+            lo, hi = self.expressions(qs, vs, syms, inverse_reversal_rate(ms, syms["inv_tau_step"]))
             lo1, hi1 = self.expressions(qs, vs, syms)
             self._numeric = ca.Function(
                 "joint_bounds", [qs, vs, ms, *syms.values()], [lo, hi, lo1, hi1]
@@ -164,13 +165,13 @@ class JointLimit(Limit):
         problem keeps (almost) hard."""
         if self._numeric_speed is None:
             _, vs, ms, syms = self._symbols()
-            delta = reversal_rate(ms, syms["tau_step"])
-            lo, hi = speed_bounds(vs, syms["v_max"], syms["dt"], delta)
+            inv_delta = inverse_reversal_rate(ms, syms["inv_tau_step"])
+            lo, hi = speed_bounds(vs, syms["v_max"], syms["dt"], inv_delta)
             self._numeric_speed = ca.Function(
                 "joint_speed_bounds",
-                [vs, ms, syms["v_max"], syms["dt"], syms["tau_step"]],
+                [vs, ms, syms["v_max"], syms["dt"], syms["inv_tau_step"]],
                 [lo, hi],
             )
         val = self.values
-        lo_dm, hi_dm = self._numeric_speed(v, M, val["v_max"], val["dt"], val["tau_step"])
+        lo_dm, hi_dm = self._numeric_speed(v, M, val["v_max"], val["dt"], val["inv_tau_step"])
         return np.asarray(lo_dm).ravel(), np.asarray(hi_dm).ravel()

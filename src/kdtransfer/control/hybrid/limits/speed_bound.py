@@ -32,30 +32,31 @@ from __future__ import annotations
 import casadi as ca
 
 REVERSAL_SHARE = 0.5  # κ: the share of a joint's torque-rate step its own q̈ reversal may use
-_MIN_INERTIA = 1e-12  # kg·m²: |M_ji| below this counts as no coupling (δ from the others)
 
 
-def reversal_rate(M: ca.SX, tau_step: ca.SX) -> ca.SX:
-    """δ_i = κ min_j ρ_j dt / |M_ji| (rad/s² per tick, module docstring): how much q̈_i can be
-    reduced in one tick with the others held, from the torque-rate steps ``tau_step`` = ρ dt
-    (N·m) and the joint-space inertia ``M`` (kg·m², symmetric)."""
+def inverse_reversal_rate(M: ca.SX, inv_tau_step: ca.SX) -> ca.SX:
+    """1/δ_i = max_j |M_ji| / (ρ_j dt) / κ, (rad/s² per tick)⁻¹ (module docstring; δ_i is how
+    much q̈_i can be reduced in one tick with the others held), from ``inv_tau_step`` =
+    1/(ρ dt) (1/(N·m); 0: no rate box) and the joint-space inertia ``M`` (kg·m², symmetric).
+    The inverse needs no division (|M_ji| = 0: no bound from joint j) and 0 means δ = ∞."""
     nv = M.shape[0]
-    ratio = ca.repmat(tau_step, 1, nv) / ca.fmax(ca.fabs(M), _MIN_INERTIA)
-    return REVERSAL_SHARE * ca.vertcat(*[ca.mmin(ratio[:, i]) for i in range(nv)])
+    scaled = ca.fabs(M) * ca.repmat(inv_tau_step / REVERSAL_SHARE, 1, nv)
+    return ca.vertcat(*[ca.mmax(scaled[:, i]) for i in range(nv)])
 
 
 def speed_bounds(
-    v: ca.SX, v_max: ca.SX, dt: ca.SX, delta: ca.SX | None = None
+    v: ca.SX, v_max: ca.SX, dt: ca.SX, inv_delta: ca.SX | None = None
 ) -> tuple[ca.SX, ca.SX]:
     """(q̈⁻_v, q̈⁺_v), rad/s²: the rate-aware speed bound of the module docstring for the
-    velocity ``v`` and speed limit ``v_max`` (rad/s), the period ``dt`` (s) and the reversal
-    rate ``delta`` (rad/s² per tick); None: the one-tick bound (±v̄ − v)/dt."""
+    velocity ``v`` and speed limit ``v_max`` (rad/s), the period ``dt`` (s) and the inverse
+    reversal rate ``inv_delta`` = 1/δ (:func:`inverse_reversal_rate`); None: the one-tick
+    bound (±v̄ − v)/dt."""
     inv_dt = 1.0 / dt
     up, down = (v_max - v) * inv_dt, (v_max + v) * inv_dt
-    if delta is None:
+    if inv_delta is None:
         return -down, up
-    hi = 2.0 * up / (1.0 + ca.sqrt(1.0 + 2.0 * ca.fmax(up, 0.0) / delta))
-    lo = -2.0 * down / (1.0 + ca.sqrt(1.0 + 2.0 * ca.fmax(down, 0.0) / delta))
+    hi = 2.0 * up / (1.0 + ca.sqrt(1.0 + 2.0 * ca.fmax(up, 0.0) * inv_delta))
+    lo = -2.0 * down / (1.0 + ca.sqrt(1.0 + 2.0 * ca.fmax(down, 0.0) * inv_delta))
     # past ±v̄ the braking side wins (the band would otherwise be empty)
     return ca.if_else(up < 0.0, ca.fmin(lo, hi), lo), ca.if_else(down < 0.0, ca.fmax(hi, lo), hi)
 

@@ -16,14 +16,15 @@ y = [z, τ, f_n, e]::
 
 with [q̈⁻_v, q̈⁺_v] the built-in joint limit's rate-aware speed band
 (:func:`kdtransfer.control.hybrid.limits.speed_bound.speed_bounds`; where [q̈⁻, q̈⁺] is wider
-than the band, the lower end of e's range drops to its upper end). The bounds on e keep
-q̈ = z + e inside the speed band for every z: z + e ≥ q̈⁻ + q̈⁻_v − q̈⁻ = q̈⁻_v and likewise
-above, and every q̈ of the band is reached (z = q̈⁻, e = q̈⁻_v − q̈⁻ gives q̈⁻_v). As the kernel
-intersects the speed band into [q̈⁻, q̈⁺] (q̈⁺ ≤ q̈⁺_v, and q̈⁻ ≥ q̈⁻_v unless the joint limit's
-own position bound asks for q̈⁺ < q̈⁻_v, where q̈⁻ = q̈⁺; other limits are moved into the band), the range of e holds 0 whenever [q̈⁻, q̈⁺] lies in the band, and
-then min_z e² is the squared distance of q̈ to [q̈⁻, q̈⁺]: the position and user limits are
-penalised exactly as by the one-slack relaxation, and only they yield. A user limit that
-conflicts with the stroke is violated; the joints keep their speed limits.
+than the band, the lower end of e's range drops to its upper end). The bounds on e keep q̈ = z +
+e inside the speed band for every z: z + e ≥ q̈⁻ + q̈⁻_v − q̈⁻ = q̈⁻_v and likewise above, and
+every q̈ of the band is reached (z = q̈⁻, e = q̈⁻_v − q̈⁻ gives q̈⁻_v). As the kernel intersects
+the speed band into [q̈⁻, q̈⁺] (q̈⁺ ≤ q̈⁺_v, and q̈⁻ ≥ q̈⁻_v unless the joint limit's own
+position bound asks for q̈⁺ < q̈⁻_v, where q̈⁻ = q̈⁺; other limits are moved into the band), the
+range of e holds 0 whenever [q̈⁻, q̈⁺] lies in the band, and then min_z e² is the squared
+distance of q̈ to [q̈⁻, q̈⁺]: the position and user limits are penalised exactly as by the one-
+slack relaxation, and only they yield. A user limit that conflicts with the stroke is violated;
+the joints keep their speed limits.
 
 When the torque box cannot hold the speed band either (a joint already past v̄, braking slower
 than the band asks), that problem is infeasible and the one-slack relaxation is solved instead:
