@@ -5,15 +5,18 @@ x = [q̈, τ, f_n]; the kernel intersects them with the built-in ones. This one 
 position range to [q_c − δ, q_c + δ] and turns it into joint-acceleration bounds with the same
 discrete-time law as the built-in joint limit (:class:`kd.control.JointLimit`: position,
 velocity and braking-viability bounds at the control period), so the band holds on every tick.
-q̈ bounds are soft in the controller's relaxed problem, like the built-in joint limits.
+q̈ bounds of a user limit are soft in the controller's relaxed problem, like the built-in
+position bounds; the built-in speed band stays hard there.
 
 On the Gen2 the 12 cm line turns the base joint (joint 1) by a few mrad. With a band of
 ±2 mrad the base stays inside it and the arm's one redundant degree of freedom (the rotation
 about the pen axis) takes over; the script prints both runs, the ticks the controller flagged
 ``TRACKING_DEGRADED`` and the largest joint speed over its limit. A band the stroke cannot be
-drawn within (e.g. the elbow held to less than its swing) makes the QP infeasible; the relaxed
-problem then softens every q̈ bound at once, and the joint speeds are no longer guaranteed:
-keep a user limit within what the task set can satisfy.
+drawn within (e.g. the elbow held to less than its swing) makes the QP infeasible where the
+torque box cannot hold it; the relaxed problem then lets the band yield and keeps the joint
+speed limits (the kernel also moves a user limit into the speed band), but stopping a joint
+mid-stroke can press the pen harder than asked: keep a user limit within what the task set
+can satisfy.
 
     python examples/joint_centering_limit.py [--duration 3] [--band 0.002]
 """

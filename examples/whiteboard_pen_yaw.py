@@ -12,9 +12,9 @@ z_t from x_t to d⊥,
 
 with ω the tip's angular velocity and sat(e) = e · e_max / max(|e|, e_max) (``max_error``, as
 the built-in pen-axis task): a far target is turned towards at about Kp e_max / Kd rad/s. A
-task of your own must bound its demand like this: the controller's joint-speed bound looks one
-tick ahead and does not know the torque-rate limit, so an unbounded demand can drive a joint
-past its speed limit before the rate box lets it brake. The script draws a 12 cm line on a vertical whiteboard with
+task of your own should bound its demand like this: the joint speeds stay within their limits
+either way (the controller's speed bound knows the torque-rate box), but an unbounded demand
+spends the torque box on itself. The script draws a 12 cm line on a vertical whiteboard with
 the Gen2 twice: with the default tasks, and with the pen-yaw task asking for x_t turned by
 ``--turn`` degrees about the pen axis from where it starts; it prints the yaw error at the
 end of the stroke and the force and path errors.
