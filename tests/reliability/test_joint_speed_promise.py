@@ -119,8 +119,8 @@ def test_a_user_band_the_stroke_must_leave_keeps_the_joint_speeds(rate):
     """examples/joint_centering_limit.py's band on the elbow (joint 3), ±0.2 rad around its
     start: the 12 cm line turns it by 0.43 rad, so the band conflicts with the stroke and is
     violated where the torque box cannot hold it, the speed limits are not. The true contact
-    force is exempt: stopping the elbow mid-stroke presses the pen by up to a few N over the
-    cap (README, safety section)."""
+    force is exempt: stopping the elbow mid-stroke presses the pen over the cap (1.3 N at
+    1 kHz, README's safety section)."""
     jc = _example("joint_centering_limit")
     robot = kd.robot.kinova_gen2()
     dt = 1.0 / rate
