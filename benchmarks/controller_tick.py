@@ -83,6 +83,7 @@ from kdtransfer.control.hybrid.limits.joint_limits import (
     POSITION_MARGIN_RAD,
     SPEED_MARGIN,
 )
+from kdtransfer.control.hybrid.limits.speed_bound import REVERSAL_SHARE
 from kdtransfer.control.hybrid.solvers import (
     ProxSuiteBackend,
     ProxSuiteRebuiltBackend,
@@ -172,16 +173,28 @@ class NaiveController:
     def phase(self) -> ContactPhase:
         return self.machine.phase
 
-    def joint_bounds(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Velocity, position and viability bounds on q̈ (see control/hybrid/limits/joint_limits)."""
+    def joint_bounds(
+        self, q: np.ndarray, v: np.ndarray, M: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Velocity (rate-aware), position and viability bounds on q̈ (see
+        control/hybrid/limits/joint_limits.py and speed_bound.py)."""
         dt, two_a = self.dt, 2.0 * BRAKING_ACCELERATION_RAD_S2
-        vmax = SPEED_MARGIN * self.robot.limits.velocity
+        lim = self.robot.limits
+        vmax = SPEED_MARGIN * lim.velocity
+        inv_delta = (np.abs(M) / (lim.torque_rate * dt)[:, None]).max(axis=0) / REVERSAL_SHARE
+        up, down = (vmax - v) / dt, (vmax + v) / dt
+        s_hi = 2 * up / (1 + np.sqrt(1 + 2 * np.maximum(up, 0) * inv_delta))
+        s_lo = -2 * down / (1 + np.sqrt(1 + 2 * np.maximum(down, 0) * inv_delta))
+        s_lo, s_hi = (
+            np.where(up < 0, np.minimum(s_lo, s_hi), s_lo),
+            np.where(down < 0, np.maximum(s_hi, s_lo), s_hi),
+        )
         q_next = q + v * dt
         room_hi, room_lo = self.q_hi - q_next, q_next - self.q_lo
         via_hi = np.where(room_hi > 0, (np.sqrt(two_a * np.maximum(room_hi, 0)) - v) / dt, -v / dt)
         via_lo = np.where(room_lo > 0, (-np.sqrt(two_a * np.maximum(room_lo, 0)) - v) / dt, -v / dt)
-        ub = np.minimum.reduce([(vmax - v) / dt, 2 * room_hi / dt**2, via_hi])
-        lb = np.maximum.reduce([(-vmax - v) / dt, -2 * room_lo / dt**2, via_lo])
+        ub = np.minimum.reduce([s_hi, 2 * room_hi / dt**2, via_hi])
+        lb = np.maximum.reduce([s_lo, -2 * room_lo / dt**2, via_lo])
         return np.minimum(lb, ub), ub
 
     def normal_acceleration(
@@ -307,7 +320,7 @@ class NaiveController:
             J_c -= (self.mu / speed) * (v_ref[0] * Jt[0] + v_ref[1] * Jt[1])
         A = np.hstack([M, -np.eye(nv), -J_c[:, None]])
         b = -h
-        qdd_lo, qdd_hi = self.joint_bounds(q, v)
+        qdd_lo, qdd_hi = self.joint_bounds(q, v, M)
         lim = self.robot.limits
         tau_lo, tau_hi = -lim.torque, lim.torque.copy()
         if self.tau_prev is not None:

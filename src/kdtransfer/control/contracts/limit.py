@@ -13,7 +13,11 @@ the force cap hold on every tick). The q̈ block is hard in the QP and *soft* in
 problem (solved when the QP fails): q̈ = z + e with z inside the intersected bounds and the
 slack e penalised by the relaxed problem's weight (above every task's), so a state the
 joint-limit bounds cannot hold still gets the torque that comes closest
-(:mod:`kdtransfer.control.hybrid.solvers.soft_limits`). ``soft`` says which.
+(:mod:`kdtransfer.control.hybrid.solvers.soft_limits`). ``soft`` says which. One part of the
+q̈ block ranks above the others: the built-in joint limit's speed band
+(:mod:`kdtransfer.control.hybrid.limits.speed_bound`). When a task set has other q̈ limits,
+the kernel moves their intersection into that band, and the relaxed problem keeps the band
+hard (while the torque box can hold it) and lets only the other q̈ bounds yield.
 """
 
 from __future__ import annotations
