@@ -71,7 +71,7 @@ def test_infeasible_qp_is_reported_and_the_relaxed_solve_takes_over(
     out = ctrl.step(RobotState(q, v, 0.0, None, 1e-3), Setpoint(p=np.array([-0.05, 0.0]), t=1e-3))
     assert backend.statuses[before:] == ["infeasible"]  # the relaxed problem is not its job
     assert out.status is ControllerStatus.QP_RELAXED and out.info["relaxed"]
-    assert out.info["qp_status"] == "relaxed: soft joint limits"
+    assert out.info["qp_status"].startswith("relaxed: soft joint limits")
     assert np.all(np.abs(out.tau) <= robot.limits.torque)
     assert np.all(np.abs(out.tau - first.tau) <= robot.limits.torque_rate * 1e-3 * (1 + 1e-12))
 

@@ -214,6 +214,7 @@ def test_relaxed_problem_lets_a_conflicting_limit_yield_not_the_speed_band(
     soft = SoftJointLimitQP(6, speed_band=band)
     sol = soft.solve(H, g, A, b, lb, ub, v)
     assert sol.success and soft.speed_held and soft.slack_active
+    assert sol.status == "relaxed: soft joint limits"
     qdd = sol.x[:6]
     assert np.all(qdd <= hi_v + 1e-7) and np.all(qdd >= lo_v - 1e-7)
     np.testing.assert_allclose(A @ sol.x, b, atol=1e-8)
@@ -237,5 +238,5 @@ def test_relaxed_problem_falls_back_to_every_bound_soft_when_the_band_cannot_hol
     soft = SoftJointLimitQP(6, speed_band=lambda v, M: (far, far + 1.0))
     sol = soft.solve(H, g, A, b, lb.copy(), ub.copy(), np.zeros(6))
     assert sol.success and not soft.speed_held
-    assert "every q̈ bound soft" in sol.status
+    assert sol.status == "relaxed: soft joint limits, the speed band too"
     assert math.isfinite(soft.max_slack)

@@ -60,6 +60,7 @@ from kdtransfer.interface.arrays import FloatArray
 VIOLATION_WEIGHT = 1e4  # w, (rad/s²)⁻²: 4 orders above the tip tasks (w J² ≈ 0.3)
 SLACK_ACTIVE_TOL = 1e-4  # rad/s²: a violation above this means a joint bound was not met
 FREE = 1e9  # stands for an infinite bound on the violation (rad/s²)
+SOFT_STATUS = "relaxed: soft joint limits"  # the status; ", the speed band too" on the fallback
 
 SpeedBand = Callable[[FloatArray, FloatArray], tuple[FloatArray, FloatArray]]
 
@@ -150,8 +151,8 @@ class SoftJointLimitQP:
             np.add(y[:nv], y[n:], out=self._x[:nv])
             self._x[nv:] = y[nv:n]
             self.max_slack = float(np.max(np.abs(y[n:])))
-            band = "speed band hard" if self.speed_held else "every q̈ bound soft"
-            sol.status = f"relaxed: soft joint limits, {band}"
+            held = self.speed_held or self.speed_band is None or v is None
+            sol.status = SOFT_STATUS if held else f"{SOFT_STATUS}, the speed band too"
         else:
             self.max_slack = math.inf
             sol.status = f"relaxed: {res.status}"
