@@ -58,7 +58,7 @@ if TYPE_CHECKING:
 
 class JointLimit(Limit):
     """Bounds on the q̈ part of the QP box (the position part soft in the relaxed problem, the
-    speed part, :meth:`numeric_speed_bounds`, kept there at a much higher weight).
+    speed band, :meth:`numeric_speed_bounds`, kept hard there while the torque box can hold it).
 
     ``rate_aware`` False: the one-tick speed bound (no torque-rate box to respect)."""
 
@@ -162,7 +162,7 @@ class JointLimit(Limit):
     def numeric_speed_bounds(self, v: FloatArray, M: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(q̈⁻_v, q̈⁺_v), rad/s²: the rate-aware speed band alone for the velocity ``v``
         (rad/s) and the inertia ``M`` (kg·m², symmetric), the part of the bounds the relaxed
-        problem keeps (almost) hard."""
+        problem keeps hard."""
         if self._numeric_speed is None:
             _, vs, ms, syms = self._symbols()
             inv_delta = inverse_reversal_rate(ms, syms["inv_tau_step"])
