@@ -137,3 +137,27 @@ def test_a_user_band_the_stroke_must_leave_keeps_the_joint_speeds(rate):
     assert abs(elbow[0] - centre) < 1e-6
     assert elbow.min() - centre < -0.19  # the band is reached
     _check(robot, res, frame, ctrl, exempt=("contact_force",))
+
+
+@pytest.mark.slow
+@pytest.mark.filterwarnings("ignore::kdtransfer.sim.StrokeNotStartedWarning")
+@pytest.mark.xfail(
+    strict=True,
+    reason="found, not fixed: a user task that drives the pen into the surface presses it far "
+    "over the cap (the QP's force box bounds the modelled f_n, not the surface's reaction), and "
+    "the reaction then carries joints past their speed limits",
+)
+def test_a_joint_task_that_drives_the_pen_into_the_surface_keeps_the_joint_speeds():
+    """The shoulder (joint 2) pulled 1 rad down at kp 400, 1 kHz: 55 N over the cap, 1.69 × the
+    speed limit (4.1 × before the rate-aware speed bound)."""
+    robot = kd.robot.kinova_gen2()
+    dt = 1e-3
+    frame = kd.control.SurfaceFrame()
+    q0 = kd.control.start_posture(robot, frame)
+    pull = JointPull(1, float(q0[1]) - 1.0, 400.0, 1.0)
+    ctrl = kd.control.HybridForcePositionController(
+        robot, dt, tasks=[*default_tasks(robot, dt), pull]
+    )
+    scn = kd.sim.Scenario.line_drawing(force=8.0, duration=3.0, controller_rate=1000.0)
+    res = kd.sim.simulate(scn, controller=ctrl)
+    _check(robot, res, frame, ctrl)
