@@ -25,10 +25,12 @@ DT = 1e-3
 
 def _step_fn() -> ca.Function:
     g, v, f = ca.SX.sym("g", 2), ca.SX.sym("v", 3), ca.SX.sym("f", 3)
+    info = ca.SX.sym("info")
     pressing, has_tan = ca.SX.sym("pressing"), ca.SX.sym("has_tan")
     s = {k: ca.SX.sym(k) for k in SURFACE_SETTINGS}
-    out = slope_step(g, v, f, pressing, has_tan, s, DT)
-    return ca.Function("step", [g, v, f, pressing, has_tan, ca.vertcat(*s.values())], [out])
+    out = slope_step(g, info, v, f, pressing, has_tan, s, DT)
+    args = [g, info, v, f, pressing, has_tan, ca.vertcat(*s.values())]
+    return ca.Function("step", args, [out])
 
 
 STEP = _step_fn()
@@ -42,16 +44,22 @@ def settings_vector(st: SurfaceEstimateSettings) -> np.ndarray:
 DEFAULT = SurfaceEstimateSettings()
 
 
-def step(g, v, f, pressing=True, has_tan=True, st=DEFAULT) -> np.ndarray:
-    out = STEP(g, v, f, float(pressing), float(has_tan), settings_vector(st))
+def step_info(g, v, f, pressing=True, has_tan=True, st=DEFAULT, info=1.0) -> np.ndarray:
+    """(g_x, g_y, ι) after one tick from (g, ι)."""
+    out = STEP(g, info, v, f, float(pressing), float(has_tan), settings_vector(st))
     return np.asarray(out).ravel()
 
 
-def oracle(g, v, f, pressing, has_tan, st: SurfaceEstimateSettings) -> np.ndarray:
-    """The law as the module docstring states it, in NumPy."""
+def step(g, v, f, pressing=True, has_tan=True, st=DEFAULT, info=1.0) -> np.ndarray:
+    """g after one tick (an informed estimate, ι = 1, unless ``info`` says otherwise)."""
+    return step_info(g, v, f, pressing, has_tan, st, info)[:2]
+
+
+def oracle(g, v, f, pressing, has_tan, st: SurfaceEstimateSettings, info=1.0) -> np.ndarray:
+    """The law as the module docstring states it, in NumPy: (g_x, g_y, ι)."""
     g, v, f = (np.asarray(a, dtype=float) for a in (g, v, f))
     if not st.enabled:
-        return np.zeros(2)
+        return np.zeros(3)
     speed = math.hypot(v[0], v[1])
     if not (pressing and speed > st.slide_speed and abs(v[2]) <= st.max_slope * speed):
         new = g.copy()
@@ -65,7 +73,9 @@ def oracle(g, v, f, pressing, has_tan, st: SurfaceEstimateSettings) -> np.ndarra
         e_w = 0.0
         if st.use_force_direction and has_tan and fp[2] > 1e-3:
             e_w = -(fp[:2] @ w) / fp[2] - g @ w
-        k = min(1.0, speed * DT / st.slope_track_length)
+        a = min(1.0, speed * DT / st.slope_track_length)
+        info = info * (1.0 - a) + a
+        k = a / max(info, 1e-12)
         delta = k * (e_u * u + e_w * w)
         n = np.linalg.norm(delta)
         if n > st.max_slope_rate * DT:
@@ -74,7 +84,7 @@ def oracle(g, v, f, pressing, has_tan, st: SurfaceEstimateSettings) -> np.ndarra
     n = np.linalg.norm(new)
     if n > st.max_slope:
         new *= st.max_slope / n
-    return new
+    return np.array([*new, info])
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -93,9 +103,10 @@ def test_kernel_law_matches_the_stated_law(seed: int) -> None:
         v = rng.normal(0, 0.05, 3)
         f = np.array([*rng.normal(0, 2, 2), rng.uniform(-1, 10)])
         pressing, has_tan = bool(rng.integers(2)), bool(rng.integers(2))
+        info = float(rng.choice([0.0, rng.uniform(0, 1), 1.0]))
         np.testing.assert_allclose(
-            step(g, v, f, pressing, has_tan, st),
-            oracle(g, v, f, pressing, has_tan, st),
+            step_info(g, v, f, pressing, has_tan, st, info),
+            oracle(g, v, f, pressing, has_tan, st, info),
             rtol=1e-9,
             atol=1e-12,
         )
@@ -143,6 +154,30 @@ def test_the_estimate_forgets_over_the_track_length() -> None:
     assert g[0] == pytest.approx(0.2 * (1 - math.exp(-1)), rel=0.01)
 
 
+def test_a_fresh_estimate_averages_what_it_has_seen() -> None:
+    """After a reset (ι = 0) the gain is a / ι: the first sample is taken whole and the
+    estimate is the distance-weighted mean of the samples (forgetting (1 − a) per tick), not
+    a first-order lag from 0; ι grows as 1 − (1 − a)ⁿ."""
+    st = SurfaceEstimateSettings(max_slope_rate=100.0, slope_track_length=0.004)
+    f = np.array([0.0, 0.0, 8.0])
+    first = step_info([0.0, 0.0], [0.05, 0.0, 0.05 * 0.08], f, st=st, info=0.0)
+    np.testing.assert_allclose(first, [0.08, 0.0, 0.05 * DT / 0.004], rtol=1e-12)
+    a = 0.05 * DT / 0.004
+    slopes = [0.08, 0.04, 0.09, 0.06, 0.03] * 8  # steps within the rate bound (0.1)
+    state = np.zeros(3)
+    for sl in slopes:
+        state = step_info(state[:2], [0.05, 0.0, 0.05 * sl], f, st=st, info=state[2])
+    n = len(slopes)
+    weights = (1 - a) ** np.arange(n)[::-1]
+    assert state[0] == pytest.approx(weights @ slopes / weights.sum(), rel=1e-9)
+    assert state[2] == pytest.approx(1 - (1 - a) ** n, rel=1e-12)
+    # an informed estimate (ι = 1) moves by a of the error: the steady LMS tracker
+    assert step([0.0, 0.0], [0.05, 0.0, 0.004], f, st=st)[0] == pytest.approx(a * 0.08, rel=1e-12)
+    # not sliding: ι held too
+    held = step_info([0.1, 0.0], [0.001, 0.0, 0.0], f, st=st, info=0.3)
+    np.testing.assert_array_equal(held, [0.1, 0.0, 0.3])
+
+
 def test_held_when_not_pressing_or_not_sliding() -> None:
     g0 = np.array([0.05, -0.02])
     f = np.array([1.0, 0.0, 8.0])
@@ -168,7 +203,8 @@ def test_rate_and_slope_bounds() -> None:
         g = step(g, [0.05, 0.0, 0.004], f, st=st)
     assert np.linalg.norm(g) == pytest.approx(0.1, rel=1e-12)
     disabled = SurfaceEstimateSettings(enabled=False)
-    assert np.array_equal(step([0.3, 0.1], [0.05, 0, 0.01], [0, 0, 8.0], st=disabled), [0, 0])
+    out = step_info([0.3, 0.1], [0.05, 0, 0.01], [0, 0, 8.0], st=disabled, info=0.5)
+    assert np.array_equal(out, [0, 0, 0])
 
 
 def _num(expr_fn, *args):

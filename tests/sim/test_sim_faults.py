@@ -130,7 +130,7 @@ def test_faults_wait_for_the_stroke_to_start(robot):
     assert res.t[-1] == pytest.approx(0.25)
     m = res.metrics
     assert m["stroke_started"] == 0.0 and m["stroke_failure"] == 2.0
-    assert "approach_timeout = 0.25 s" in res.stroke_failure
+    assert "approach budget of 0.25 s" in res.stroke_failure
     # nothing drawn: every planned tick's force error is the reference's 8 N
     assert m["draw_completion"] == 0.0 and m["force_rmse"] == pytest.approx(8.0)
     assert m["force_rel_rmse"] == pytest.approx(1.0) and math.isnan(m["draw_force_rmse"])

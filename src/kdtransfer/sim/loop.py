@@ -75,6 +75,7 @@ class ClosedLoop:
         self.source, self.mat, self.log = source, mat, log
         self.t_hold, self.hold, self.cmd = t_hold, hold, cmd
         self.raise_on_warning = raise_on_warning
+        self.approach_budget = scn.approach_timeout  # s (the runner sets Scenario.approach_budget)
         self.stroke_start = math.nan
         self.stroke_end = math.nan
         self.events: dict[str, float] = {}
@@ -212,7 +213,7 @@ class ClosedLoop:
         next_fault = min(rm_at, step_at)
         fault_s = min(drop_lo, stale_lo, nan_lo, fstep_at)  # all >= -eps
         lift, clearance, settle = ContactPhase.LIFT, scn.lift_clearance, scn.settle_time
-        approach_timeout = scn.approach_timeout
+        approach_timeout = self.approach_budget
         events = self.events
         started = False
         i_start = 0

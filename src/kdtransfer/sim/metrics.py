@@ -252,7 +252,9 @@ def stroke_failure(res: TrialResult) -> tuple[int, str]:
         return 0, ""
     n = res.n_ticks
     name = getattr(res.scenario, "name", "scenario")
-    timeout = getattr(res.scenario, "approach_timeout", math.nan)
+    scn = res.scenario
+    budget = getattr(scn, "approach_budget", None)
+    timeout = budget(res.surface) if callable(budget) else math.nan  # Scenario.approach_budget
     t_last = float(res.t[-1]) if n else 0.0
     end = ""
     if n:
@@ -266,15 +268,15 @@ def stroke_failure(res: TrialResult) -> tuple[int, str]:
     if not touching.any():
         gap = float(res.height.min()) if n else math.nan
         return 1, (
-            f"{name}: the stroke never started: no contact within approach_timeout = "
+            f"{name}: the stroke never started: no contact within the approach budget of "
             f"{timeout:g} s (run ended at {t_last:.3f} s, the pen came within "
             f"{1e3 * gap:.1f} mm of the true surface){end}"
         )
     first = float(res.t[np.flatnonzero(touching)[0]])
     return 2, (
-        f"{name}: the stroke never started: contact at {first:.3f} s but no DRAW by "
-        f"approach_timeout = {timeout:g} s; the force reached {float(force.max()):.2f} N of the "
-        f"{wanted:.2f} N asked (a force ramp too slow for this force, or a force the arm "
+        f"{name}: the stroke never started: contact at {first:.3f} s but no DRAW within "
+        f"the approach budget of {timeout:g} s; the force reached {float(force.max()):.2f} N "
+        f"of the {wanted:.2f} N asked (a force ramp too slow for this force, or a force the arm "
         f"cannot hold){end}"
     )
 

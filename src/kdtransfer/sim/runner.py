@@ -158,7 +158,8 @@ def simulate(
     else:
         q0 = np.array(scenario.start_q)
     eng.reset(q0)
-    n_max = math.ceil((scenario.approach_timeout + ref.t1 - t_hold + scenario.settle_time) / dt)
+    budget = scenario.approach_budget(nominal)
+    n_max = math.ceil((budget + ref.t1 - t_hold + scenario.settle_time) / dt)
     n_max += 2 * hold + 2
     sensor_rng, mat_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     mat = eng.make_mat(scenario.mat, n_max, mat_rng)
@@ -189,6 +190,7 @@ def simulate(
         raise_on_warning,
     )
     loop.observer = recorder
+    loop.approach_budget = budget
     bar = None
     if progress:
         from tqdm import tqdm

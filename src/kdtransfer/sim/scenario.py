@@ -173,7 +173,9 @@ class Scenario:
         start_height: m above the nominal surface where the arm starts, at rest.
         start_q: joint angles (rad) the arm starts from, at rest, instead of the pen-vertical
             posture ``start_height`` above the first contact sample (None: that posture).
-        approach_timeout: s the runner waits for the stroke to start before giving up.
+        approach_timeout: s the runner waits for the stroke to start before giving up, plus
+            the time the approach needs to reach an untold surface below the told one
+            (:func:`approach_budget`).
         settle_time: s after the reference ends before the run stops at the latest.
         lift_clearance: m above the real surface at which a lifting pen ends the run.
     """
@@ -405,6 +407,31 @@ class Scenario:
         )
         radius = math.inf if self.surface_radius is None else float(self.surface_radius)
         return SurfaceShape(frame, self.surface_shape, radius, float(self.surface_axis_deg))
+
+    def approach_budget(self, nominal: SurfaceFrame | None = None) -> float:
+        """s the runner waits for the stroke to start: ``approach_timeout`` plus the extra
+        descent an untold surface asks for, d / (cos φ · v_touch): d = max(0, h), h the signed
+        distance (+ = outside) of the told plane's first stroke point from the true shape, φ
+        the angle between the true and the told normals (the approach descends along the told
+        one), v_touch the hybrid controller's approach speed (``APPROACH_SPEED_M_S``, 10 mm/s:
+        the impact-bounded speed at which the pen meets a surface). A true surface at or above
+        the told plane there adds nothing."""
+        from kdtransfer.control.hybrid.defaults import APPROACH_SPEED_M_S
+
+        if nominal is None:
+            nominal = self.surface
+        if nominal is None and self.robot is not None:
+            nominal = self.robot.default_surface()
+        if nominal is None:
+            nominal = true_frame()  # the Gen2's mat
+        shape = self.true_shape(nominal)
+        ref = self.resolved_reference()
+        positive = np.flatnonzero(ref.force > 0.0)
+        xy = ref.p[int(positive[0]) if positive.size else 0]
+        p0 = nominal.origin + nominal.rotation[:, :2] @ np.asarray(xy, dtype=float)
+        depth = max(0.0, float(shape.distance(p0)))
+        cos = float(abs(shape.normal_at(p0) @ nominal.rotation[:, 2]))
+        return float(self.approach_timeout + depth / (max(cos, 0.1) * APPROACH_SPEED_M_S))
 
     @property
     def perturbed(self) -> bool:

@@ -70,6 +70,7 @@ STATE = (
     "iy",  # … surface y
     "gx",  # surface slope estimate along told x, m/m (:mod:`.surface_law`)
     "gy",  # … along told y
+    "gw",  # the slope estimate's information, in units of slope_track_length (0 … 1)
 )
 PHASE_SETTINGS = (
     "contact_threshold",

@@ -21,13 +21,19 @@ above the loss floor) and *slides* (in-plane tip speed |v_xy| above ``slide_spee
   tangential force (the pressure mat) the slope across the stroke is not observable from a
   straight stroke's contact points: it stays where it was (0, the told surface, after a reset).
 
-**Law** (a normalised LMS / first-order tracker of each observed component over the distance
-slid, length constant L = ``slope_track_length``)::
+**Law** (recursive least squares of each observed component with exponential forgetting over
+the distance slid, length constant L = ``slope_track_length``; ι ∈ [0, 1] its information, the
+forgetting-weighted distance slid since the last reset in units of L)::
 
-    Δ = k [(s_u − g·û) û + c (s_w − g·ŵ) ŵ],   k = min(1, |v_xy| dt / L),  c = 1 with an F/T reading
+    a = min(1, |v_xy| dt / L),   ι ← ι (1 − a) + a,   k = a / ι
+    Δ = k [(s_u − g·û) û + c (s_w − g·ŵ) ŵ],   c = 1 with an F/T reading
 
-so k (s_u − g·û) = (dt / L)(ż − g·v_xy): the estimate is a function of the path, not of time,
-and a slow pen (where the indentation's own changes dominate ż) moves it little.
+so g is the distance-weighted mean of the samples seen, each older one weighted by (1 − a)
+per tick: after a reset (ι = 0) the first sample is taken whole (k = 1) instead of lagging
+from the told plane's 0 over L of sliding, and once informed (ι → 1) k = a, the normalised LMS
+tracker k (s_u − g·û) = (dt / L)(ż − g·v_xy). The estimate is a function of the path, not of
+time, and a slow pen (where the indentation's own changes dominate ż) moves it little. ι is
+the kernel state ``gw``, held when nothing is measured.
     Δ ← Δ · min(1, ṡ_max dt / |Δ|)            (ṡ_max = ``max_slope_rate``, 1/s)
     g ← g + Δ,  then  g ← g · min(1, g_max / |g|)  (g_max = ``max_slope``)
 
@@ -110,6 +116,7 @@ def tangent(g: ca.SX, d: ca.SX) -> ca.SX:
 
 def slope_step(
     g: ca.SX,
+    info: ca.SX,
     v_s: ca.SX,
     force: ca.SX,
     pressing: ca.SX,
@@ -117,9 +124,10 @@ def slope_step(
     s: Mapping[str, ca.SX],
     dt: ca.SX,
 ) -> ca.SX:
-    """The next slope estimate g (2,) from the current g, the tip velocity ``v_s`` (3,, told
-    frame, m/s), the measured force ``force`` = (f_x, f_y, f_n) (N, told frame; f_x, f_y
-    ignored unless ``has_tangential``), and ``pressing`` (1 while in contact and pressing)."""
+    """The next (g, ι) (3,: slope estimate (2,) and its information ι) from the current g and
+    ι, the tip velocity ``v_s`` (3,, told frame, m/s), the measured force ``force`` =
+    (f_x, f_y, f_n) (N, told frame; f_x, f_y ignored unless ``has_tangential``), and
+    ``pressing`` (1 while in contact and pressing)."""
     ie = ca.if_else
     vx, vy = v_s[0], v_s[1]
     speed = ca.sqrt(vx**2 + vy**2)
@@ -138,13 +146,16 @@ def slope_step(
     )
     s_w = -(f_perp[0] * w[0] + f_perp[1] * w[1]) / ca.fmax(fz, 1e-3)
     e_w = ie(use_f, s_w - ca.dot(g, w), 0.0)
-    k = ca.fmin(1.0, speed * dt / s["slope_track_length"])
+    a = ca.fmin(1.0, speed * dt / s["slope_track_length"])
+    info1 = ie(sliding, info * (1.0 - a) + a, info)
+    k = a / ca.fmax(info1, 1e-12)  # 1 on the first sample after a reset, → a once informed
     delta = k * (e_u * u + e_w * w)
     step_max = s["max_slope_rate"] * dt
     delta = delta * ca.fmin(1.0, step_max / ca.fmax(ca.norm_2(delta), 1e-300))
     g1 = g + ie(sliding, 1.0, 0.0) * delta
     g1 = g1 * ca.fmin(1.0, s["max_slope"] / ca.fmax(ca.norm_2(g1), 1e-300))
-    return ie(s["estimate"] > 0.5, g1, ca.SX.zeros(2))
+    on = s["estimate"] > 0.5
+    return ca.vertcat(ie(on, g1, ca.SX.zeros(2)), ie(on, info1, 0.0))
 
 
 @dataclass(frozen=True)
@@ -153,7 +164,9 @@ class SurfaceEstimateSettings:
 
     Attributes:
         slope_track_length: m, L of the tracker (the stretch of stroke it averages over).
-        max_slope_rate: 1/s, fastest change of g (≈ rad/s of the normal for small tilts).
+        max_slope_rate: 1/s, fastest change of g (≈ rad/s of the normal for small tilts):
+            the pen axis follows n̂(g), and turning it at 2 rad/s at the start of a −15° stroke
+            (uphill) drove the arm past its joint-speed limits; 1/s does not.
         max_slope: the steepest slope followed (tan 30° by default).
         slide_speed: m/s, in-plane tip speed below which nothing is measured.
         use_force_direction: measure the slope across the stroke from the F/T tangential force.
@@ -177,7 +190,7 @@ class SurfaceEstimateSettings:
 
     slope_track_length: float = 0.004
     slope_noise: float = 0.02
-    max_slope_rate: float = 2.0
+    max_slope_rate: float = 1.0
     max_slope: float = 0.577
     slide_speed: float = 5e-3
     use_force_direction: bool = False

@@ -183,8 +183,8 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
     pressing = ca.logic_and(contact, f_meas > ph_s["contact_floor"])
     steady = ca.fabs(new["f_ref"] - st["f_ref"]) <= su["steady_force_rate"] * dt
     pressing = ca.logic_and(pressing, steady)  # a changing force changes the indentation
-    g_next = slope_step(g, s.v_s, f_vec, pressing, has_tan, su, dt)
-    g_act = acted_slope(g_next, su)  # what the tasks and the dynamics act on
+    g_next = slope_step(g, st["gw"], s.v_s, f_vec, pressing, has_tan, su, dt)
+    g_act = acted_slope(g_next[:2], su)  # what the tasks and the dynamics act on
     n_s = unit_normal(g_act)
     u, integral = force_pi_step(st["integral"], new["f_ref"], f_meas, contact, pi_s, dt)
     lift_height = ca.if_else(new["has_contact_height"] > 0.5, new["contact_height"], 0.0)
@@ -206,7 +206,7 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
     )
     i_xy = plane.integral_next(s, plane_p, dt)
     new.update(integral=integral, z_target=z_ref, free=free, ix=i_xy[0], iy=i_xy[1])
-    new.update(gx=g_next[0], gy=g_next[1])
+    new.update(gx=g_next[0], gy=g_next[1], gw=g_next[2])
     # in contact: follow the estimated surface's rise under the sliding pen, ż = g·v_xy
     zdot_ref = ca.if_else(free, zdot_ref, su["feed_forward"] * ca.dot(g_act, v_xy))
     state_next = ca.vertcat(*(new[k] for k in STATE))
