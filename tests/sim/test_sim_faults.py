@@ -127,10 +127,11 @@ def test_faults_wait_for_the_stroke_to_start(robot):
     with pytest.warns(StrokeNotStartedWarning, match="contact at .* but no DRAW"):
         res = simulate(scn, controller=ctrl)
     assert math.isnan(res.stroke_start) and res.events == {}
-    assert res.t[-1] == pytest.approx(0.25)
+    # the budget: approach_timeout + the onset ramp of the 8 N asked, 8 / 20 N/s
+    assert res.t[-1] == pytest.approx(0.25 + 0.4)
     m = res.metrics
     assert m["stroke_started"] == 0.0 and m["stroke_failure"] == 2.0
-    assert "approach budget of 0.25 s" in res.stroke_failure
+    assert "approach budget of 0.65 s" in res.stroke_failure
     # nothing drawn: every planned tick's force error is the reference's 8 N
     assert m["draw_completion"] == 0.0 and m["force_rmse"] == pytest.approx(8.0)
     assert m["force_rel_rmse"] == pytest.approx(1.0) and math.isnan(m["draw_force_rmse"])

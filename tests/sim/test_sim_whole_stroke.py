@@ -40,9 +40,14 @@ def test_a_stroke_leaving_the_mat_with_mat_feedback_warns():
 
 
 def test_a_stroke_that_never_starts_warns_and_says_why():
-    # 40 N at 20 N/s cannot reach DRAW within a 0.5 s approach: the run says why
-    scn = Scenario.line_drawing(force=40.0, length=0.03, duration=0.6, approach_timeout=0.5)
-    with pytest.warns(StrokeNotStartedWarning, match="no contact within approach_timeout"):
+    # a 0.5 s approach (+ the 2 s onset ramp of 40 N at 20 N/s) ends before the pen, 5 cm up
+    # (its last 2 cm at 10 mm/s), touches: the run says why
+    scn = Scenario.line_drawing(
+        force=40.0, length=0.03, duration=0.6, approach_timeout=0.5, start_height=0.05
+    )
+    with pytest.warns(
+        StrokeNotStartedWarning, match="no contact within the approach budget of 2.5"
+    ):
         res = simulate(scn, seed=0)
     m = res.metrics
     assert m["stroke_started"] == 0.0 and m["stroke_failure"] == 1.0

@@ -174,8 +174,8 @@ class Scenario:
         start_q: joint angles (rad) the arm starts from, at rest, instead of the pen-vertical
             posture ``start_height`` above the first contact sample (None: that posture).
         approach_timeout: s the runner waits for the stroke to start before giving up, plus
-            the time the approach needs to reach an untold surface below the told one
-            (:func:`approach_budget`).
+            the time the approach needs to reach an untold surface below the told one and the
+            onset ramp (:func:`approach_budget`).
         settle_time: s after the reference ends before the run stops at the latest.
         lift_clearance: m above the real surface at which a lifting pen ends the run.
     """
@@ -414,9 +414,12 @@ class Scenario:
         distance (+ = outside) of the told plane's first stroke point from the true shape, φ
         the angle between the true and the told normals (the approach descends along the told
         one), v_touch the hybrid controller's approach speed (``APPROACH_SPEED_M_S``, 10 mm/s:
-        the impact-bounded speed at which the pen meets a surface). A true surface at or above
-        the told plane there adds nothing."""
+        the impact-bounded speed at which the pen meets a surface); plus the onset ramp,
+        F₀ / ḟ (F₀ the first positive reference force, ḟ the default ``PhaseSettings.force_rate``,
+        20 N/s: 1.5 s for a 30 N stroke). A true surface at or above the told plane there adds
+        no descent. It decides only when an unstarted run stops, never a started one."""
         from kdtransfer.control.hybrid.defaults import APPROACH_SPEED_M_S
+        from kdtransfer.control.shared.phases import PhaseSettings
 
         if nominal is None:
             nominal = self.surface
@@ -431,7 +434,9 @@ class Scenario:
         p0 = nominal.origin + nominal.rotation[:, :2] @ np.asarray(xy, dtype=float)
         depth = max(0.0, float(shape.distance(p0)))
         cos = float(abs(shape.normal_at(p0) @ nominal.rotation[:, 2]))
-        return float(self.approach_timeout + depth / (max(cos, 0.1) * APPROACH_SPEED_M_S))
+        f0 = float(ref.force[int(positive[0])]) if positive.size else 0.0
+        ramp = f0 / PhaseSettings().force_rate
+        return float(self.approach_timeout + depth / (max(cos, 0.1) * APPROACH_SPEED_M_S) + ramp)
 
     @property
     def perturbed(self) -> bool:
