@@ -3,21 +3,22 @@ without the kernel's online surface estimate (``kdtransfer.control.shared.surfac
 
 Each row is ``kd.sim.simulate(kd.sim.Scenario.line_drawing(force=8, **row), seed=0)`` (12 cm
 line at 8 N on the Gen2's mat; tilts about the mat's y axis unless "about x"), run by a
-``HybridForcePositionController`` with ``SurfaceEstimateSettings()`` ("estimate") or
-``SurfaceEstimateSettings(enabled=False)`` ("told plane", the controller before the estimate),
+``HybridForcePositionController`` with ``SurfaceEstimateSettings()`` (the default: the first
+columns), ``SurfaceEstimateSettings(map_reference=True)`` ("map_reference": the drawing laid on
+the estimated plane) and ``SurfaceEstimateSettings(enabled=False)`` ("told plane", the
+controller before the estimate),
 at 1 kHz and at 100 Hz (ZOH). Scores are over the whole planned stroke in the true surface's
 coordinates (``kdtransfer.sim.metrics``): drawn = ``draw_completion``, force = relative RMSE
 of the true normal force, path = RMSE / max (mm), losses, joint-speed (v) and torque (τ) limit
 violations. Deterministic for the seed (no wall-clock quantity).
 
-    python benchmarks/untold_surfaces.py                 # both rates, estimate and told plane
-    python benchmarks/untold_surfaces.py --rate 1000 --only estimate
+    python -m benchmarks.untold_surfaces                 # both rates, the three controllers
+    python -m benchmarks.untold_surfaces --rate 1000 --only estimate
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import warnings
 from typing import Any
 
@@ -33,7 +34,6 @@ ROWS: list[tuple[str, dict[str, Any]]] = [
     ("tilt −10° about y", {"surface_tilt_deg": -10.0}),
     ("tilt +15° about y", {"surface_tilt_deg": 15.0}),
     ("tilt −15° about y", {"surface_tilt_deg": -15.0}),
-    ("tilt −15° about y, approach_timeout 6 s", {"surface_tilt_deg": -15.0, "_timeout": 6.0}),
     ("tilt +15° about x", {"surface_tilt_deg": 15.0, "surface_tilt_axis_deg": 0.0}),
     ("tilt −15° about x", {"surface_tilt_deg": -15.0, "surface_tilt_axis_deg": 0.0}),
     ("offset +1 cm", {"surface_offset": 0.01}),
@@ -43,20 +43,18 @@ ROWS: list[tuple[str, dict[str, Any]]] = [
 ]
 MODES = {
     "estimate": SurfaceEstimateSettings(),
+    "map_reference": SurfaceEstimateSettings(map_reference=True),
     "told plane": SurfaceEstimateSettings(enabled=False),
 }
 HEADER = (
-    "| surface | rate | controller | drawn | force rel. RMSE | path RMSE / max (mm) "
-    "| losses | v / τ violations |\n|---|---|---|---|---|---|---|---|"
+    "| surface | rate | drawn | force rel. RMSE | path RMSE / max (mm) | losses "
+    "| v / τ violations | map_reference: drawn, force, path RMSE (mm) "
+    "| told plane: drawn, force, path RMSE (mm) |\n|---|---|---|---|---|---|---|---|---|"
 )
 
 
 def run(kwargs: dict[str, Any], rate: float, settings: SurfaceEstimateSettings) -> dict:
-    kwargs = dict(kwargs)
-    timeout = kwargs.pop("_timeout", None)
     scn = kd.sim.Scenario.line_drawing(force=8.0, controller_rate=rate, **kwargs)
-    if timeout is not None:
-        scn = dataclasses.replace(scn, approach_timeout=timeout)
     robot = kd.robot.kinova_gen2()
     ctrl = HybridForcePositionController(
         robot, dt=1.0 / rate, surface=robot.default_surface(), surface_estimate=settings
@@ -66,14 +64,23 @@ def run(kwargs: dict[str, Any], rate: float, settings: SurfaceEstimateSettings) 
         return kd.sim.simulate(scn, controller=ctrl, seed=0, raise_on_warning=False).metrics
 
 
-def row(name: str, kwargs: dict[str, Any], rate: float, mode: str) -> str:
-    m = run(kwargs, rate, MODES[mode])
-    return (
-        f"| {name} | {rate:.0f} Hz | {mode} | {100 * m['draw_completion']:.1f} % "
-        f"| {100 * m['force_rel_rmse']:.1f} % "
-        f"| {1e3 * m['path_rmse']:.2f} / {1e3 * m['path_max']:.2f} | {m['contact_losses']} "
-        f"| {m['velocity_violations']} / {m['torque_violations']} |"
-    )
+def row(name: str, kwargs: dict[str, Any], rate: float, modes: list[str]) -> str:
+    """One table row: the first mode in full, the others as (drawn, force, path RMSE)."""
+    ms = [run(kwargs, rate, MODES[mode]) for mode in modes]
+    m = ms[0]
+    cells = [
+        f"{100 * m['draw_completion']:.1f} %",
+        f"{100 * m['force_rel_rmse']:.1f} %",
+        f"{1e3 * m['path_rmse']:.2f} / {1e3 * m['path_max']:.2f}",
+        f"{m['contact_losses']}",
+        f"{m['velocity_violations']} / {m['torque_violations']}",
+    ]
+    cells += [
+        f"{100 * o['draw_completion']:.1f} %, {100 * o['force_rel_rmse']:.1f} %, "
+        f"{1e3 * o['path_rmse']:.2f}"
+        for o in ms[1:]
+    ]
+    return f"| {name} | {rate:.0f} Hz | " + " | ".join(cells) + " |"
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -83,13 +90,12 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--rows", nargs="*", default=None, help="row names to run (default: all)")
     a = ap.parse_args(argv)
     modes = [a.only] if a.only else list(MODES)
-    print(HEADER, flush=True)
+    print(HEADER if not a.only else f"(only {a.only}: the first five columns)", flush=True)
     for rate in a.rate:
         for name, kwargs in ROWS:
             if a.rows and name not in a.rows:
                 continue
-            for mode in modes:
-                print(row(name, kwargs, rate, mode), flush=True)
+            print(row(name, kwargs, rate, modes), flush=True)
 
 
 if __name__ == "__main__":

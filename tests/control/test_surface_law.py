@@ -75,7 +75,7 @@ def oracle(g, v, f, pressing, has_tan, st: SurfaceEstimateSettings, info=1.0) ->
             e_w = -(fp[:2] @ w) / fp[2] - g @ w
         a = min(1.0, speed * DT / st.slope_track_length)
         info = info * (1.0 - a) + a
-        k = a / max(info, 1e-12)
+        k = a / max(st.slope_prior + (1.0 - st.slope_prior) * info, 1e-12)
         delta = k * (e_u * u + e_w * w)
         n = np.linalg.norm(delta)
         if n > st.max_slope_rate * DT:
@@ -95,6 +95,8 @@ def test_kernel_law_matches_the_stated_law(seed: int) -> None:
         SurfaceEstimateSettings(use_force_direction=True),
         SurfaceEstimateSettings(max_slope_rate=50.0, slope_track_length=1e-3),
         SurfaceEstimateSettings(max_slope=0.05, use_force_direction=True),
+        SurfaceEstimateSettings(slope_prior=0.0),
+        SurfaceEstimateSettings(slope_prior=1.0, max_slope_rate=50.0),
         SurfaceEstimateSettings(enabled=False),
     ]
     for _ in range(200):
@@ -154,22 +156,26 @@ def test_the_estimate_forgets_over_the_track_length() -> None:
     assert g[0] == pytest.approx(0.2 * (1 - math.exp(-1)), rel=0.01)
 
 
-def test_a_fresh_estimate_averages_what_it_has_seen() -> None:
-    """After a reset (ι = 0) the gain is a / ι: the first sample is taken whole and the
-    estimate is the distance-weighted mean of the samples (forgetting (1 − a) per tick), not
-    a first-order lag from 0; ι grows as 1 − (1 − a)ⁿ."""
-    st = SurfaceEstimateSettings(max_slope_rate=100.0, slope_track_length=0.004)
+@pytest.mark.parametrize("prior", [0.0, 0.25, 1.0])
+def test_a_fresh_estimate_averages_the_prior_and_what_it_has_seen(prior: float) -> None:
+    """After a reset (ι = 0) the gain is a / (ι₀ + (1 − ι₀) ι): the estimate is the
+    distance-weighted mean of the told plane's 0 (weight ι₀ (1 − a)ⁿ) and of the samples
+    (forgetting (1 − a) per tick); ι₀ = 0 takes the first sample whole, ι₀ = 1 is the plain
+    first-order lag from 0; ι grows as 1 − (1 − a)ⁿ."""
+    st = SurfaceEstimateSettings(max_slope_rate=100.0, slope_track_length=0.004, slope_prior=prior)
     f = np.array([0.0, 0.0, 8.0])
-    first = step_info([0.0, 0.0], [0.05, 0.0, 0.05 * 0.08], f, st=st, info=0.0)
-    np.testing.assert_allclose(first, [0.08, 0.0, 0.05 * DT / 0.004], rtol=1e-12)
     a = 0.05 * DT / 0.004
+    first = step_info([0.0, 0.0], [0.05, 0.0, 0.05 * 0.08], f, st=st, info=0.0)
+    np.testing.assert_allclose(first, [0.08 * a / (prior + (1 - prior) * a), 0.0, a], rtol=1e-12)
     slopes = [0.08, 0.04, 0.09, 0.06, 0.03] * 8  # steps within the rate bound (0.1)
     state = np.zeros(3)
     for sl in slopes:
         state = step_info(state[:2], [0.05, 0.0, 0.05 * sl], f, st=st, info=state[2])
     n = len(slopes)
-    weights = (1 - a) ** np.arange(n)[::-1]
-    assert state[0] == pytest.approx(weights @ slopes / weights.sum(), rel=1e-9)
+    weights = a * (1 - a) ** np.arange(n)[::-1]
+    prior_weight = prior * (1 - a) ** n
+    expected = weights @ slopes / (weights.sum() + prior_weight)
+    assert state[0] == pytest.approx(expected, rel=1e-9)
     assert state[2] == pytest.approx(1 - (1 - a) ** n, rel=1e-12)
     # an informed estimate (ι = 1) moves by a of the error: the steady LMS tracker
     assert step([0.0, 0.0], [0.05, 0.0, 0.004], f, st=st)[0] == pytest.approx(a * 0.08, rel=1e-12)

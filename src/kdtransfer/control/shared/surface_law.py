@@ -22,18 +22,21 @@ above the loss floor) and *slides* (in-plane tip speed |v_xy| above ``slide_spee
   straight stroke's contact points: it stays where it was (0, the told surface, after a reset).
 
 **Law** (recursive least squares of each observed component with exponential forgetting over
-the distance slid, length constant L = ``slope_track_length``; ι ∈ [0, 1] its information, the
+the distance slid, length constant L = ``slope_track_length``, and the told plane g = 0 as a
+prior sample of weight ι₀ L, ι₀ = ``slope_prior``; ι ∈ [0, 1] the information gathered, the
 forgetting-weighted distance slid since the last reset in units of L)::
 
-    a = min(1, |v_xy| dt / L),   ι ← ι (1 − a) + a,   k = a / ι
+    a = min(1, |v_xy| dt / L),   ι ← ι (1 − a) + a,   k = a / (ι₀ + (1 − ι₀) ι)
     Δ = k [(s_u − g·û) û + c (s_w − g·ŵ) ŵ],   c = 1 with an F/T reading
 
-so g is the distance-weighted mean of the samples seen, each older one weighted by (1 − a)
-per tick: after a reset (ι = 0) the first sample is taken whole (k = 1) instead of lagging
-from the told plane's 0 over L of sliding, and once informed (ι → 1) k = a, the normalised LMS
-tracker k (s_u − g·û) = (dt / L)(ż − g·v_xy). The estimate is a function of the path, not of
-time, and a slow pen (where the indentation's own changes dominate ż) moves it little. ι is
-the kernel state ``gw``, held when nothing is measured.
+so g is the distance-weighted mean of the prior and the samples seen, each older one weighted
+by (1 − a) per tick: after a reset (ι = 0) the first samples move g by a / ι₀ of their error
+instead of lagging from the told plane's 0 over the whole of L (ι₀ = 1: the plain normalised
+LMS tracker; ι₀ → 0: the first sample is taken whole, which a noisy first contact at a light
+force turns into a false slope), and once informed (ι → 1) k = a, the normalised LMS tracker
+k (s_u − g·û) = (dt / L)(ż − g·v_xy). The estimate is a function of the path, not of time,
+and a slow pen (where the indentation's own changes dominate ż) moves it little. ι is the
+kernel state ``gw``, held when nothing is measured.
     Δ ← Δ · min(1, ṡ_max dt / |Δ|)            (ṡ_max = ``max_slope_rate``, 1/s)
     g ← g + Δ,  then  g ← g · min(1, g_max / |g|)  (g_max = ``max_slope``)
 
@@ -78,6 +81,7 @@ SURFACE_SETTINGS = (
     "map_reference",  # 1: the reference is laid on the estimated plane (reference_map)
     "feed_forward",  # 1: the normal task follows the estimated surface's rise, ż_ref = g·v_xy
     "steady_force_rate",  # N/s: a force reference changing faster holds the estimate
+    "slope_prior",  # ι₀: the told plane's weight as a sample, in units of slope_track_length
 )
 
 
@@ -148,7 +152,8 @@ def slope_step(
     e_w = ie(use_f, s_w - ca.dot(g, w), 0.0)
     a = ca.fmin(1.0, speed * dt / s["slope_track_length"])
     info1 = ie(sliding, info * (1.0 - a) + a, info)
-    k = a / ca.fmax(info1, 1e-12)  # 1 on the first sample after a reset, → a once informed
+    prior = s["slope_prior"]
+    k = a / ca.fmax(prior + (1.0 - prior) * info1, 1e-12)  # a / ι₀ after a reset, → a
     delta = k * (e_u * u + e_w * w)
     step_max = s["max_slope_rate"] * dt
     delta = delta * ca.fmin(1.0, step_max / ca.fmax(ca.norm_2(delta), 1e-300))
@@ -176,6 +181,9 @@ class SurfaceEstimateSettings:
             with a gravity-compensated tangential reading.
         project_force: take the force measured along n̂(g) (f·n̂, with an F/T reading) as the
             normal force the force loop tracks, instead of the told normal's component f_n.
+        slope_prior: ι₀ in [0, 1], the told plane's weight as a prior sample, in units of
+            ``slope_track_length`` (1: the plain LMS tracker from 0; 0: the first sample after
+            a reset is taken whole).
         slope_noise: σ_g, the estimate's noise floor: what the controller acts on is the
             estimate shrunk by |g|² / (|g|² + σ_g²) (:func:`acted_slope`).
         steady_force_rate: N/s; while the force reference changes faster, the pen's
@@ -191,6 +199,7 @@ class SurfaceEstimateSettings:
     slope_track_length: float = 0.004
     slope_noise: float = 0.02
     max_slope_rate: float = 1.0
+    slope_prior: float = 0.25
     max_slope: float = 0.577
     slide_speed: float = 5e-3
     use_force_direction: bool = False
@@ -208,6 +217,7 @@ class SurfaceEstimateSettings:
             "slide_speed": (0.0, 1.0),
             "slope_noise": (0.0, 1.0),
             "steady_force_rate": (0.0, 1e5),
+            "slope_prior": (0.0, 1.0),
         }
         for name, (lo, hi) in ranges.items():
             value = getattr(self, name)
@@ -242,4 +252,5 @@ class SurfaceEstimateSettings:
             "map_reference": float(self.map_reference),
             "feed_forward": float(self.feed_forward),
             "steady_force_rate": self.steady_force_rate,
+            "slope_prior": self.slope_prior,
         }
