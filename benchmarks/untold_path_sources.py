@@ -5,6 +5,8 @@ line at 1 kHz (``kd.sim.Scenario.line_drawing(force=8, surface_tilt_deg=θ)``, s
   plane's coordinates);
 * ``estimate + map``: the same with ``SurfaceEstimateSettings(map_reference=True)`` (the
   drawing laid on the estimated plane through the told origin, x → x cos θ);
+* ``fresh start + map``: also ``slope_prior=0.25, max_slope_rate=1.0`` (the estimate learns
+  from its first samples instead of lagging from 0 over 4 mm of sliding);
 * ``true slope from DRAW`` / ``… from contact``: oracles — the controller's slope state is set
   to the true slope (−tan θ, 0) on every tick from the first DRAW (or RAMP_UP) tick on, with
   ``max_slope_rate = 0`` so that the estimator does not move it, and ``map_reference`` on;
@@ -59,6 +61,9 @@ def run(tilt: float, mode: str) -> str:
     elif mode == "estimate + map":
         settings = SurfaceEstimateSettings(map_reference=True)
         ctrl = HybridForcePositionController(robot, surface_estimate=settings, **common)
+    elif mode == "fresh start + map":
+        settings = SurfaceEstimateSettings(map_reference=True, slope_prior=0.25, max_slope_rate=1.0)
+        ctrl = HybridForcePositionController(robot, surface_estimate=settings, **common)
     else:
         phases = (ContactPhase.DRAW,)
         if mode.endswith("contact"):
@@ -88,7 +93,13 @@ def run(tilt: float, mode: str) -> str:
     )
 
 
-MODES = ("estimate", "estimate + map", "true slope from DRAW", "true slope from contact")
+MODES = (
+    "estimate",
+    "estimate + map",
+    "fresh start + map",
+    "true slope from DRAW",
+    "true slope from contact",
+)
 
 
 def main(argv: list[str] | None = None) -> None:

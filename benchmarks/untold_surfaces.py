@@ -4,7 +4,8 @@ without the kernel's online surface estimate (``kdtransfer.control.shared.surfac
 Each row is ``kd.sim.simulate(kd.sim.Scenario.line_drawing(force=8, **row), seed=0)`` (12 cm
 line at 8 N on the Gen2's mat; tilts about the mat's y axis unless "about x"), run by a
 ``HybridForcePositionController`` with ``SurfaceEstimateSettings()`` (the default: the first
-columns), ``SurfaceEstimateSettings(map_reference=True)`` ("map_reference": the drawing laid on
+columns), ``SurfaceEstimateSettings(slope_prior=0.25, max_slope_rate=1.0)`` ("fresh start":
+the estimate learns from its first samples), ``SurfaceEstimateSettings(map_reference=True)`` ("map_reference": the drawing laid on
 the estimated plane) and ``SurfaceEstimateSettings(enabled=False)`` ("told plane", the
 controller before the estimate),
 at 1 kHz and at 100 Hz (ZOH). Scores are over the whole planned stroke in the true surface's
@@ -43,13 +44,16 @@ ROWS: list[tuple[str, dict[str, Any]]] = [
 ]
 MODES = {
     "estimate": SurfaceEstimateSettings(),
+    "fresh start": SurfaceEstimateSettings(slope_prior=0.25, max_slope_rate=1.0),
     "map_reference": SurfaceEstimateSettings(map_reference=True),
     "told plane": SurfaceEstimateSettings(enabled=False),
 }
 HEADER = (
     "| surface | rate | drawn | force rel. RMSE | path RMSE / max (mm) | losses "
-    "| v / τ violations | map_reference: drawn, force, path RMSE (mm) "
-    "| told plane: drawn, force, path RMSE (mm) |\n|---|---|---|---|---|---|---|---|---|"
+    "| v / τ violations | fresh start: drawn, force, path RMSE (mm), v viol. "
+    "| map_reference: drawn, force, path RMSE (mm), v viol. "
+    "| told plane: drawn, force, path RMSE (mm), v viol. |\n"
+    "|---|---|---|---|---|---|---|---|---|---|"
 )
 
 
@@ -77,7 +81,7 @@ def row(name: str, kwargs: dict[str, Any], rate: float, modes: list[str]) -> str
     ]
     cells += [
         f"{100 * o['draw_completion']:.1f} %, {100 * o['force_rel_rmse']:.1f} %, "
-        f"{1e3 * o['path_rmse']:.2f}"
+        f"{1e3 * o['path_rmse']:.2f}, {o['velocity_violations']}"
         for o in ms[1:]
     ]
     return f"| {name} | {rate:.0f} Hz | " + " | ".join(cells) + " |"

@@ -169,9 +169,10 @@ class SurfaceEstimateSettings:
 
     Attributes:
         slope_track_length: m, L of the tracker (the stretch of stroke it averages over).
-        max_slope_rate: 1/s, fastest change of g (≈ rad/s of the normal for small tilts):
-            the pen axis follows n̂(g), and turning it at 2 rad/s at the start of a −15° stroke
-            (uphill) drove the arm past its joint-speed limits; 1/s does not.
+        max_slope_rate: 1/s, fastest change of g (≈ rad/s of the normal for small tilts).
+            With a fresh start (``slope_prior`` < 1) use 1/s: at 2/s the estimate turned the
+            pen so fast at the start of a −15° stroke (uphill, the pen stuck, then surging)
+            that the arm went past its joint-speed limits.
         max_slope: the steepest slope followed (tan 30° by default).
         slide_speed: m/s, in-plane tip speed below which nothing is measured.
         use_force_direction: measure the slope across the stroke from the F/T tangential force.
@@ -182,8 +183,11 @@ class SurfaceEstimateSettings:
         project_force: take the force measured along n̂(g) (f·n̂, with an F/T reading) as the
             normal force the force loop tracks, instead of the told normal's component f_n.
         slope_prior: ι₀ in [0, 1], the told plane's weight as a prior sample, in units of
-            ``slope_track_length`` (1: the plain LMS tracker from 0; 0: the first sample after
-            a reset is taken whole).
+            ``slope_track_length`` (1, the default: the plain LMS tracker from 0; 0: the first
+            sample after a reset is taken whole). A fresh start (ι₀ = 0.25 with
+            ``max_slope_rate`` = 1) learns an untold tilt sooner but also takes the flat mat's
+            start-of-stroke indentation for a slope (up to 0.03 at friction 0.2, whose force
+            error it raises by half): README, "Online surface estimation".
         slope_noise: σ_g, the estimate's noise floor: what the controller acts on is the
             estimate shrunk by |g|² / (|g|² + σ_g²) (:func:`acted_slope`).
         steady_force_rate: N/s; while the force reference changes faster, the pen's
@@ -198,8 +202,8 @@ class SurfaceEstimateSettings:
 
     slope_track_length: float = 0.004
     slope_noise: float = 0.02
-    max_slope_rate: float = 1.0
-    slope_prior: float = 0.25
+    max_slope_rate: float = 2.0
+    slope_prior: float = 1.0
     max_slope: float = 0.577
     slide_speed: float = 5e-3
     use_force_direction: bool = False
