@@ -5,15 +5,15 @@ Each row is ``kd.sim.simulate(kd.sim.Scenario.line_drawing(force=8, **row), seed
 line at 8 N on the Gen2's mat; tilts about the mat's y axis unless "about x"), run by a
 ``HybridForcePositionController`` with ``SurfaceEstimateSettings()`` (the default: the first
 columns), ``SurfaceEstimateSettings(slope_prior=0.25, max_slope_rate=1.0)`` ("fresh start":
-the estimate learns from its first samples), ``SurfaceEstimateSettings(map_reference=True)`` ("map_reference": the drawing laid on
-the estimated plane) and ``SurfaceEstimateSettings(enabled=False)`` ("told plane", the
-controller before the estimate),
-at 1 kHz and at 100 Hz (ZOH). Scores are over the whole planned stroke in the true surface's
-coordinates (``kdtransfer.sim.metrics``): drawn = ``draw_completion``, force = relative RMSE
+the estimate learns from its first samples), ``SurfaceEstimateSettings(map_reference=True)``
+("map_reference": the drawing laid on the estimated plane) and
+``SurfaceEstimateSettings(enabled=False)`` ("told plane", the controller before the
+estimate), at 1 kHz and at 100 Hz (ZOH). Scores are over the whole planned stroke in the true
+surface's coordinates (``kdtransfer.sim.metrics``): drawn = ``draw_completion``, force = relative RMSE
 of the true normal force, path = RMSE / max (mm), losses, joint-speed (v) and torque (τ) limit
 violations. Deterministic for the seed (no wall-clock quantity).
 
-    python -m benchmarks.untold_surfaces                 # both rates, the three controllers
+    python -m benchmarks.untold_surfaces                 # both rates, the four controllers
     python -m benchmarks.untold_surfaces --rate 1000 --only estimate
 """
 

@@ -39,6 +39,19 @@ def test_the_approach_budget_adds_the_descent_and_the_onset_ramp() -> None:
     assert Scenario.line_drawing(force=30.0).approach_budget() == pytest.approx(3.0 + 1.5)
 
 
+def test_the_pen_never_starts_inside_an_untold_surface() -> None:
+    # +15° about y lifts the mat 6 cm · tan 15° = 16.1 mm above the told start point: the pen
+    # starts 3 mm above it instead of 1.1 mm inside; lower surfaces keep start_height
+    up = Scenario.line_drawing(force=8.0, surface_tilt_deg=15.0)
+    assert up.start_height_above_told() == pytest.approx(0.06 * math.tan(math.radians(15)) + 0.003)
+    for kw in ({"surface_tilt_deg": 10.0}, {"surface_tilt_deg": -15.0}, {"surface_offset": 0.01}):
+        assert Scenario.line_drawing(force=8.0, **kw).start_height_above_told() == 0.015
+    res = simulate(up, seed=0)
+    assert res.tip_true_surface[0, 2] == pytest.approx(0.003, abs=2e-4)  # above the real mat
+    m = res.metrics
+    assert m["draw_completion"] >= 0.99 and m["force_rel_rmse"] <= 0.05, m
+
+
 def test_an_untold_surface_below_the_told_plane_is_reached_and_drawn() -> None:
     res = simulate(Scenario.line_drawing(force=8.0, surface_tilt_deg=-15.0), seed=0)
     m = res.metrics

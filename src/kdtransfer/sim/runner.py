@@ -152,7 +152,8 @@ def simulate(
     k0 = int(positive[0]) if positive.size else 0
     t_hold = float(ref.t[k0])
     if scenario.start_q is None:
-        q0 = start_posture(robot, nominal, xy=ref.p[k0], height=scenario.start_height)
+        height = scenario.start_height_above_told(nominal)
+        q0 = start_posture(robot, nominal, xy=ref.p[k0], height=height)
     elif len(scenario.start_q) != eng.nv:
         raise ParameterError(f"Scenario.start_q needs {eng.nv} angles, got {len(scenario.start_q)}")
     else:

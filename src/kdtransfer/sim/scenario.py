@@ -47,6 +47,7 @@ from kdtransfer.tracking.reference import Reference
 
 PHYSICS_RATE_HZ = 1000.0  # MuJoCo step 1 ms (robot/mjcf.py TIMESTEP_S)
 DROPOUT_MODES = ("nan", "frozen")
+START_CLEARANCE_M = 0.003  # the pen starts at least this far above an untold surface
 ForceProfile = float | Callable[[FloatArray], ArrayLike]
 
 
@@ -170,7 +171,8 @@ class Scenario:
         force_source: "wrist", "joint_torque" or "mat" (see :mod:`kdtransfer.sim.sensors`).
         sensor: noise/delay of the force source (None = its defaults).
         mat: the simulated mat.
-        start_height: m above the nominal surface where the arm starts, at rest.
+        start_height: m above the nominal surface where the arm starts, at rest (raised to
+            3 mm above an untold surface that rises higher: :meth:`start_height_above_told`).
         start_q: joint angles (rad) the arm starts from, at rest, instead of the pen-vertical
             posture ``start_height`` above the first contact sample (None: that posture).
         approach_timeout: s the runner waits for the stroke to start before giving up, plus
@@ -408,19 +410,11 @@ class Scenario:
         radius = math.inf if self.surface_radius is None else float(self.surface_radius)
         return SurfaceShape(frame, self.surface_shape, radius, float(self.surface_axis_deg))
 
-    def approach_budget(self, nominal: SurfaceFrame | None = None) -> float:
-        """s the runner waits for the stroke to start: ``approach_timeout`` plus the extra
-        descent an untold surface asks for, d / (cos φ · v_touch): d = max(0, h), h the signed
-        distance (+ = outside) of the told plane's first stroke point from the true shape, φ
-        the angle between the true and the told normals (the approach descends along the told
-        one), v_touch the hybrid controller's approach speed (``APPROACH_SPEED_M_S``, 10 mm/s:
-        the impact-bounded speed at which the pen meets a surface); plus the onset ramp,
-        F₀ / ḟ (F₀ the first positive reference force, ḟ the default ``PhaseSettings.force_rate``,
-        20 N/s: 1.5 s for a 30 N stroke). A true surface at or above the told plane there adds
-        no descent. It decides only when an unstarted run stops, never a started one."""
-        from kdtransfer.control.hybrid.defaults import APPROACH_SPEED_M_S
-        from kdtransfer.control.shared.phases import PhaseSettings
-
+    def _first_point(self, nominal: SurfaceFrame | None) -> tuple[SurfaceShape, float, float]:
+        """(true shape, e, cos φ) at the told plane's first stroke point p₀: e the height of
+        the true surface above p₀ along the told normal, −h / cos φ (h the signed distance of
+        p₀ from the true shape, + = outside; exact for a plane), φ the angle between the
+        normals."""
         if nominal is None:
             nominal = self.surface
         if nominal is None and self.robot is not None:
@@ -432,11 +426,38 @@ class Scenario:
         positive = np.flatnonzero(ref.force > 0.0)
         xy = ref.p[int(positive[0]) if positive.size else 0]
         p0 = nominal.origin + nominal.rotation[:, :2] @ np.asarray(xy, dtype=float)
-        depth = max(0.0, float(shape.distance(p0)))
-        cos = float(abs(shape.normal_at(p0) @ nominal.rotation[:, 2]))
+        cos = max(float(abs(shape.normal_at(p0) @ nominal.rotation[:, 2])), 0.1)
+        return shape, -float(shape.distance(p0)) / cos, cos
+
+    def start_height_above_told(self, nominal: SurfaceFrame | None = None) -> float:
+        """m above the told plane's first stroke point where the runner starts the pen (when
+        ``start_q`` is None): ``start_height``, or ``START_CLEARANCE_M`` above an untold
+        surface that rises higher there, max(start_height, e + START_CLEARANCE_M) (e from
+        :meth:`_first_point`), so the pen never starts inside the surface (a +15° tilt about y
+        puts the mat 16 mm above the told plane under the start of the 12 cm line)."""
+        _, e, _ = self._first_point(nominal)
+        return max(float(self.start_height), e + START_CLEARANCE_M)
+
+    def approach_budget(self, nominal: SurfaceFrame | None = None) -> float:
+        """s the runner waits for the stroke to start: ``approach_timeout`` plus the extra
+        descent an untold surface asks for, max(0, −e) / (cos φ · v_touch) (e, φ from
+        :meth:`_first_point`: the depth of the true surface below the told plane at the first
+        stroke point, measured along its normal, over the cosine between the normals), with
+        v_touch the hybrid controller's approach speed (``APPROACH_SPEED_M_S``, 10 mm/s: the
+        impact-bounded speed at which the pen meets a surface); plus the onset ramp, F₀ / ḟ
+        (F₀ the first positive reference force, ḟ the default ``PhaseSettings.force_rate``,
+        20 N/s: 1.5 s for a 30 N stroke). A true surface at or above the told plane there adds
+        no descent. It decides only when an unstarted run stops, never a started one."""
+        from kdtransfer.control.hybrid.defaults import APPROACH_SPEED_M_S
+        from kdtransfer.control.shared.phases import PhaseSettings
+
+        _, e, cos = self._first_point(nominal)
+        depth = max(0.0, -e) * cos  # along the true normal
+        ref = self.resolved_reference()
+        positive = np.flatnonzero(ref.force > 0.0)
         f0 = float(ref.force[int(positive[0])]) if positive.size else 0.0
         ramp = f0 / PhaseSettings().force_rate
-        return float(self.approach_timeout + depth / (max(cos, 0.1) * APPROACH_SPEED_M_S) + ramp)
+        return float(self.approach_timeout + depth / (cos * APPROACH_SPEED_M_S) + ramp)
 
     @property
     def perturbed(self) -> bool:
