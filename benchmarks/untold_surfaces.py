@@ -10,8 +10,8 @@ the estimate learns from its first samples), ``SurfaceEstimateSettings(map_refer
 ``SurfaceEstimateSettings(enabled=False)`` ("told plane", the controller before the
 estimate), at 1 kHz and at 100 Hz (ZOH). Scores are over the whole planned stroke in the true
 surface's coordinates (``kdtransfer.sim.metrics``): drawn = ``draw_completion``, force =
-relative RMSE of the true normal force, path = RMSE / max (mm), losses, joint-speed (v) and torque (τ) limit
-violations. Deterministic for the seed (no wall-clock quantity).
+relative RMSE of the true normal force, path = RMSE / max (mm), losses, joint-speed (v) and
+torque (τ) limit violations. Deterministic for the seed (no wall-clock quantity).
 
     python -m benchmarks.untold_surfaces                 # both rates, the four controllers
     python -m benchmarks.untold_surfaces --rate 1000 --only estimate
