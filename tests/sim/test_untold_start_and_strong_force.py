@@ -46,6 +46,8 @@ def test_the_pen_never_starts_inside_an_untold_surface() -> None:
     assert up.start_height_above_told() == pytest.approx(0.06 * math.tan(math.radians(15)) + 0.003)
     for kw in ({"surface_tilt_deg": 10.0}, {"surface_tilt_deg": -15.0}, {"surface_offset": 0.01}):
         assert Scenario.line_drawing(force=8.0, **kw).start_height_above_told() == 0.015
+    # on the told surface a start below the clearance stays where it was asked
+    assert Scenario.line_drawing(start_height=0.002).start_height_above_told() == 0.002
     res = simulate(up, seed=0)
     assert res.tip_true_surface[0, 2] == pytest.approx(0.003, abs=2e-4)  # above the real mat
     m = res.metrics

@@ -431,12 +431,14 @@ class Scenario:
 
     def start_height_above_told(self, nominal: SurfaceFrame | None = None) -> float:
         """m above the told plane's first stroke point where the runner starts the pen (when
-        ``start_q`` is None): ``start_height``, or ``START_CLEARANCE_M`` above an untold
-        surface that rises higher there, max(start_height, e + START_CLEARANCE_M) (e from
-        :meth:`_first_point`), so the pen never starts inside the surface (a +15° tilt about y
+        ``start_q`` is None): ``start_height``, raised where an untold surface rises so high
+        that the pen would start less than c = min(``START_CLEARANCE_M``, start_height) above
+        it, max(start_height, e + c) (e from :meth:`_first_point`; on the told surface, e = 0,
+        it is start_height), so the pen never starts inside the surface (a +15° tilt about y
         puts the mat 16 mm above the told plane under the start of the 12 cm line)."""
         _, e, _ = self._first_point(nominal)
-        return max(float(self.start_height), e + START_CLEARANCE_M)
+        h = float(self.start_height)
+        return max(h, e + min(START_CLEARANCE_M, h))
 
     def approach_budget(self, nominal: SurfaceFrame | None = None) -> float:
         """s the runner waits for the stroke to start: ``approach_timeout`` plus the extra
