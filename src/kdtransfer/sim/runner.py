@@ -152,13 +152,15 @@ def simulate(
     k0 = int(positive[0]) if positive.size else 0
     t_hold = float(ref.t[k0])
     if scenario.start_q is None:
-        q0 = start_posture(robot, nominal, xy=ref.p[k0], height=scenario.start_height)
+        height = scenario.start_height_above_told(nominal)
+        q0 = start_posture(robot, nominal, xy=ref.p[k0], height=height)
     elif len(scenario.start_q) != eng.nv:
         raise ParameterError(f"Scenario.start_q needs {eng.nv} angles, got {len(scenario.start_q)}")
     else:
         q0 = np.array(scenario.start_q)
     eng.reset(q0)
-    n_max = math.ceil((scenario.approach_timeout + ref.t1 - t_hold + scenario.settle_time) / dt)
+    budget = scenario.approach_budget(nominal)
+    n_max = math.ceil((budget + ref.t1 - t_hold + scenario.settle_time) / dt)
     n_max += 2 * hold + 2
     sensor_rng, mat_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     mat = eng.make_mat(scenario.mat, n_max, mat_rng)
@@ -189,6 +191,7 @@ def simulate(
         raise_on_warning,
     )
     loop.observer = recorder
+    loop.approach_budget = budget
     bar = None
     if progress:
         from tqdm import tqdm

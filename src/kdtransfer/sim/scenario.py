@@ -47,6 +47,7 @@ from kdtransfer.tracking.reference import Reference
 
 PHYSICS_RATE_HZ = 1000.0  # MuJoCo step 1 ms (robot/mjcf.py TIMESTEP_S)
 DROPOUT_MODES = ("nan", "frozen")
+START_CLEARANCE_M = 0.003  # the pen starts at least this far above an untold surface
 ForceProfile = float | Callable[[FloatArray], ArrayLike]
 
 
@@ -171,10 +172,13 @@ class Scenario:
         force_source: "wrist", "joint_torque" or "mat" (see :mod:`kdtransfer.sim.sensors`).
         sensor: noise/delay of the force source (None = its defaults).
         mat: the simulated mat.
-        start_height: m above the nominal surface where the arm starts, at rest.
+        start_height: m above the nominal surface where the arm starts, at rest (raised to
+            3 mm above an untold surface that rises higher: :meth:`start_height_above_told`).
         start_q: joint angles (rad) the arm starts from, at rest, instead of the pen-vertical
             posture ``start_height`` above the first contact sample (None: that posture).
-        approach_timeout: s the runner waits for the stroke to start before giving up.
+        approach_timeout: s the runner waits for the stroke to start before giving up, plus
+            the time the approach needs to reach an untold surface below the told one and the
+            onset ramp (:func:`approach_budget`).
         settle_time: s after the reference ends before the run stops at the latest.
         lift_clearance: m above the real surface at which a lifting pen ends the run.
     """
@@ -406,6 +410,57 @@ class Scenario:
         )
         radius = math.inf if self.surface_radius is None else float(self.surface_radius)
         return SurfaceShape(frame, self.surface_shape, radius, float(self.surface_axis_deg))
+
+    def _first_point(self, nominal: SurfaceFrame | None) -> tuple[SurfaceShape, float, float]:
+        """(true shape, e, cos φ) at the told plane's first stroke point p₀: e the height of
+        the true surface above p₀ along the told normal, −h / cos φ (h the signed distance of
+        p₀ from the true shape, + = outside; exact for a plane), φ the angle between the
+        normals."""
+        if nominal is None:
+            nominal = self.surface
+        if nominal is None and self.robot is not None:
+            nominal = self.robot.default_surface()
+        if nominal is None:
+            nominal = true_frame()  # the Gen2's mat
+        shape = self.true_shape(nominal)
+        ref = self.resolved_reference()
+        positive = np.flatnonzero(ref.force > 0.0)
+        xy = ref.p[int(positive[0]) if positive.size else 0]
+        p0 = nominal.origin + nominal.rotation[:, :2] @ np.asarray(xy, dtype=float)
+        cos = max(float(abs(shape.normal_at(p0) @ nominal.rotation[:, 2])), 0.1)
+        return shape, -float(shape.distance(p0)) / cos, cos
+
+    def start_height_above_told(self, nominal: SurfaceFrame | None = None) -> float:
+        """m above the told plane's first stroke point where the runner starts the pen (when
+        ``start_q`` is None): ``start_height``, raised where an untold surface rises so high
+        that the pen would start less than c = min(``START_CLEARANCE_M``, start_height) above
+        it, max(start_height, e + c) (e from :meth:`_first_point`; on the told surface, e = 0,
+        it is start_height), so the pen never starts inside the surface (a +15° tilt about y
+        puts the mat 16 mm above the told plane under the start of the 12 cm line)."""
+        _, e, _ = self._first_point(nominal)
+        h = float(self.start_height)
+        return max(h, e + min(START_CLEARANCE_M, h))
+
+    def approach_budget(self, nominal: SurfaceFrame | None = None) -> float:
+        """s the runner waits for the stroke to start: ``approach_timeout`` plus the extra
+        descent an untold surface asks for, max(0, −e) / (cos φ · v_touch) (e, φ from
+        :meth:`_first_point`: the depth of the true surface below the told plane at the first
+        stroke point, measured along its normal, over the cosine between the normals), with
+        v_touch the hybrid controller's approach speed (``APPROACH_SPEED_M_S``, 10 mm/s: the
+        impact-bounded speed at which the pen meets a surface); plus the onset ramp, F₀ / ḟ
+        (F₀ the first positive reference force, ḟ the default ``PhaseSettings.force_rate``,
+        20 N/s: 1.5 s for a 30 N stroke). A true surface at or above the told plane there adds
+        no descent. It decides only when an unstarted run stops, never a started one."""
+        from kdtransfer.control.hybrid.defaults import APPROACH_SPEED_M_S
+        from kdtransfer.control.shared.phases import PhaseSettings
+
+        _, e, cos = self._first_point(nominal)
+        depth = max(0.0, -e) * cos  # along the true normal
+        ref = self.resolved_reference()
+        positive = np.flatnonzero(ref.force > 0.0)
+        f0 = float(ref.force[int(positive[0])]) if positive.size else 0.0
+        ramp = f0 / PhaseSettings().force_rate
+        return float(self.approach_timeout + depth / (cos * APPROACH_SPEED_M_S) + ramp)
 
     @property
     def perturbed(self) -> bool:

@@ -21,13 +21,22 @@ above the loss floor) and *slides* (in-plane tip speed |v_xy| above ``slide_spee
   tangential force (the pressure mat) the slope across the stroke is not observable from a
   straight stroke's contact points: it stays where it was (0, the told surface, after a reset).
 
-**Law** (a normalised LMS / first-order tracker of each observed component over the distance
-slid, length constant L = ``slope_track_length``)::
+**Law** (recursive least squares of each observed component with exponential forgetting over
+the distance slid, length constant L = ``slope_track_length``, and the told plane g = 0 as a
+prior sample of weight ι₀ L, ι₀ = ``slope_prior``; ι ∈ [0, 1] the information gathered, the
+forgetting-weighted distance slid since the last reset in units of L)::
 
-    Δ = k [(s_u − g·û) û + c (s_w − g·ŵ) ŵ],   k = min(1, |v_xy| dt / L),  c = 1 with an F/T reading
+    a = min(1, |v_xy| dt / L),   ι ← ι (1 − a) + a,   k = a / (ι₀ + (1 − ι₀) ι)
+    Δ = k [(s_u − g·û) û + c (s_w − g·ŵ) ŵ],   c = 1 with an F/T reading
 
-so k (s_u − g·û) = (dt / L)(ż − g·v_xy): the estimate is a function of the path, not of time,
-and a slow pen (where the indentation's own changes dominate ż) moves it little.
+so g is the distance-weighted mean of the prior and the samples seen, each older one weighted
+by (1 − a) per tick: after a reset (ι = 0) the first samples move g by a / ι₀ of their error
+instead of lagging from the told plane's 0 over the whole of L (ι₀ = 1: the plain normalised
+LMS tracker; ι₀ → 0: the first sample is taken whole, which a noisy first contact at a light
+force turns into a false slope), and once informed (ι → 1) k = a, the normalised LMS tracker
+k (s_u − g·û) = (dt / L)(ż − g·v_xy). The estimate is a function of the path, not of time,
+and a slow pen (where the indentation's own changes dominate ż) moves it little. ι is the
+kernel state ``gw``, held when nothing is measured.
     Δ ← Δ · min(1, ṡ_max dt / |Δ|)            (ṡ_max = ``max_slope_rate``, 1/s)
     g ← g + Δ,  then  g ← g · min(1, g_max / |g|)  (g_max = ``max_slope``)
 
@@ -72,6 +81,7 @@ SURFACE_SETTINGS = (
     "map_reference",  # 1: the reference is laid on the estimated plane (reference_map)
     "feed_forward",  # 1: the normal task follows the estimated surface's rise, ż_ref = g·v_xy
     "steady_force_rate",  # N/s: a force reference changing faster holds the estimate
+    "slope_prior",  # ι₀: the told plane's weight as a sample, in units of slope_track_length
 )
 
 
@@ -110,6 +120,7 @@ def tangent(g: ca.SX, d: ca.SX) -> ca.SX:
 
 def slope_step(
     g: ca.SX,
+    info: ca.SX,
     v_s: ca.SX,
     force: ca.SX,
     pressing: ca.SX,
@@ -117,9 +128,10 @@ def slope_step(
     s: Mapping[str, ca.SX],
     dt: ca.SX,
 ) -> ca.SX:
-    """The next slope estimate g (2,) from the current g, the tip velocity ``v_s`` (3,, told
-    frame, m/s), the measured force ``force`` = (f_x, f_y, f_n) (N, told frame; f_x, f_y
-    ignored unless ``has_tangential``), and ``pressing`` (1 while in contact and pressing)."""
+    """The next (g, ι) (3,: slope estimate (2,) and its information ι) from the current g and
+    ι, the tip velocity ``v_s`` (3,, told frame, m/s), the measured force ``force`` =
+    (f_x, f_y, f_n) (N, told frame; f_x, f_y ignored unless ``has_tangential``), and
+    ``pressing`` (1 while in contact and pressing)."""
     ie = ca.if_else
     vx, vy = v_s[0], v_s[1]
     speed = ca.sqrt(vx**2 + vy**2)
@@ -138,13 +150,17 @@ def slope_step(
     )
     s_w = -(f_perp[0] * w[0] + f_perp[1] * w[1]) / ca.fmax(fz, 1e-3)
     e_w = ie(use_f, s_w - ca.dot(g, w), 0.0)
-    k = ca.fmin(1.0, speed * dt / s["slope_track_length"])
+    a = ca.fmin(1.0, speed * dt / s["slope_track_length"])
+    info1 = ie(sliding, info * (1.0 - a) + a, info)
+    prior = s["slope_prior"]
+    k = a / ca.fmax(prior + (1.0 - prior) * info1, 1e-12)  # a / ι₀ after a reset, → a
     delta = k * (e_u * u + e_w * w)
     step_max = s["max_slope_rate"] * dt
     delta = delta * ca.fmin(1.0, step_max / ca.fmax(ca.norm_2(delta), 1e-300))
     g1 = g + ie(sliding, 1.0, 0.0) * delta
     g1 = g1 * ca.fmin(1.0, s["max_slope"] / ca.fmax(ca.norm_2(g1), 1e-300))
-    return ie(s["estimate"] > 0.5, g1, ca.SX.zeros(2))
+    on = s["estimate"] > 0.5
+    return ca.vertcat(ie(on, g1, ca.SX.zeros(2)), ie(on, info1, 0.0))
 
 
 @dataclass(frozen=True)
@@ -154,6 +170,9 @@ class SurfaceEstimateSettings:
     Attributes:
         slope_track_length: m, L of the tracker (the stretch of stroke it averages over).
         max_slope_rate: 1/s, fastest change of g (≈ rad/s of the normal for small tilts).
+            With a fresh start (``slope_prior`` < 1) use 1/s: at 2/s the estimate turned the
+            pen so fast at the start of a −15° stroke (uphill, the pen stuck, then surging)
+            that the arm went past its joint-speed limits.
         max_slope: the steepest slope followed (tan 30° by default).
         slide_speed: m/s, in-plane tip speed below which nothing is measured.
         use_force_direction: measure the slope across the stroke from the F/T tangential force.
@@ -163,6 +182,12 @@ class SurfaceEstimateSettings:
             with a gravity-compensated tangential reading.
         project_force: take the force measured along n̂(g) (f·n̂, with an F/T reading) as the
             normal force the force loop tracks, instead of the told normal's component f_n.
+        slope_prior: ι₀ in [0, 1], the told plane's weight as a prior sample, in units of
+            ``slope_track_length`` (1, the default: the plain LMS tracker from 0; 0: the first
+            sample after a reset is taken whole). A fresh start (ι₀ = 0.25 with
+            ``max_slope_rate`` = 1) learns an untold tilt sooner but also takes the flat mat's
+            start-of-stroke indentation for a slope (up to 0.03 at friction 0.2, whose force
+            error it raises by half): README, "Online surface estimation".
         slope_noise: σ_g, the estimate's noise floor: what the controller acts on is the
             estimate shrunk by |g|² / (|g|² + σ_g²) (:func:`acted_slope`).
         steady_force_rate: N/s; while the force reference changes faster, the pen's
@@ -178,6 +203,7 @@ class SurfaceEstimateSettings:
     slope_track_length: float = 0.004
     slope_noise: float = 0.02
     max_slope_rate: float = 2.0
+    slope_prior: float = 1.0
     max_slope: float = 0.577
     slide_speed: float = 5e-3
     use_force_direction: bool = False
@@ -195,6 +221,7 @@ class SurfaceEstimateSettings:
             "slide_speed": (0.0, 1.0),
             "slope_noise": (0.0, 1.0),
             "steady_force_rate": (0.0, 1e5),
+            "slope_prior": (0.0, 1.0),
         }
         for name, (lo, hi) in ranges.items():
             value = getattr(self, name)
@@ -229,4 +256,5 @@ class SurfaceEstimateSettings:
             "map_reference": float(self.map_reference),
             "feed_forward": float(self.feed_forward),
             "steady_force_rate": self.steady_force_rate,
+            "slope_prior": self.slope_prior,
         }
