@@ -19,7 +19,12 @@ For arms driven through joint-velocity commands (the real Gen2's 100 Hz interfac
    by min(``max_plane_speed``, 0.2 m/s)) and, along the normal, by phase
    (:mod:`~kdtransfer.control.admittance.tip_motion`; in contact the admittance law of
    :mod:`~kdtransfer.control.admittance.law`); in ``"pre_contact"`` a bounded P-law to the
-   pre-contact pose. The whole tip velocity is bounded in norm (0.2 m/s) and rate (1 m/s²);
+   pre-contact pose. In contact the in-plane command is lifted onto the *estimated* surface and
+   the admittance speed is along its normal n̂(g)
+   (:mod:`~kdtransfer.control.admittance.surface_estimate`: the hybrid controller's online
+   slope estimate, which also gives the normal force f·n̂, the pen-axis target, the contact
+   height contact loss is decided against, and ``info["surface_slope"]``); the whole tip
+   velocity is bounded in norm (0.2 m/s) and rate (1 m/s²);
 4. the target of mink's position FrameTask (see :mod:`~kdtransfer.control.admittance.ik`) is
    where the tip should be one period later, p + v dt; the orientation target is a
    rate-limited step towards the pen-perpendicular rotation (yaw kept at its first value);
@@ -70,6 +75,7 @@ from kdtransfer.control.admittance.limits import (
     saturate,
 )
 from kdtransfer.control.admittance.safe_output import JointClip, Retreat, SafeOutput
+from kdtransfer.control.admittance.surface_estimate import EstimatedSurface
 from kdtransfer.control.admittance.stages import (
     DEFAULT_APPROACH_TIMEOUT,
     StrokeStages,
@@ -87,6 +93,7 @@ from kdtransfer.control.shared.input_checks import InputChecker
 from kdtransfer.control.shared.limit_margins import check_force_cap
 from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.control.shared.setpoint_clock import SetpointClock
+from kdtransfer.control.shared.surface_law import SurfaceEstimateSettings
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.interface.messages import (
     ContactPhase,
@@ -115,6 +122,9 @@ class AdmittanceController:
         solver_options: keyword arguments for the backend (tolerances, iteration limits).
         stale_timeout: s without a new setpoint time before holding (``STALE_SETPOINT``).
         latch_timeout: s without a new setpoint time before ``FAULT_LATCHED`` (needs ``reset``).
+        approach_timeout: s of approach without contact before ``"timeout"``.
+        surface_estimate: :class:`SurfaceEstimateSettings` of the online slope estimate
+            (default ``SurfaceEstimateSettings()``; ``enabled=False``: the told surface only).
     """
 
     command = "velocity"  # the simulator drives the arm through its velocity servo
@@ -133,8 +143,16 @@ class AdmittanceController:
         stale_timeout: float = 0.05,
         latch_timeout: float = 0.25,
         approach_timeout: float = DEFAULT_APPROACH_TIMEOUT,
+        surface_estimate: SurfaceEstimateSettings | None = None,
     ) -> None:
         check_arguments(robot, dt, surface, gains, phases, approach_timeout)
+        if surface_estimate is not None and not isinstance(
+            surface_estimate, SurfaceEstimateSettings
+        ):
+            raise ParameterError(
+                f"surface_estimate must be a SurfaceEstimateSettings or None, "
+                f"got {type(surface_estimate).__name__}"
+            )
         self.approach_timeout = float(approach_timeout)
         self.clock = SetpointClock(dt, stale_timeout, latch_timeout)
         self.robot = robot
@@ -171,14 +189,20 @@ class AdmittanceController:
         self._rt = np.ascontiguousarray(self.surface.rotation.T)
         self._origin = self.surface.origin.copy()
         self._normal = self.surface.normal.copy()
+        self.surface_estimate = surface_estimate or SurfaceEstimateSettings()
+        self.estimate = EstimatedSurface(
+            self.surface, self.surface_estimate, self.dt, self.machine.s.contact_floor
+        )
+        self._told_goal = np.eye(3)
         retreat = Retreat(robot, self._normal, clip)
         self.safe = SafeOutput(retreat, self.gains, self.machine.s, self.dt, self.f_max, solver)
         self.reset()
 
     def reset(self) -> None:
         """Back to the state right after construction (phases, faults, posture, yaw, tare,
-        stages, latched sensor fault)."""
+        stages, latched sensor fault, surface estimate)."""
         self.machine.reset()
+        self.estimate.reset()
         self.clock.reset()
         self._posture_set = self._posture_given
         self._yaw_set = False
@@ -215,7 +239,7 @@ class AdmittanceController:
             return self._safe(
                 ControllerStatus.INVALID_STATE, *usable_parts(self.checker, state, parsed), parsed
             )
-        q, _v, f_raw, _tan = parsed
+        q, v, f_raw, tan = parsed
         st = finite_or_none(getattr(state, "t", None))
         if st is not None and self._last_state_t is not None and st < self._last_state_t:
             return self._safe(ControllerStatus.INVALID_STATE, q, f_raw, "state time went back")
@@ -234,21 +258,24 @@ class AdmittanceController:
             return self._safe(stale[0], q, f_raw, stale[1])
         flags = request_flags(f_req, self.f_max, v_ref, a_ref)
         f_des = min(f_req, self.f_max)
-        v_ref_x, v_ref_y, _ = saturate(float(v_ref[0]), float(v_ref[1]), TIP_SPEED_LIMIT)
+        est = self.estimate
+        p_xy, v_xy = est.reference(p_ref, v_ref)  # on the estimated plane (map_reference)
+        v_ref_x, v_ref_y, _ = saturate(float(v_xy[0]), float(v_xy[1]), TIP_SPEED_LIMIT)
 
         # kinematics, stage, phase
         pos, xmat = self.ik.update(q)
         rot = xmat.reshape(3, 3)
         ps = self._rt @ (pos - self._origin)
         x, y, h = float(ps[0]), float(ps[1]), float(ps[2])
+        v_tip = est.tip_velocity_measured(self.ik, v)
         if not self._yaw_set:
-            self.motion.goal_rot = pen_rotation(self.surface, rot)
+            self._told_goal = pen_rotation(self.surface, rot)
             self._yaw_set = True
         mach, g, dt = self.machine, self.gains, self.dt
-        ex, ey = float(p_ref[0]) - x, float(p_ref[1]) - y
+        ex, ey = float(p_xy[0]) - x, float(p_xy[1]) - y
         dist = math.hypot(ex, ey)
         f_meas = f_raw - self.tare.bias
-        tilt = pen_tilt(rot, self._normal)
+        tilt = pen_tilt(rot, est.normal_w)
         stages = self.stages
         speed_sq = float(self.motion.v_prev @ self.motion.v_prev)
         approaching = stages.stage == "approach"  # the last tick's stage
@@ -259,7 +286,11 @@ class AdmittanceController:
                 ControllerStatus.SAFE_HOLD, q, None, "force sensor implausible", flags, h
             )
         stage = stages.update(f_des, mach.lost, in_contact, tilt, dist, h)
-        phase, stage, f_meas = stages.step_laws(stage, mach, self.tare, f_des, f_raw, f_meas, h)
+        phase, stage, f_meas = stages.step_laws(
+            stage, mach, self.tare, f_des, f_raw, f_meas, h, lambda f: est.measure(v_tip, f, tan)
+        )
+        est.step(mach.in_contact, self._f_ref_prev, mach.f_ref)
+        self.motion.goal_rot = est.pen_goal(self._told_goal)
         if (dist > TARGET_DISTANCE_LIMIT and mach.in_contact) or dist > PRE_CONTACT_REACH:
             flags |= ControlFlag.REFERENCE_INFEASIBLE
         rate = mach.s.force_rate  # ḟ_ref, bounded: f_ref jumps when contact is found or lost
@@ -286,8 +317,9 @@ class AdmittanceController:
                     self.approach_speed,
                     g,
                 )
-        v_s = np.array([vx, vy, v_n])
-        v_w, v_s, bounded = self.motion.set_targets(v_s, stage == "contact", pos, rot)
+        contact = stage == "contact"
+        v_s = est.tip_velocity(vx, vy, v_n, contact)
+        v_w, v_s, bounded = self.motion.set_targets(v_s, contact, pos, rot, est.normal_w)
         limited = limited or bounded
         vx, vy, v_n = (float(c) for c in v_s)
         t_build = time.perf_counter()
@@ -327,8 +359,16 @@ class AdmittanceController:
             tick_us=(t_end - t_start) * 1e6,
             tip=ps.tolist(),
             flags=flags,
+            **self._surface_info(),
         )
         return ControlOutput(np.zeros(self.nv), status, info, out, flags)
+
+    def _surface_info(self) -> dict[str, Any]:
+        c_h = self.machine.contact_height
+        return {
+            "surface_height": math.nan if c_h is None else c_h,
+            "surface_slope": self.estimate.slope,
+        }
 
     def _safe(
         self,
@@ -344,4 +384,5 @@ class AdmittanceController:
             status, q, f_meas, reason, flags, height, self.machine.phase, self.tare.bias
         )
         self.motion.hold(out.qdot)
+        out.info.update(self._surface_info())
         return out

@@ -34,6 +34,8 @@ INFO_KEYS = (
     "tick_us",  # µs, whole tick
     "tip",  # [x, y, h] of the tip in the told surface frame, m (NaNs without a state)
     "flags",  # ControlFlag, as in ControlOutput.flags
+    "surface_height",  # m, the contact height estimate above the told plane (NaN: none yet)
+    "surface_slope",  # (g_x, g_y), the slope estimate, told frame (surface_estimate)
 )
 
 
@@ -61,4 +63,6 @@ def blank_info(solver: str) -> dict[str, Any]:
         "tick_us": nan,
         "tip": [nan, nan, nan],
         "flags": ControlFlag.NONE,
+        "surface_height": nan,
+        "surface_slope": (nan, nan),
     }

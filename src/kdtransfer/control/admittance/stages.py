@@ -17,7 +17,9 @@ Everything else — in contact, lifting, no force wanted, the contact lost — i
 contact-phase machine decides. The stage also decides what the phase machine sees
 (:meth:`StrokeStages.step_laws`): no force while re-posing (the wrist sensor sees the arm's
 inertia), nothing at all while timed out, the tared reading otherwise — the tare sampling in
-``"approach"`` above ``TARE_HEIGHT_M`` before the first contact. The stroke's first contact
+``"approach"`` above ``TARE_HEIGHT_M`` before the first contact — through the controller's
+``measure`` (the normal force along the estimated normal and the predicted rise of the surface
+under the pen, :mod:`~kdtransfer.control.admittance.surface_estimate`). The stroke's first contact
 (``contacted``) ends the stages until the desired force returns to zero; after the phase
 machine's step the tick is labelled ``"contact"`` or ``"lift"`` by its phase.
 
@@ -27,6 +29,8 @@ at least 3 ticks whatever the period; ``DEFAULT_APPROACH_TIMEOUT`` covers the ap
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 from kdtransfer.control.admittance.limits import (
     PRE_DONE_DISTANCE,
@@ -124,10 +128,13 @@ class StrokeStages:
         f_raw: float,
         f_meas: float,
         h: float,
+        measure: Callable[[float], tuple[float, float]] | None = None,
     ) -> tuple[ContactPhase, str, float]:
         """Step the contact laws for this tick's ``stage`` (module docstring): ``f_des``
-        desired force, ``f_raw`` raw and ``f_meas`` tared reading (N), ``h`` tip height (m).
-        Returns (phase, the tick's stage label, the tared reading after this tick's tare)."""
+        desired force, ``f_raw`` raw and ``f_meas`` tared reading (N), ``h`` tip height (m);
+        ``measure`` maps the tared reading to (the normal force the laws see, N; the surface's
+        predicted rise this tick, m) — None: (the reading, 0). Returns (phase, the tick's stage
+        label, the normal force after this tick's tare)."""
         if stage == "pre_contact":
             return laws.update(f_des, 0.0, h), stage, f_meas
         if stage == "timeout":
@@ -135,7 +142,10 @@ class StrokeStages:
         if stage == "approach" and h > TARE_HEIGHT_M and not self.contacted:
             tare.sample(f_raw)
             f_meas = f_raw - tare.bias
-        phase = laws.update(f_des, f_meas, h)
+        advance = 0.0
+        if measure is not None:
+            f_meas, advance = measure(f_meas)
+        phase = laws.update(f_des, f_meas, h, advance)
         if laws.in_contact:
             self.contacted = True
             stage = "contact"

@@ -57,17 +57,23 @@ class TipCommand:
         self.omega = 0.0
 
     def set_targets(
-        self, v_s: FloatArray, contact: bool, pos: FloatArray, rot: FloatArray
+        self,
+        v_s: FloatArray,
+        contact: bool,
+        pos: FloatArray,
+        rot: FloatArray,
+        normal: FloatArray | None = None,
     ) -> tuple[FloatArray, FloatArray, bool]:
-        """Bound the wanted velocity ``v_s`` (surface frame, m/s; ``contact``: the normal part
-        unbounded in rate) and set mink's targets from the tip's position ``pos`` (m) and
-        rotation ``rot``. Returns the bounded velocity in world axes and in the surface frame
-        (m/s), and whether a bound was active."""
+        """Bound the wanted velocity ``v_s`` (surface frame, m/s; ``contact``: the part along
+        ``normal`` — world, default the told normal — unbounded in rate) and set mink's targets
+        from the tip's position ``pos`` (m) and rotation ``rot``. Returns the bounded velocity
+        in world axes and in the surface frame (m/s), and whether a bound was active."""
         dt = self.dt
         v_w = self._rs @ v_s
         v_prev = self.v_prev
         if contact:
-            v_prev = v_prev + self._normal * float((v_w - v_prev) @ self._normal)
+            n = self._normal if normal is None else normal
+            v_prev = v_prev + n * float((v_w - v_prev) @ n)
         v_w, limited = bound_velocity(v_w, v_prev, dt)
         self.v_prev = v_w
         self.ik.set_position(pos + v_w * dt)

@@ -14,7 +14,8 @@ through :class:`ContactLaws`, which wraps the function
   known, the latched loss flag, the debounce count, the time below the loss floor (s) and
   the force PI's integral (N·s);
 * ``inputs`` (:data:`LAW_INPUTS`): desired force f_des (N), measured force f_meas (N), tip
-  height above the believed plane (m);
+  height above the believed plane (m), and the predicted rise of the surface under the pen
+  this tick (m, the phase machine's ``advance``; 0 without a slope estimate);
 * ``settings`` (:data:`LAW_SETTINGS`): the phase machine's settings (with ``dt``, s), the
   PI's kp, ki (1/s), leak λ (1/s) and cap (N), and the touch-down law's settings
   (:mod:`~kdtransfer.control.shared.touchdown`; its shaped end of RAMP_UP, off with
@@ -65,7 +66,7 @@ LAW_STATE = (
     "below_time",
     "integral",
 )
-LAW_INPUTS = ("f_des", "f_meas", "height")
+LAW_INPUTS = ("f_des", "f_meas", "height", "advance")
 LAW_SETTINGS = PHASE_SETTINGS + PI_SETTINGS + TOUCHDOWN_SETTINGS
 LIBRARY_NAME = "kdtransfer_contact_laws"
 _CONTACT = frozenset((ContactPhase.RAMP_UP, ContactPhase.DRAW, ContactPhase.RAMP_DOWN))
@@ -77,10 +78,12 @@ def law_function() -> ca.Function:
     inputs = ca.SX.sym("inputs", len(LAW_INPUTS))
     settings = ca.SX.sym("settings", len(LAW_SETTINGS))
     st = {k: state[i] for i, k in enumerate(LAW_STATE)}
-    f_des, f_meas, height = (inputs[i] for i in range(len(LAW_INPUTS)))
+    f_des, f_meas, height, advance = (inputs[i] for i in range(len(LAW_INPUTS)))
     s = {k: settings[i] for i, k in enumerate(LAW_SETTINGS)}
     td = {k: s[k] for k in TOUCHDOWN_SETTINGS}
-    new = phase_step(st, f_des, f_meas, height, s, lambda f, g, r: ramp_up_rate(f, g, r, td))
+    new = phase_step(
+        st, f_des, f_meas, height, s, lambda f, g, r: ramp_up_rate(f, g, r, td), advance
+    )
     pi = {k: s[k] for k in PI_SETTINGS}
     contact = in_contact(new["phase"])
     u, new["integral"] = force_pi_step(st["integral"], new["f_ref"], f_meas, contact, pi, s["dt"])
@@ -179,11 +182,14 @@ class ContactLaws:
         base = 0.0 if self.contact_height is None else self.contact_height
         return base + self.s.hover
 
-    def update(self, f_des: float, f_meas: float, height: float) -> ContactPhase:
+    def update(
+        self, f_des: float, f_meas: float, height: float, advance: float = 0.0
+    ) -> ContactPhase:
         """Advance one tick: ``f_des`` desired force (N), ``f_meas`` measured force (N),
-        ``height`` tip height above the believed plane (m). Returns the new phase."""
+        ``height`` tip height above the believed plane (m), ``advance`` the predicted rise of
+        the surface under the pen this tick (m). Returns the new phase."""
         inp = self._inputs
-        inp[0], inp[1], inp[2] = f_des, f_meas, height
+        inp[0], inp[1], inp[2], inp[3] = f_des, f_meas, height, advance
         self._call()
         self._state[:] = self._next
         self._read(self._next.tolist(), float(self._u[0]))
