@@ -75,12 +75,12 @@ from kdtransfer.control.admittance.limits import (
     saturate,
 )
 from kdtransfer.control.admittance.safe_output import JointClip, Retreat, SafeOutput
-from kdtransfer.control.admittance.surface_estimate import EstimatedSurface
 from kdtransfer.control.admittance.stages import (
     DEFAULT_APPROACH_TIMEOUT,
     StrokeStages,
     default_phases,
 )
+from kdtransfer.control.admittance.surface_estimate import EstimatedSurface
 from kdtransfer.control.admittance.tip_command import TipCommand
 from kdtransfer.control.admittance.tip_motion import (
     height_speed,

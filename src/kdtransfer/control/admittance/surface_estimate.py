@@ -90,7 +90,7 @@ class EstimatedSurface:
         (the normal force the laws act on, N; the predicted rise of the surface this tick, m)."""
         force = self._force
         has_tan = tangential is not None
-        if has_tan:
+        if tangential is not None:
             force[0], force[1] = float(tangential[0]), float(tangential[1])
         else:
             force[0] = force[1] = 0.0
