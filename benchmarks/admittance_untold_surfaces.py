@@ -1,0 +1,85 @@
+"""Whole-stroke scores of the admittance controller on surfaces it is not told about (issue 16),
+with and without its online surface estimate
+(:mod:`kdtransfer.control.admittance.surface_estimate`).
+
+The rows are those of ``benchmarks.untold_surfaces`` (12 cm line at 8 N on the Gen2's mat,
+``kd.sim.simulate(kd.sim.Scenario.line_drawing(force=8, controller_rate=rate, **row), seed=0)``),
+run by an ``AdmittanceController`` with ``SurfaceEstimateSettings()`` ("estimate") or
+``SurfaceEstimateSettings(enabled=False)`` ("told plane", the controller before the
+estimate), by default at 100 Hz (the Gen2's velocity interface). Scores are over the whole
+planned stroke in the true surface's coordinates (``kdtransfer.sim.metrics``). Deterministic
+for the seed (no wall-clock quantity).
+
+    python -m benchmarks.admittance_untold_surfaces
+    python -m benchmarks.admittance_untold_surfaces --only estimate --rows "tilt +5° about y"
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import warnings
+from typing import Any
+
+import kdtransfer as kd
+from benchmarks.untold_surfaces import HEADER, ROWS
+from kdtransfer.control.admittance.controller import AdmittanceController
+from kdtransfer.control.shared.surface_law import SurfaceEstimateSettings
+
+MODES = {
+    "estimate": SurfaceEstimateSettings(),
+    "told plane": SurfaceEstimateSettings(enabled=False),
+}
+
+
+def run(kwargs: dict[str, Any], rate: float, settings: SurfaceEstimateSettings) -> dict:
+    """The metrics of one row (``kwargs`` of ``Scenario.line_drawing``; ``_timeout``: the
+    scenario's and the controller's approach timeout, s)."""
+    kwargs = dict(kwargs)
+    timeout = kwargs.pop("_timeout", None)
+    scn = kd.sim.Scenario.line_drawing(force=8.0, controller_rate=rate, **kwargs)
+    extra = {}
+    if timeout is not None:
+        scn = dataclasses.replace(scn, approach_timeout=timeout)
+        extra["approach_timeout"] = timeout
+    robot = kd.robot.kinova_gen2()
+    ctrl = AdmittanceController(
+        robot,
+        dt=1.0 / rate,
+        surface=robot.default_surface(),
+        surface_estimate=settings,
+        **extra,
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", kd.sim.StrokeNotStartedWarning)
+        return kd.sim.simulate(scn, controller=ctrl, seed=0, raise_on_warning=False).metrics
+
+
+def row(name: str, kwargs: dict[str, Any], rate: float, mode: str) -> str:
+    m = run(kwargs, rate, MODES[mode])
+    return (
+        f"| {name} | {rate:.0f} Hz | {mode} | {100 * m['draw_completion']:.1f} % "
+        f"| {100 * m['force_rel_rmse']:.1f} % "
+        f"| {1e3 * m['path_rmse']:.2f} / {1e3 * m['path_max']:.2f} | {m['contact_losses']} "
+        f"| {m['velocity_violations']} / {m['torque_violations']} |"
+    )
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rate", type=float, nargs="*", default=[100.0])
+    ap.add_argument("--only", choices=sorted(MODES), default=None)
+    ap.add_argument("--rows", nargs="*", default=None, help="row names to run (default: all)")
+    a = ap.parse_args(argv)
+    modes = [a.only] if a.only else list(MODES)
+    print(HEADER, flush=True)
+    for rate in a.rate:
+        for name, kwargs in ROWS:
+            if a.rows and name not in a.rows:
+                continue
+            for mode in modes:
+                print(row(name, kwargs, rate, mode), flush=True)
+
+
+if __name__ == "__main__":
+    main()
