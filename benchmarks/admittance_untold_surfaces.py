@@ -4,9 +4,10 @@ with and without its online surface estimate
 
 The rows are those of ``benchmarks.untold_surfaces`` (12 cm line at 8 N on the Gen2's mat,
 ``kd.sim.simulate(kd.sim.Scenario.line_drawing(force=8, controller_rate=rate, **row), seed=0)``),
-run by an ``AdmittanceController`` with ``SurfaceEstimateSettings()`` ("estimate") or
-``SurfaceEstimateSettings(enabled=False)`` ("told plane", the controller before the
-estimate), by default at 100 Hz (the Gen2's velocity interface). Scores are over the whole
+run by an ``AdmittanceController`` with ``SurfaceEstimateSettings()`` ("estimate", the
+default: the pen kept perpendicular to the told plane), the same with
+``pen_follows_surface=True`` ("estimate + pen axis") or ``SurfaceEstimateSettings(enabled=False)``
+("told plane", the controller before the estimate), by default at 100 Hz (the Gen2's velocity interface). Scores are over the whole
 planned stroke in the true surface's coordinates (``kdtransfer.sim.metrics``). Deterministic
 for the seed (no wall-clock quantity).
 
@@ -27,14 +28,16 @@ from kdtransfer.control.admittance.controller import AdmittanceController
 from kdtransfer.control.shared.surface_law import SurfaceEstimateSettings
 
 MODES = {
-    "estimate": SurfaceEstimateSettings(),
-    "told plane": SurfaceEstimateSettings(enabled=False),
+    "estimate": (SurfaceEstimateSettings(), False),
+    "estimate + pen axis": (SurfaceEstimateSettings(), True),
+    "told plane": (SurfaceEstimateSettings(enabled=False), False),
 }
 
 
-def run(kwargs: dict[str, Any], rate: float, settings: SurfaceEstimateSettings) -> dict:
+def run(kwargs: dict[str, Any], rate: float, mode: str) -> dict:
     """The metrics of one row (``kwargs`` of ``Scenario.line_drawing``; ``_timeout``: the
-    scenario's and the controller's approach timeout, s)."""
+    scenario's and the controller's approach timeout, s) with the controller of ``mode``."""
+    settings, pen_follows = MODES[mode]
     kwargs = dict(kwargs)
     timeout = kwargs.pop("_timeout", None)
     scn = kd.sim.Scenario.line_drawing(force=8.0, controller_rate=rate, **kwargs)
@@ -48,6 +51,7 @@ def run(kwargs: dict[str, Any], rate: float, settings: SurfaceEstimateSettings) 
         dt=1.0 / rate,
         surface=robot.default_surface(),
         surface_estimate=settings,
+        pen_follows_surface=pen_follows,
         **extra,
     )
     with warnings.catch_warnings():
@@ -56,7 +60,7 @@ def run(kwargs: dict[str, Any], rate: float, settings: SurfaceEstimateSettings) 
 
 
 def row(name: str, kwargs: dict[str, Any], rate: float, mode: str) -> str:
-    m = run(kwargs, rate, MODES[mode])
+    m = run(kwargs, rate, mode)
     return (
         f"| {name} | {rate:.0f} Hz | {mode} | {100 * m['draw_completion']:.1f} % "
         f"| {100 * m['force_rel_rmse']:.1f} % "

@@ -125,6 +125,8 @@ class AdmittanceController:
         approach_timeout: s of approach without contact before ``"timeout"``.
         surface_estimate: :class:`SurfaceEstimateSettings` of the online slope estimate
             (default ``SurfaceEstimateSettings()``; ``enabled=False``: the told surface only).
+        pen_follows_surface: aim the pen along the estimated normal, not the told one
+            (default False: :mod:`~kdtransfer.control.admittance.surface_estimate`).
     """
 
     command = "velocity"  # the simulator drives the arm through its velocity servo
@@ -144,6 +146,7 @@ class AdmittanceController:
         latch_timeout: float = 0.25,
         approach_timeout: float = DEFAULT_APPROACH_TIMEOUT,
         surface_estimate: SurfaceEstimateSettings | None = None,
+        pen_follows_surface: bool = False,
     ) -> None:
         check_arguments(robot, dt, surface, gains, phases, approach_timeout)
         if surface_estimate is not None and not isinstance(
@@ -152,6 +155,10 @@ class AdmittanceController:
             raise ParameterError(
                 f"surface_estimate must be a SurfaceEstimateSettings or None, "
                 f"got {type(surface_estimate).__name__}"
+            )
+        if not isinstance(pen_follows_surface, bool):
+            raise ParameterError(
+                f"pen_follows_surface must be True or False, got {pen_follows_surface!r}"
             )
         self.approach_timeout = float(approach_timeout)
         self.clock = SetpointClock(dt, stale_timeout, latch_timeout)
@@ -191,7 +198,11 @@ class AdmittanceController:
         self._normal = self.surface.normal.copy()
         self.surface_estimate = surface_estimate or SurfaceEstimateSettings()
         self.estimate = EstimatedSurface(
-            self.surface, self.surface_estimate, self.dt, self.machine.s.contact_floor
+            self.surface,
+            self.surface_estimate,
+            self.dt,
+            self.machine.s.contact_floor,
+            pen_follows_surface,
         )
         self._told_goal = np.eye(3)
         retreat = Retreat(robot, self._normal, clip)
@@ -275,7 +286,7 @@ class AdmittanceController:
         ex, ey = float(p_xy[0]) - x, float(p_xy[1]) - y
         dist = math.hypot(ex, ey)
         f_meas = f_raw - self.tare.bias
-        tilt = pen_tilt(rot, est.normal_w)
+        tilt = pen_tilt(rot, est.pen_normal_w)
         stages = self.stages
         speed_sq = float(self.motion.v_prev @ self.motion.v_prev)
         approaching = stages.stage == "approach"  # the last tick's stage

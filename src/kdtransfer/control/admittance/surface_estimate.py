@@ -14,9 +14,12 @@ estimated normal (told frame) and R_s the told surface's rotation (world from to
   ``feed_forward``, the surface's rise under the sliding pen), plus the admittance law's
   normal speed along n̂: v = (v_x, v_y, κ g_act·v_xy) + v_n n̂ (the two are orthogonal for
   κ = 1). Out of contact (approach, lift) v_n is along the told normal, as before;
-* **the pen-axis target** (:meth:`EstimatedSurface.pen_goal`): the pen-perpendicular rotation
-  over the told surface turned by R_s R(n̂) R_sᵀ, R(n̂) the smallest rotation taking ẑ to n̂;
-  the pen's tilt for the pre-contact stage is measured from n̂ too;
+* **the pen-axis target** (:meth:`EstimatedSurface.pen_goal`, with ``pen_follows``): the
+  pen-perpendicular rotation over the told surface turned by R_s R(n̂) R_sᵀ, R(n̂) the smallest
+  rotation taking ẑ to n̂; the pen's tilt for the pre-contact stage is then measured from n̂
+  too. Off by default: at 100 Hz on the Gen2 turning the pen while it slides costs more
+  (joint 3 at its QP speed bound on a 15° slope, the stroke aborted; a noisier force on the
+  told plane) than a pen up to 15° off the normal does (README, "untold surfaces");
 * **the reference** (:meth:`EstimatedSurface.reference`): with ``map_reference`` the setpoint's
   (x, y) and in-plane velocity laid on the estimated plane (:func:`~kdtransfer.control.shared.
   surface_law.reference_map`), else as given;
@@ -41,7 +44,12 @@ from kdtransfer.interface.surface import SurfaceFrame
 
 class EstimatedSurface:
     """The slope estimate of one admittance controller over the told ``surface`` (module
-    docstring), stepped at ``dt`` (s) with the phase machine's ``contact_floor`` (N)."""
+    docstring), stepped at ``dt`` (s) with the phase machine's ``contact_floor`` (N);
+    ``pen_follows``: the pen-axis target follows the estimated normal.
+
+    Attributes (after :meth:`step`): ``g_act``; ``normal_s``, ``normal_w`` n̂(g_act) in the
+    told frame and in world axes; ``pen_normal_w`` the normal the pen is aimed along (world).
+    """
 
     def __init__(
         self,
@@ -49,8 +57,10 @@ class EstimatedSurface:
         settings: SurfaceEstimateSettings,
         dt: float,
         contact_floor: float,
+        pen_follows: bool = False,
     ) -> None:
         self.settings = settings
+        self.pen_follows = pen_follows
         self.laws = SurfaceLaws(settings, dt, contact_floor)
         self._rs = surface.rotation.copy()
         self._rt = np.ascontiguousarray(self._rs.T)
@@ -71,6 +81,7 @@ class EstimatedSurface:
         self.normal_s = laws.normal  # told frame
         self.normal_w = self._rs @ self.normal_s  # world
         self._turn = self._rs @ laws.rotation @ self._rt  # world: told normal → n̂
+        self.pen_normal_w = self.normal_w if self.pen_follows else self._told_normal
 
     @property
     def slope(self) -> tuple[float, float]:
@@ -122,6 +133,7 @@ class EstimatedSurface:
         return np.array([vx, vy, rise]) + v_n * self.normal_s
 
     def pen_goal(self, told_goal: FloatArray) -> FloatArray:
-        """The pen-perpendicular rotation over the estimated surface (world from tip) from the
-        one over the told surface ``told_goal``."""
-        return self._turn @ told_goal
+        """The pen's orientation target (world from tip) from the pen-perpendicular rotation
+        over the told surface ``told_goal``: turned onto the estimated normal with
+        ``pen_follows``, else ``told_goal`` itself."""
+        return self._turn @ told_goal if self.pen_follows else told_goal
