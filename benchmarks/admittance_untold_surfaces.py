@@ -6,10 +6,11 @@ The rows are those of ``benchmarks.untold_surfaces`` (12 cm line at 8 N on the G
 ``kd.sim.simulate(kd.sim.Scenario.line_drawing(force=8, controller_rate=rate, **row), seed=0)``),
 run by an ``AdmittanceController`` with ``SurfaceEstimateSettings()`` ("estimate", the
 default: the pen kept perpendicular to the told plane), the same with
-``pen_follows_surface=True`` ("estimate + pen axis") or ``SurfaceEstimateSettings(enabled=False)``
-("told plane", the controller before the estimate), by default at 100 Hz (the Gen2's velocity interface). Scores are over the whole
-planned stroke in the true surface's coordinates (``kdtransfer.sim.metrics``). Deterministic
-for the seed (no wall-clock quantity).
+``pen_follows_surface=True`` ("estimate + pen axis") or
+``SurfaceEstimateSettings(enabled=False)`` ("told plane", the controller before the estimate),
+by default at 100 Hz (the Gen2's velocity interface). Scores are over the whole planned stroke
+in the true surface's coordinates (``kdtransfer.sim.metrics``). Deterministic for the seed (no
+wall-clock quantity).
 
     python -m benchmarks.admittance_untold_surfaces
     python -m benchmarks.admittance_untold_surfaces --only estimate --rows "tilt +5° about y"
