@@ -105,12 +105,12 @@ def test_without_the_estimate_the_force_lags_the_slope(robot):
 
 
 def test_the_pen_follows_the_estimated_normal_only_when_asked(robot, estimate_run):
-    ctrl, sim, outs, _ = estimate_run
+    ctrl, sim, _, _ = estimate_run
     n_told = ctrl.surface.normal
     n_true = ctrl.surface.rotation @ sim.n
-    rot_mid = robot.tip_pose(sim.q).rotation  # after the stroke: the last posture held
-    assert pen_tilt(rot_mid, n_told) < math.radians(1.0)  # default: perpendicular to told
-    ctrl_f, sim_f, _, _ = run(robot, pen_follows=True)
+    rot_end = robot.tip_pose(sim.q).rotation  # after the stroke: the last posture held
+    assert pen_tilt(rot_end, n_told) < math.radians(1.0)  # default: perpendicular to told
+    _, sim_f, _, _ = run(robot, pen_follows=True)
     rot_f = robot.tip_pose(sim_f.q).rotation
     assert pen_tilt(rot_f, n_true) < math.radians(1.5)
     assert pen_tilt(rot_f, n_told) > math.radians(8.0)
