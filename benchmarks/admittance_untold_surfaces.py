@@ -14,6 +14,10 @@ wall-clock quantity).
 
     python -m benchmarks.admittance_untold_surfaces
     python -m benchmarks.admittance_untold_surfaces --only estimate --rows "tilt +5° about y"
+    python -m benchmarks.admittance_untold_surfaces --nominal   # README's nominal admittance rows
+
+``--nominal`` runs the admittance controller's nominal rows instead (8 N and 2 N lines, the
+untold 5° tilt and ±5 mm offsets of README's "before → after" table).
 """
 
 from __future__ import annotations
@@ -28,6 +32,13 @@ from benchmarks.untold_surfaces import HEADER, ROWS
 from kdtransfer.control.admittance.controller import AdmittanceController
 from kdtransfer.control.shared.surface_law import SurfaceEstimateSettings
 
+NOMINAL_ROWS: list[tuple[str, dict[str, Any]]] = [
+    ("8 N", {}),
+    ("2 N", {"force": 2.0}),
+    ("8 N, tilt 5° (untold)", {"surface_tilt_deg": 5.0}),
+    ("8 N, offset +5 mm", {"surface_offset": 0.005}),
+    ("8 N, offset −5 mm", {"surface_offset": -0.005}),
+]
 MODES = {
     "estimate": (SurfaceEstimateSettings(), False),
     "estimate + pen axis": (SurfaceEstimateSettings(), True),
@@ -41,7 +52,8 @@ def run(kwargs: dict[str, Any], rate: float, mode: str) -> dict:
     settings, pen_follows = MODES[mode]
     kwargs = dict(kwargs)
     timeout = kwargs.pop("_timeout", None)
-    scn = kd.sim.Scenario.line_drawing(force=8.0, controller_rate=rate, **kwargs)
+    force = kwargs.pop("force", 8.0)
+    scn = kd.sim.Scenario.line_drawing(force=force, controller_rate=rate, **kwargs)
     extra = {}
     if timeout is not None:
         scn = dataclasses.replace(scn, approach_timeout=timeout)
@@ -64,7 +76,7 @@ def row(name: str, kwargs: dict[str, Any], rate: float, mode: str) -> str:
     m = run(kwargs, rate, mode)
     return (
         f"| {name} | {rate:.0f} Hz | {mode} | {100 * m['draw_completion']:.1f} % "
-        f"| {100 * m['force_rel_rmse']:.1f} % "
+        f"| {100 * m['force_rel_rmse']:.2f} % "
         f"| {1e3 * m['path_rmse']:.2f} / {1e3 * m['path_max']:.2f} | {m['contact_losses']} "
         f"| {m['velocity_violations']} / {m['torque_violations']} |"
     )
@@ -75,11 +87,13 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--rate", type=float, nargs="*", default=[100.0])
     ap.add_argument("--only", choices=sorted(MODES), default=None)
     ap.add_argument("--rows", nargs="*", default=None, help="row names to run (default: all)")
+    ap.add_argument("--nominal", action="store_true", help="the nominal rows instead")
     a = ap.parse_args(argv)
+    rows = NOMINAL_ROWS if a.nominal else ROWS
     modes = [a.only] if a.only else list(MODES)
     print(HEADER, flush=True)
     for rate in a.rate:
-        for name, kwargs in ROWS:
+        for name, kwargs in rows:
             if a.rows and name not in a.rows:
                 continue
             for mode in modes:
