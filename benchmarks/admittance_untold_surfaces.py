@@ -17,6 +17,7 @@ wall-clock quantity).
     python -m benchmarks.admittance_untold_surfaces --nominal   # README's nominal admittance rows
 
     python -m benchmarks.admittance_untold_surfaces --tick      # the estimate's cost per tick
+    python -m benchmarks.admittance_untold_surfaces --force-direction --only estimate
 
 The rows add "tilt −10° about y, approach_timeout 6 s" (as for −15°: the surface falling away
 below the start needs more than the scenario's 3 s to reach). ``--nominal`` runs the
@@ -178,7 +179,15 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--rows", nargs="*", default=None, help="row names to run (default: all)")
     ap.add_argument("--nominal", action="store_true", help="the nominal rows instead")
     ap.add_argument("--tick", action="store_true", help="the estimate's cost per tick")
+    ap.add_argument(
+        "--force-direction",
+        action="store_true",
+        help="the estimate modes with use_force_direction=True (the slope across the stroke)",
+    )
     a = ap.parse_args(argv)
+    if a.force_direction:
+        for mode in ("estimate", "estimate + pen axis"):
+            MODES[mode] = (SurfaceEstimateSettings(use_force_direction=True), MODES[mode][1])
     if a.tick:
         print(tick_cost(), flush=True)
         return
