@@ -92,9 +92,10 @@ def test_the_estimate_finds_the_slope_and_holds_the_force_on_it(estimate_run):
     # the true normal force stays at the reference: the surface's rise is fed forward
     assert np.max(np.abs(f_true[idx] - 8.0)) < 0.5
     assert all(outs[i][1].ok for i in idx)
-    # the contact height follows the estimated surface: it is where the tip is
-    info = outs[idx[-1]][1].info
-    assert info["surface_height"] == pytest.approx(info["tip"][2], abs=1e-3)
+    # the contact height (against which loss is decided) moves with the predicted rise, so it
+    # stays where the tip is (tracked by its 0.1 s filter alone it lags by 1.2 mm)
+    lag = [abs(outs[i][1].info["surface_height"] - outs[i][1].info["tip"][2]) for i in idx]
+    assert max(lag) < 1e-4
 
 
 def test_without_the_estimate_the_force_lags_the_slope(robot):
