@@ -28,9 +28,9 @@ class TiltedSpring:
     """q ← q + q̇ dt on the spring plane z = SLOPE·x (told frame): the force k·d along its
     normal n for a depth d, read as a wrist F/T would (told-frame x, y and normal components)."""
 
-    def __init__(self, robot, q0) -> None:
+    def __init__(self, robot, q0, told) -> None:
         self.robot, self.q = robot, np.array(q0, dtype=float)
-        self.told = kd.control.SurfaceFrame()
+        self.told = told
         self.n = np.array([-SLOPE, 0.0, 1.0]) / math.hypot(1.0, SLOPE)
 
     def tip(self) -> np.ndarray:
@@ -42,13 +42,16 @@ class TiltedSpring:
         return K_SPRING * depth * self.n
 
 
-def run(robot, settings=None, pen_follows=False, force=8.0):
+def run(robot, settings=None, pen_follows=False, force=8.0, told=None):
+    """The stroke over the told plane ``told`` (default: the mat) whose real surface rises
+    along its x by SLOPE."""
+    told = told or kd.control.SurfaceFrame()
     x0 = -LINE / 2
-    q0 = kd.control.start_posture(robot, xy=(x0, 0.0), height=0.01 + SLOPE * x0)
+    q0 = kd.control.start_posture(robot, told, xy=(x0, 0.0), height=0.01 + SLOPE * x0)
     ctrl = AdmittanceController(
-        robot, dt=DT, surface_estimate=settings, pen_follows_surface=pen_follows
+        robot, dt=DT, surface=told, surface_estimate=settings, pen_follows_surface=pen_follows
     )
-    sim = TiltedSpring(robot, q0)
+    sim = TiltedSpring(robot, q0, told)
     qdot = np.zeros(6)
     s_draw, outs, f_true = None, [], []
     for k in range(round(5.0 / DT)):
@@ -96,6 +99,24 @@ def test_the_estimate_finds_the_slope_and_holds_the_force_on_it(estimate_run):
     # stays where the tip is (tracked by its 0.1 s filter alone it lags by 1.2 mm)
     lag = [abs(outs[i][1].info["surface_height"] - outs[i][1].info["tip"][2]) for i in idx]
     assert max(lag) < 1e-4
+
+
+def test_the_estimate_is_in_the_told_frame_of_a_turned_and_tilted_board(robot):
+    """A told board turned 90° about the vertical and tilted 8° about its x axis: the slope is
+    found in its frame and the force held (a world/told mix-up of the tip velocity or the
+    normal would show here, not on the mat, whose frame is the world's)."""
+    c, s = math.cos(math.radians(8.0)), math.sin(math.radians(8.0))
+    rz = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    told = kd.control.SurfaceFrame(origin=np.array([0.45, 0.0, 0.0]), rotation=rz @ rx)
+    ctrl, sim, outs, f_true = run(robot, told=told)
+    idx = mid_stroke(outs, f_true)
+    n_world = told.rotation @ sim.n  # the real surface's normal, world
+    np.testing.assert_allclose(ctrl.estimate.normal_w, n_world, atol=0.01)
+    gx, gy = outs[idx[-1]][1].info["surface_slope"]
+    assert gx == pytest.approx(SLOPE, rel=0.05) and abs(gy) < 2e-3
+    assert np.max(np.abs(f_true[idx] - 8.0)) < 0.5
+    assert all(outs[i][1].ok for i in idx)
 
 
 def test_without_the_estimate_the_force_lags_the_slope(robot):
