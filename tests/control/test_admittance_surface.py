@@ -160,7 +160,7 @@ def test_info_has_the_surface_keys_and_reset_clears_the_estimate(robot, estimate
 def test_tip_velocity_on_the_estimated_plane():
     surface = kd.control.SurfaceFrame()
     est = EstimatedSurface(surface, SurfaceEstimateSettings(slope_noise=0.0), DT, 0.5)
-    est.laws._g[:] = (0.2, -0.1)
+    est.laws._g[:2] = (0.2, -0.1)
     est.step(False, 0.0, 0.0)  # not pressing: g held, the normal and rotation updated
     n = est.normal_s
     np.testing.assert_allclose(n, np.array([-0.2, 0.1, 1.0]) / math.sqrt(1.05))
@@ -173,7 +173,7 @@ def test_tip_velocity_on_the_estimated_plane():
     told_goal = surface.tool_rotation(0.3)
     np.testing.assert_array_equal(est.pen_goal(told_goal), told_goal)  # pen_follows off
     follow = EstimatedSurface(surface, SurfaceEstimateSettings(slope_noise=0.0), DT, 0.5, True)
-    follow.laws._g[:] = (0.2, -0.1)
+    follow.laws._g[:2] = (0.2, -0.1)
     follow.step(False, 0.0, 0.0)
     goal = follow.pen_goal(told_goal)
     np.testing.assert_allclose(goal[:, 2], -follow.normal_w, atol=1e-14)  # pen along −n̂
@@ -186,7 +186,7 @@ def test_reference_on_the_estimated_plane_only_with_map_reference():
     for on in (False, True):
         st = SurfaceEstimateSettings(slope_noise=0.0, map_reference=on)
         est = EstimatedSurface(surface, st, DT, 0.5)
-        est.laws._g[:] = (SLOPE, 0.0)
+        est.laws._g[:2] = (SLOPE, 0.0)
         est.step(False, 0.0, 0.0)
         p2, v2 = est.reference(p, v)
         c = math.cos(math.radians(10.0)) if on else 1.0

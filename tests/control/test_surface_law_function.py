@@ -61,7 +61,7 @@ def test_compiled_laws_equal_the_surface_law_expressions(seed):
     sl = laws(st)
     for _ in range(20):
         g = rng.uniform(-0.3, 0.3, 2)
-        sl._g[:] = g
+        sl._g[:2] = g
         v = np.array([*rng.uniform(-0.1, 0.1, 2), rng.uniform(-0.02, 0.02)])
         f = np.array([*rng.uniform(-2, 2, 2), rng.uniform(1, 10)])
         f_n = sl.measure(v, f, True)
@@ -75,7 +75,7 @@ def test_compiled_laws_equal_the_surface_law_expressions(seed):
 def test_measure_projects_the_force_and_predicts_the_rise():
     sl = laws()
     g = np.array([0.2, -0.1])
-    sl._g[:] = g
+    sl._g[:2] = g
     g_act = g * (g @ g) / (g @ g + 0.02**2)
     n = np.array([-g_act[0], -g_act[1], 1.0]) / math.sqrt(1 + g_act @ g_act)
     v, f = np.array([0.05, 0.02, 0.0]), np.array([1.0, -0.5, 8.0])
@@ -83,7 +83,7 @@ def test_measure_projects_the_force_and_predicts_the_rise():
     assert sl.advance == pytest.approx(float(g_act @ v[:2]) * DT, rel=1e-12)
     assert sl.measure(v, f, False) == 8.0  # no tangential reading: the told normal's channel
     no_proj = laws(SurfaceEstimateSettings(project_force=False))
-    no_proj._g[:] = g
+    no_proj._g[:2] = g
     assert no_proj.measure(v, f, True) == 8.0  # the told normal's component
 
 
