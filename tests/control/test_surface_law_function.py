@@ -32,7 +32,7 @@ def _direct_function() -> ca.Function:
     sv = ca.SX.sym("s", len(SURFACE_SETTINGS))
     s = {k: sv[i] for i, k in enumerate(SURFACE_SETTINGS)}
     n = unit_normal(acted_slope(g, s))
-    g_next = slope_step(g, v, f, pressing, has_tan, s, DT)
+    g_next = slope_step(g, 1.0, v, f, pressing, has_tan, s, DT)[:2]
     outs = [g_next, acted_slope(g_next, s), n, ca.dot(n, f)]
     return ca.Function("direct", [g, v, f, has_tan, pressing, sv], outs)
 
@@ -61,7 +61,7 @@ def test_compiled_laws_equal_the_surface_law_expressions(seed):
     sl = laws(st)
     for _ in range(20):
         g = rng.uniform(-0.3, 0.3, 2)
-        sl._g[:2] = g
+        sl._g[:2], sl._g[2] = g, 1.0
         v = np.array([*rng.uniform(-0.1, 0.1, 2), rng.uniform(-0.02, 0.02)])
         f = np.array([*rng.uniform(-2, 2, 2), rng.uniform(1, 10)])
         f_n = sl.measure(v, f, True)

@@ -8,7 +8,7 @@ expressions. The hybrid controller compiles them into its tick kernel; the admit
 controller steps them through :class:`SurfaceLaws`, which wraps two functions, in the kernel's
 order of a tick:
 
-    surface_measure(g, inputs, settings) → (g_act, n̂, f_n, advance)
+    surface_measure(state, inputs, settings) → (g_act, n̂, f_n, advance)
 
 before the contact-phase machine: the slope acted on g_act = acted_slope(g), its normal n̂(g_act)
 (told frame), the normal force the machine sees f_n (f·n̂ with a tangential reading and
@@ -16,13 +16,14 @@ before the contact-phase machine: the slope acted on g_act = acted_slope(g), its
 under the pen this tick, advance = g_act·v_xy dt (m, the phase machine's contact height moves
 with it, so contact loss is decided against the estimated surface);
 
-    surface_step(g, inputs, settings) → (g_next, g_act, n̂, rotation)
+    surface_step(state, inputs, settings) → (state_next, g_act, n̂, rotation)
 
-after it: the estimate's step g_next = slope_step(g, …), measured only while *pressing* — in a
-contact phase, f_n above the contact floor and the force reference steady (|Δf_ref| ≤
-``steady_force_rate``·dt), exactly the kernel's gate — then the slope acted on, its normal and
-``rotation`` (3 × 3, column-major), the smallest rotation taking ẑ to n̂ = (a, b, c) (Rodrigues,
-told frame)::
+with ``state`` = (g_x, g_y, ι), the slope estimate and its information (the kernel's ``gx``,
+``gy``, ``gw``); after it the estimate's step (g, ι)_next = slope_step(g, ι, …), measured
+only while *pressing* — in a contact phase, f_n above the contact floor and the force
+reference steady (|Δf_ref| ≤ ``steady_force_rate``·dt), exactly the kernel's gate — then the
+slope acted on, its normal and ``rotation`` (3 × 3, column-major), the smallest rotation
+taking ẑ to n̂ = (a, b, c) (Rodrigues, told frame)::
 
     R = [[1 − a²/(1+c), −ab/(1+c), a], [−ab/(1+c), 1 − b²/(1+c), b], [−a, −b, c]]
 
@@ -78,7 +79,7 @@ LIBRARY_NAME = "kdtransfer_surface_laws"
 
 
 def _symbols() -> tuple[ca.SX, ca.SX, ca.SX, dict[str, ca.SX], dict[str, ca.SX]]:
-    g = ca.SX.sym("g", 2)
+    g = ca.SX.sym("state", 3)
     inputs = ca.SX.sym("inputs", len(SURFACE_INPUTS))
     settings = ca.SX.sym("settings", len(FUNCTION_SETTINGS))
     inp = {k: inputs[i] for i, k in enumerate(SURFACE_INPUTS)}
@@ -104,8 +105,8 @@ def tilt_rotation(n: ca.SX) -> ca.SX:
 
 def measure_function() -> ca.Function:
     """``surface_measure`` of the module docstring (SX, not yet compiled)."""
-    g, inputs, settings, inp, s = _symbols()
-    g_act = acted_slope(g, s)
+    state, inputs, settings, inp, s = _symbols()
+    g_act = acted_slope(state[:2], s)
     n = unit_normal(g_act)
     f = _force(inp)
     projected = ca.logic_and(s["project_force"] > 0.5, inp["has_tangential"] > 0.5)
@@ -113,30 +114,31 @@ def measure_function() -> ca.Function:
     advance = (g_act[0] * inp["vx"] + g_act[1] * inp["vy"]) * s["dt"]
     return ca.Function(
         "surface_measure",
-        [g, inputs, settings],
+        [state, inputs, settings],
         [g_act, n, f_n, advance],
-        ["g", "inputs", "settings"],
+        ["state", "inputs", "settings"],
         ["g_act", "normal", "f_n", "advance"],
     )
 
 
 def step_function() -> ca.Function:
     """``surface_step`` of the module docstring (SX, not yet compiled)."""
-    g, inputs, settings, inp, s = _symbols()
+    state, inputs, settings, inp, s = _symbols()
     contact = inp["contact"] > 0.5
     pressing = ca.logic_and(contact, inp["f_meas"] > s["contact_floor"])
     steady = ca.fabs(inp["f_ref"] - inp["f_ref_prev"]) <= s["steady_force_rate"] * s["dt"]
     pressing = ca.logic_and(pressing, steady)  # a changing force changes the indentation
     v_s = ca.vertcat(inp["vx"], inp["vy"], inp["vz"])
-    g_next = slope_step(g, v_s, _force(inp), pressing, inp["has_tangential"], s, s["dt"])
-    g_act = acted_slope(g_next, s)
+    f = _force(inp)
+    nxt = slope_step(state[:2], state[2], v_s, f, pressing, inp["has_tangential"], s, s["dt"])
+    g_act = acted_slope(nxt[:2], s)
     n = unit_normal(g_act)
     return ca.Function(
         "surface_step",
-        [g, inputs, settings],
-        [g_next, g_act, n, tilt_rotation(n)],
-        ["g", "inputs", "settings"],
-        ["g_next", "g_act", "normal", "rotation"],
+        [state, inputs, settings],
+        [nxt, g_act, n, tilt_rotation(n)],
+        ["state", "inputs", "settings"],
+        ["state_next", "g_act", "normal", "rotation"],
     )
 
 
@@ -161,13 +163,13 @@ class SurfaceLaws:
         self.settings = settings
         values = {**settings.values(), "dt": float(dt), "contact_floor": float(contact_floor)}
         self._settings = np.array([values[k] for k in FUNCTION_SETTINGS])
-        self._g = np.zeros(2)
+        self._g = np.zeros(3)  # (g_x, g_y, ι)
         self._inputs = np.zeros(len(SURFACE_INPUTS))
         self._g_act = np.zeros(2)
         self._n = np.zeros(3)
         self._f_n = np.zeros(1)
         self._advance = np.zeros(1)
-        self._g_next = np.zeros(2)
+        self._g_next = np.zeros(3)
         self._rot = np.zeros(9)  # column-major
         measure, step = compiled_functions()
         args = [self._g, self._inputs, self._settings]
