@@ -15,11 +15,12 @@ Usage:
 
 and stores per tick the torque, the status, the flags and ``info`` written out as text (every
 key in order with its value's type and ``repr``; the wall-clock timers ``dynamics_us``,
-``build_us``, ``solve_us``, ``tick_us`` and ``safety_us`` are left out; ``qp_force``, ProxSuite's
-unrounded force, whose last bits differ between processes, is stored apart). ``compare`` reports
-``np.array_equal`` for every array of the two files (``qp_force``: NaN in the same places and
-within ``QP_FORCE_TOL``) and exits 1 on any difference: a change that is meant to leave the
-controller's behaviour alone must leave every array equal.
+``build_us``, ``solve_us``, ``tick_us`` and ``safety_us`` are left out; ``qp_force``, the
+unrounded force, and ``iterations`` are stored apart: on backend ticks ProxSuite's last bits,
+and on a rare tick its iteration count, differ between two processes of the same code).
+``compare`` reports ``np.array_equal`` for every array of the two files (``qp_force`` and
+``iterations``: NaN in the same places and within :data:`UNROUNDED`) and exits 1 on any
+difference: a change meant to leave the controller's behaviour alone must pass.
 """
 
 from __future__ import annotations
@@ -36,9 +37,9 @@ from kdtransfer.control import HybridForcePositionController, RobotState, Setpoi
 
 TIMERS = frozenset({"dynamics_us", "build_us", "solve_us", "tick_us", "safety_us"})
 # ProxSuite's solution differs between processes in its last bits (the torque is rounded to
-# 1e-9 N·m for this reason): info["qp_force"] is stored apart and compared within QP_FORCE_TOL
-UNROUNDED = "qp_force"
-QP_FORCE_TOL = 1e-9  # N
+# 1e-9 N·m for this reason), and so, on a rare tick, does its iteration count: info["qp_force"]
+# and info["iterations"] are stored apart and compared within these tolerances
+UNROUNDED = {"qp_force": 1e-9, "iterations": 1}  # N, iterations
 
 
 def describe(value: Any) -> str:
@@ -54,7 +55,7 @@ def describe(value: Any) -> str:
 
 
 def info_text(info: dict[str, Any]) -> str:
-    return describe({k: v for k, v in info.items() if k not in TIMERS and k != UNROUNDED})
+    return describe({k: v for k, v in info.items() if k not in TIMERS and k not in UNROUNDED})
 
 
 class Recorder(HybridForcePositionController):
@@ -76,7 +77,8 @@ def _store(out: dict[str, np.ndarray], name: str, log: Sequence[Any]) -> None:
     out[name + "_flags"] = np.array([int(o.flags) for o in log])
     out[name + "_info"] = np.array([info_text(o.info) for o in log])
     out[name + "_qdot"] = np.array([describe(o.qdot) for o in log])
-    out[name + "_qp_force"] = np.array([o.info[UNROUNDED] for o in log], dtype=float)
+    for key in UNROUNDED:
+        out[f"{name}_{key}"] = np.array([o.info[key] for o in log], dtype=float)
 
 
 def closed_loop(out: dict[str, np.ndarray]) -> None:
@@ -141,7 +143,7 @@ def bad_inputs(out: dict[str, np.ndarray]) -> None:
     over_v = 1.2 * robot.limits.velocity
     script: list[tuple[Any, Any]] = []
     t = 0.0
-    for k in range(40):  # a few good ticks first (no posture yet, then the tare)
+    for _ in range(40):  # a few good ticks first (no posture yet, then the tare)
         t += 1e-3
         script.append((st(t), sp(t)))
     for s_kw, p_kw in [
@@ -210,14 +212,16 @@ def compare(a_path: str, b_path: str) -> int:
     bad = sorted(set(a.files) ^ set(b.files))
     for key in sorted(set(a.files) & set(b.files)):
         x, y = a[key], b[key]
-        if key.endswith(UNROUNDED) and x.shape == y.shape:
+        tol = next((t for k, t in UNROUNDED.items() if key.endswith("_" + k)), None)
+        if tol is not None and x.shape == y.shape:
             same = bool(np.array_equal(np.isnan(x), np.isnan(y)))
-            err = float(np.nanmax(np.abs(x - y), initial=0.0)) if same else math.inf
-            same = same and err <= QP_FORCE_TOL
-            print(f"{key:18s} {str(x.shape):12s} max |difference| {err:.1e} N: {same}")
+            diff = np.abs(x - y)[~np.isnan(x)] if same else np.array([math.inf])
+            err, n = float(diff.max(initial=0.0)), int(np.count_nonzero(diff))
+            same = same and err <= tol
+            print(f"{key:18s} {x.shape!s:12s} {n} ticks differ, at most {err:.1e}: {same}")
         else:
             same = x.shape == y.shape and np.array_equal(x, y)
-            print(f"{key:18s} {str(x.shape):12s} {'equal' if same else 'DIFFERENT'}")
+            print(f"{key:18s} {x.shape!s:12s} {'equal' if same else 'DIFFERENT'}")
         if not same:
             bad.append(key)
     print("all equal" if not bad else f"differences: {bad}")
