@@ -103,7 +103,7 @@ def kernel_tick(ctrl, q, v, setpoint=None, force: float = 0.0):
     q, v = np.array(q, dtype=float), np.array(v, dtype=float)
     sp = Setpoint(p=np.zeros(2)) if setpoint is None else setpoint
     loaded = ctrl.kernel.load(RobotState(q, v, float(force), None, 0.0), sp)
-    assert not isinstance(loaded, str), loaded
+    assert isinstance(loaded, tuple), loaded
     pin.computeAllTerms(ctrl.robot.model, ctrl.robot.data, q, v)
     ctrl.kernel.eval_tick()
     return ctrl.lb.copy(), ctrl.ub.copy(), ctrl.kernel.tick_out.copy()
@@ -466,7 +466,7 @@ def test_setpoint_checks_at_their_bounds_python(robot):
     checker = InputChecker(robot.limits)
     for name, sp, ok in _setpoints():
         res = checker.setpoint(sp)
-        assert (not isinstance(res, str)) is ok, (name, sp, res)
+        assert isinstance(res, tuple) is ok, (name, sp, res)
 
 
 @pytest.mark.parametrize("dt", RATES, ids=_id)

@@ -83,7 +83,7 @@ from kdtransfer.control.admittance.tip_motion import (
     pre_contact_velocity,
 )
 from kdtransfer.control.shared.contact_law_function import ContactLaws
-from kdtransfer.control.shared.input_checks import InputChecker
+from kdtransfer.control.shared.input_checks import InputChecker, InvalidInput
 from kdtransfer.control.shared.limit_margins import check_force_cap
 from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.control.shared.setpoint_clock import SetpointClock
@@ -211,9 +211,11 @@ class AdmittanceController:
     def _step(self, state: Any, setpoint: Any) -> ControlOutput:
         t_start = time.perf_counter()
         parsed = self.checker.state(state)
-        if isinstance(parsed, str):
+        if isinstance(parsed, InvalidInput):
             return self._safe(
-                ControllerStatus.INVALID_STATE, *usable_parts(self.checker, state, parsed), parsed
+                ControllerStatus.INVALID_STATE,
+                *usable_parts(self.checker, state, parsed),
+                parsed.reason,
             )
         q, _v, f_raw, _tan = parsed
         st = finite_or_none(getattr(state, "t", None))
@@ -226,8 +228,8 @@ class AdmittanceController:
         if self.latched:
             return self._safe(ControllerStatus.FAULT_LATCHED, q, f_raw, "latched: call reset()")
         sp = self.checker.setpoint(setpoint)
-        if isinstance(sp, str):
-            return self._safe(ControllerStatus.INVALID_SETPOINT, q, f_raw, sp)
+        if isinstance(sp, InvalidInput):
+            return self._safe(ControllerStatus.INVALID_SETPOINT, q, f_raw, sp.reason)
         p_ref, v_ref, a_ref, f_req = sp
         stale = self.clock.check(setpoint.t)
         if stale is not None:

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from kdtransfer.control.admittance.law import AdmittanceGains
-from kdtransfer.control.shared.input_checks import MAX_MEASURED_FORCE, InputChecker
+from kdtransfer.control.shared.input_checks import MAX_MEASURED_FORCE, InputChecker, InvalidInput
 from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.exceptions import ParameterError
 from kdtransfer.interface.messages import RobotState
@@ -50,14 +50,14 @@ def finite_or_none(x: Any) -> float | None:
 
 
 def usable_parts(
-    checker: InputChecker, state: Any, reason: str
+    checker: InputChecker, state: Any, rejected: InvalidInput
 ) -> tuple[np.ndarray | None, float | None]:
     """What of a rejected state can still be used: q (finite, in range ± slack, with a valid v;
-    from the rejection ``reason`` when it carries one, else from the state with its forces
-    set aside) and the force (finite and at most ``MAX_MEASURED_FORCE`` N)."""
-    q = getattr(reason, "q", None)
+    from the rejection when it carries one, else from the state with its forces set aside)
+    and the force (finite and at most ``MAX_MEASURED_FORCE`` N)."""
+    q = rejected.q
     if q is None and isinstance(state, RobotState):  # maybe only the forces were bad
         again = checker.state(RobotState(state.q, state.v, 0.0))
-        q = again[0] if isinstance(again, tuple) else getattr(again, "q", None)
+        q = again.q if isinstance(again, InvalidInput) else again[0]
     f = finite_or_none(getattr(state, "force", None))
     return q, (f if f is not None and abs(f) <= MAX_MEASURED_FORCE else None)

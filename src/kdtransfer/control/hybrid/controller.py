@@ -61,7 +61,7 @@ from kdtransfer.control.hybrid.tick_output import (
 )
 from kdtransfer.control.hybrid.validation import TickValidator
 from kdtransfer.control.shared.contact_laws import PHASES
-from kdtransfer.control.shared.input_checks import V_SLACK, InputChecker
+from kdtransfer.control.shared.input_checks import V_SLACK, InputChecker, InvalidInput
 from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.control.shared.setpoint_clock import SetpointClock
 from kdtransfer.control.shared.surface_law import SurfaceEstimateSettings
@@ -82,7 +82,14 @@ from kdtransfer.robot.model import RobotModel
 REGULARISATION = 1e-8  # ε on the whole decision vector
 _SOFT, _TIMEOUT = int(ControlFlag.JOINT_LIMIT_SOFT), int(ControlFlag.APPROACH_TIMEOUT)
 _IXY = slice(STATE_INDEX.ix, STATE_INDEX.iy + 1)  # the in-plane integral in the state
-_NO_FLAGS = ControlFlag.NONE
+_NO_FLAGS, _NO_ACTIVE = ControlFlag.NONE, [NAN] * len(ACTIVE_LIMITS)
+_OK, _LOST = ControllerStatus.OK, ControllerStatus.CONTACT_LOST
+_RELAXED = ControllerStatus.QP_RELAXED
+# the entries of the kernel's tick output read every tick (indices into its list)
+_PHASE, _F_REF, _LOST_AT = OUT.phase, OUT.f_ref, OUT.lost
+_X, _Y, _Z, _U, _CLOSED = OUT.x_s, OUT.y_s, OUT.z_s, OUT.u, OUT.closed_form
+_DIST, _SPEED, _ACCEL = OUT.ref_distance, OUT.ref_speed, OUT.ref_accel
+_clock, _finite, _all_terms = time.perf_counter, math.isfinite, pin.computeAllTerms
 
 
 class HybridForcePositionController(LawStateReadout):
@@ -193,12 +200,15 @@ class HybridForcePositionController(LawStateReadout):
         self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub = k.H, k.g, k.A_eq, k.b_eq, k.lb, k.ub  # fmt: skip  # noqa: E501
         self._lb_tau, self._ub_tau = k.lb[self.nv : 2 * self.nv], k.ub[self.nv : 2 * self.nv]
         self._tick_out, self._x_ok, self._active, self._x = k.tick_out, k.x_ok, k.active, k.x
+        self._next_state = k.tick_out[STATE_AT:]  # the laws' next state, in the tick output
+        self._model, self._data = robot.model, robot.data
         self._closed = QPSolution(self._x, True, 0, 0.0, CLOSED_FORM)
         self._eval_tick, self._eval_output = k.eval_tick, k.eval_output
         self._i_force = k.i_force
         ps = self.phase_settings
         self.output = TorqueOutput(self.torque_limit, safe_hold, k.tau, ps.force_rate, self.dt)
         self._validator = TickValidator(self.checker, self.clock, self.monitor, ps, self.output)
+        self._check = self._validator.check
         self.reset()
 
     # ------------------------------------------------------------------ lifecycle
@@ -229,80 +239,66 @@ class HybridForcePositionController(LawStateReadout):
 
     def _step(self, state: RobotState, setpoint: Setpoint) -> ControlOutput:
         # load: the state and setpoint into the kernel's inputs (fast path: no conversion)
-        self._t_start = t_start = time.perf_counter()
+        self._t_start = t_start = _clock()
         loaded = self._load(state, setpoint)
-        if isinstance(loaded, str):
-            return self._hold(
-                ControllerStatus.INVALID_STATE,
-                getattr(loaded, "q", None),
-                getattr(loaded, "v", None),
-                loaded,
-            )
+        if isinstance(loaded, InvalidInput):  # a rejected state
+            return self._hold(ControllerStatus.INVALID_STATE, loaded.q, loaded.v, loaded.reason)
         q, v, f_raw, f_des, sp_error = loaded
         mon = self.monitor
         f_meas = f_raw
         # tare in free space (kdtransfer.control.shared.tick_monitor); NaN is rejected below
-        if (mon.bias != 0.0 or mon.tare_outlier or self._tip_z > TARE_HEIGHT_M) and math.isfinite(
-            f_raw
-        ):
+        if (mon.bias != 0.0 or mon.tare_outlier or self._tip_z > TARE_HEIGHT_M) and _finite(f_raw):
             f_meas = mon.tare(f_raw, self.phase, self._tip_z)
             if f_meas != f_raw:
                 self.params[self._i_force] = f_meas
         if not self._posture_set and self._posture is not None:
-            self._posture[:] = q  # (an invalid state's q is replaced by the next valid one's)
+            self._posture[...] = q  # (an invalid state's q is replaced by the next valid one's)
 
         # dynamics (one Pinocchio call), then the kernel: checks, contact laws, QP data
-        pin.computeAllTerms(self.robot.model, self.robot.data, q, v)
-        t_dyn = time.perf_counter()
+        _all_terms(self._model, self._data, q, v)
+        t_dyn = _clock()
         self._eval_tick()
         vals = self._tick_out.tolist()
 
         # validate what the kernel decided, then the time stamps and latched faults
-        validator = self._validator
-        rejected = validator.check(vals, state, setpoint, q, v, sp_error, f_meas)
-        if validator.state_accepted:
-            self._posture_set = True
+        rejected = self._check(vals, state, setpoint, q, v, sp_error, f_meas)
         if rejected is not None:
+            if self._validator.state_accepted:
+                self._posture_set = True
             return self._hold(rejected.status, rejected.q, rejected.v, rejected.reason)
-        self._state[:] = self._tick_out[STATE_AT:]  # a valid tick: the laws advance
-        at = STATE_AT
-        code, f_ref = vals[at + STATE_INDEX.phase], vals[at + STATE_INDEX.f_ref]
-        u = vals[OUT.u]
-        self._tip_z = z_s = vals[OUT.z_s]
-        phase = PHASES[int(code)]
-        in_contact = 1.0 <= code <= 3.0
-        t_build = time.perf_counter()
+        self._posture_set = True
+        self._state[...] = self._next_state  # a valid tick: the laws advance
+        code = vals[_PHASE]
+        self._tip_z = vals[_Z]
+        t_build = _clock()
 
         # solve: the closed form where exact, else the backend, else the relaxed problem
-        lost = vals[STATE_AT + STATE_INDEX.lost] > 0.5
-        status = ControllerStatus.CONTACT_LOST if lost else ControllerStatus.OK
-        relaxed, slack = False, 0.0
-        if vals[OUT.closed_form] == 1.0 and self.closed_form:
+        relaxed = False
+        if vals[_CLOSED] == 1.0 and self.closed_form:
             sol = self._closed  # x is self._x, written by the kernel: exact, no bound active
         else:
             sol = self.backend.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
-        if not sol.success:  # the joint limits become soft bounds (τ and f boxes stay hard)
-            relaxed = True
-            sol = self._soft.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
-            slack = self._soft.max_slack
-        t_solve = time.perf_counter()
+            if not sol.success:  # the joint limits become soft bounds (τ and f boxes stay hard)
+                relaxed = True
+                sol = self._soft.solve(self.H, self.g, self.A_eq, self.b_eq, self.lb, self.ub)
+        t_solve = _clock()
         solved = sol.success and sol.x is not None
         if solved:
             if sol.x is not self._x:
-                self._x[:] = sol.x
+                self._x[...] = sol.x
             self._eval_output()  # τ rounded and clipped to this tick's box; x finite?
-            solved = self._x_ok[0] == 1.0  # not a backend claiming success with a non-finite x
+            solved = self._x_ok.item(0) == 1.0  # not a backend claiming success with a bad x
         if not solved:
             self._qp_failures += 1
             if self._qp_failures > self.max_qp_failures or self.output.tau_prev is None:
                 return self._hold(ControllerStatus.SAFE_HOLD, q, v, "QP failed repeatedly")
 
         # emit: flags, the torque, info
-        active = self._active.tolist() if solved else [NAN] * len(ACTIVE_LIMITS)
-        x_s, y_s = vals[OUT.x_s], vals[OUT.y_s]
+        phase = PHASES[int(code)]
+        active = self._active.tolist() if solved else _NO_ACTIVE
         flags = mon.flags(
-            phase, f_des, f_meas, f_ref, vals[OUT.ref_distance], vals[OUT.ref_speed],
-            vals[OUT.ref_accel], x_s, y_s, z_s, active[0] > 0.0 or active[1] > 0.0,
+            phase, f_des, f_meas, vals[_F_REF], vals[_DIST], vals[_SPEED], vals[_ACCEL],
+            vals[_X], vals[_Y], vals[_Z], active[0] > 0.0 or active[1] > 0.0,
         )  # fmt: skip
         if relaxed and self._soft.slack_active:
             flags |= _SOFT
@@ -310,22 +306,20 @@ class HybridForcePositionController(LawStateReadout):
             why = "approach timeout" if flags & _TIMEOUT else "force sensor"
             return self._hold(ControllerStatus.SAFE_HOLD, q, v, why, as_flag(flags))
         output = self.output
-        if not solved:  # the last torque, clipped to this tick's box
-            out = output.emit(output.tau_prev, self._lb_tau, self._ub_tau)  # type: ignore[arg-type]
-            status = ControllerStatus.QP_RELAXED
-        else:
+        if solved:
             self._qp_failures = 0
             out = output.remember(output.out)
-            if relaxed:
-                status = ControllerStatus.QP_RELAXED
-        f_cmd = max(u, 0.0)
+            status = _RELAXED if relaxed else _LOST if vals[_LOST_AT] > 0.5 else _OK
+        else:  # the last torque, clipped to this tick's box
+            out = output.emit(output.tau_prev, self._lb_tau, self._ub_tau)  # type: ignore[arg-type]
+            status = _RELAXED
+        in_contact = 1.0 <= code <= 3.0
+        f_cmd = max(vals[_U], 0.0)
         output.f_hold = f_cmd if in_contact else 0.0
         info = solved_info(
-            phase, f_ref, f_cmd, f_ref - f_meas if in_contact else 0.0,
-            float(self._x[-1]) if solved else NAN, sol, relaxed, slack, active,
-            (t_start, t_dyn, t_build, t_solve, time.perf_counter()), [x_s, y_s, z_s], mon.bias,
-            vals[at + STATE_INDEX.contact_height] if vals[at + STATE_INDEX.has_contact_height] > 0.5
-            else NAN, (vals[at + STATE_INDEX.gx], vals[at + STATE_INDEX.gy]),
+            vals, phase, f_cmd, f_meas if in_contact else None, self._x.item(-1) if solved else NAN,
+            sol, relaxed, self._soft.max_slack if relaxed else 0.0, active,
+            (t_start, t_dyn, t_build, t_solve), mon.bias,
         )  # fmt: skip
         return ControlOutput(out, status, info, None, as_flag(flags) if flags else _NO_FLAGS)
 

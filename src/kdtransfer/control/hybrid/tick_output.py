@@ -9,6 +9,7 @@ instead of unpacking positions by hand, and :data:`STATE_AT` is where the next s
 
 from __future__ import annotations
 
+import time
 from types import SimpleNamespace
 from typing import Any
 
@@ -53,52 +54,61 @@ INFO_KEYS = (
 """The keys of every tick's ``info`` (NaN, "" or None where a value does not apply)."""
 
 
+_NAN = float("nan")
+# info of a solved tick before this tick's values: every key, in order (a copy is cheaper than a
+# 22-key literal, which grows its table as it is filled)
+_SOLVED: dict[str, Any] = dict.fromkeys(INFO_KEYS, _NAN)
+_SOLVED.update(braking=False, reason="")
+_F_REF, _X, _Y, _Z = OUT.f_ref, OUT.x_s, OUT.y_s, OUT.z_s
+_HEIGHT, _HAS_HEIGHT, _GX, _GY = OUT.contact_height, OUT.has_contact_height, OUT.gx, OUT.gy
+_clock = time.perf_counter
+
+
 def solved_info(
+    vals: list[float],
     phase: ContactPhase,
-    f_ref: float,
     f_cmd: float,
-    force_error: float,
+    f_meas: float | None,
     qp_force: float,
     sol: QPSolution,
     relaxed: bool,
     slack: float,
     active: list[float],
-    times: tuple[float, float, float, float, float],
-    tip: list[float],
+    times: tuple[float, float, float, float],
     force_bias: float,
-    surface_height: float,
-    surface_slope: tuple[float, float],
 ) -> dict[str, Any]:
-    """The ``info`` of a tick that reached the QP (the keys of :data:`INFO_KEYS`, in order);
-    ``times`` are perf_counter stamps at the start, after dynamics, kernel, solve and at the
-    end (s); the durations are reported in µs."""
-    t_start, t_dyn, t_build, t_solve, t_end = times
-    return {
-        "phase": phase,
-        "f_ref": f_ref,
-        "f_cmd": f_cmd,
-        "force_error": force_error,
-        "qp_force": qp_force,
-        "iterations": sol.iterations,
-        "solve_us": sol.solve_us,
-        "qp_status": sol.status,
-        "relaxed": relaxed,
-        "joint_slack": slack,
-        "active_limits": {
-            "joint": active[0],
-            "torque": active[1],
-            "torque_rate": active[2],
-            "force_cap": active[3],
-        },
-        "dynamics_us": (t_dyn - t_start) * 1e6,
-        "build_us": (t_build - t_dyn) * 1e6,
-        "tick_us": (t_end - t_start) * 1e6,
-        "safety_us": (t_end - t_solve) * 1e6,
-        "tip": tip,
-        "force_bias": force_bias,
-        "braking": False,
-        "reason": "",
-        "f_hold": float("nan"),
-        "surface_height": surface_height,
-        "surface_slope": surface_slope,
+    """The ``info`` of a tick that reached the QP (the keys of :data:`INFO_KEYS`, in order).
+
+    ``vals``: the kernel's tick output as a list (:data:`OUT`: f_ref, tip, surface estimate);
+    ``f_meas``: the tared measured force in contact, N (None in free space: force error 0);
+    ``times``: perf_counter stamps (s) at the start, after dynamics, kernel and solve; the
+    end is stamped here. The durations are reported in µs."""
+    info = _SOLVED.copy()
+    f_ref = vals[_F_REF]
+    info["phase"] = phase
+    info["f_ref"] = f_ref
+    info["f_cmd"] = f_cmd
+    info["force_error"] = 0.0 if f_meas is None else f_ref - f_meas
+    info["qp_force"] = qp_force
+    info["iterations"] = sol.iterations
+    info["solve_us"] = sol.solve_us
+    info["qp_status"] = sol.status
+    info["relaxed"] = relaxed
+    info["joint_slack"] = slack
+    info["active_limits"] = {
+        "joint": active[0],
+        "torque": active[1],
+        "torque_rate": active[2],
+        "force_cap": active[3],
     }
+    t_start, t_dyn, t_build, t_solve = times
+    t_end = _clock()
+    info["dynamics_us"] = (t_dyn - t_start) * 1e6
+    info["build_us"] = (t_build - t_dyn) * 1e6
+    info["tick_us"] = (t_end - t_start) * 1e6
+    info["safety_us"] = (t_end - t_solve) * 1e6
+    info["tip"] = [vals[_X], vals[_Y], vals[_Z]]
+    info["force_bias"] = force_bias
+    info["surface_height"] = vals[_HEIGHT] if vals[_HAS_HEIGHT] > 0.5 else _NAN
+    info["surface_slope"] = (vals[_GX], vals[_GY])
+    return info

@@ -17,12 +17,15 @@ from dataclasses import dataclass
 
 from kdtransfer.control.hybrid.outputs import TorqueOutput
 from kdtransfer.control.hybrid.tick_output import OUT
-from kdtransfer.control.shared.input_checks import InputChecker, _invalid
+from kdtransfer.control.shared.input_checks import InputChecker, InvalidInput
 from kdtransfer.control.shared.phases import PhaseSettings
 from kdtransfer.control.shared.setpoint_clock import SetpointClock
 from kdtransfer.control.shared.tick_monitor import TickMonitor
 from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.interface.messages import ControllerStatus, RobotState, Setpoint
+
+_STATE_OK, _SETPOINT_OK, _OVERSPEED = OUT.state_ok, OUT.setpoint_ok, OUT.overspeed
+_finite = math.isfinite
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,42 +71,46 @@ class TickValidator:
         itself is accepted, ``state_accepted`` is True and ``q`` is kept as the hold's last
         valid q, whatever the later checks decide."""
         self.state_accepted = False
-        if vals[OUT.state_ok] != 1.0:
-            reason = self.checker.state(state)
-            if not isinstance(reason, str):
-                reason = _invalid("state rejected by the value check", q, v)
-            return Rejection(
-                ControllerStatus.INVALID_STATE,
-                getattr(reason, "q", None),
-                getattr(reason, "v", None),
-                reason,
-            )
+        if vals[_STATE_OK] != 1.0:
+            why = self.checker.state(state)
+            if not isinstance(why, InvalidInput):
+                why = InvalidInput("state rejected by the value check", q, v)
+            return Rejection(ControllerStatus.INVALID_STATE, why.q, why.v, why.reason)
         st = state.t
         if st is not None:
-            if not isinstance(st, (int, float)) or isinstance(st, bool) or not math.isfinite(st):
+            if (
+                type(st) is not float and (not isinstance(st, (int, float)) or isinstance(st, bool))
+            ) or not _finite(st):
                 return Rejection(ControllerStatus.INVALID_STATE, q, v, "state time not finite")
-            if self.last_state_t is not None and st < self.last_state_t:
+            last_t = self.last_state_t
+            if last_t is not None and st < last_t:
                 return Rejection(ControllerStatus.INVALID_STATE, q, v, "state time went back")
             self.last_state_t = st
         self.state_accepted = True  # q, v and the time stamp are good (the posture may use q)
-        last = self.output.last_q
+        output = self.output
+        last = output.last_q
         if last is None:
-            self.output.last_q = q.copy()
+            output.last_q = q.copy()
         else:
-            last[:] = q
-        if self.clock.latched:
+            last[...] = q
+        clock = self.clock
+        if clock.latched:
             return Rejection(ControllerStatus.FAULT_LATCHED, q, v, "latched fault: call reset()")
-        if sp_error is not None or vals[OUT.setpoint_ok] != 1.0:
-            why = sp_error if sp_error is not None else self.checker.setpoint(setpoint)
-            if not isinstance(why, str):
-                why = "setpoint rejected by the value check"
-            return Rejection(ControllerStatus.INVALID_SETPOINT, q, v, why)
-        stale = self.clock.check(setpoint.t)
+        if sp_error is not None or vals[_SETPOINT_OK] != 1.0:
+            if sp_error is None:
+                parsed = self.checker.setpoint(setpoint)
+                sp_error = (
+                    parsed.reason
+                    if isinstance(parsed, InvalidInput)
+                    else "setpoint rejected by the value check"
+                )
+            return Rejection(ControllerStatus.INVALID_SETPOINT, q, v, sp_error)
+        stale = clock.check(setpoint.t)
         if stale is not None:
             return Rejection(stale[0], q, v, stale[1])
         if self.monitor.sensor_fault:
             return Rejection(ControllerStatus.SAFE_HOLD, q, v, "force sensor implausible")
-        if vals[OUT.overspeed] == 1.0 and f_meas < self.settings.contact_threshold:
+        if vals[_OVERSPEED] == 1.0 and f_meas < self.settings.contact_threshold:
             # a joint above 1.05 × its speed limit in free space: brake first. In contact the
             # motion may be the surface's push (a step of the table), which braking would
             # fight with the whole torque box: there the QP's soft joint limits act instead.

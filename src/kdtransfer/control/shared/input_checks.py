@@ -11,6 +11,7 @@ controller's cap are valid but clipped to it.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -79,18 +80,18 @@ def _in_box(values: list[float], lo: list[float], hi: list[float]) -> bool:
     return True
 
 
-class InvalidState(str):
-    """The reason a state was rejected; ``q``/``v`` are kept when finite and well shaped (a
-    state that is merely out of range can still be damped safely)."""
+@dataclass(frozen=True, slots=True)
+class InvalidInput:
+    """Why a state or setpoint was rejected (``reason``, also its ``str``); for a state,
+    ``q``/``v`` are kept when finite, well shaped and in range (a state whose forces alone are
+    bad, or that is merely out of range, can still be damped safely), else None."""
 
+    reason: str
     q: np.ndarray | None = None
     v: np.ndarray | None = None
 
-
-def _invalid(reason: str, q: np.ndarray | None = None, v: np.ndarray | None = None) -> str:
-    out = InvalidState(reason)
-    out.q, out.v = q, v
-    return out
+    def __str__(self) -> str:
+        return self.reason
 
 
 class InputChecker:
@@ -156,29 +157,31 @@ class InputChecker:
         )
         return state_ok, setpoint_ok
 
-    def state(self, s: object) -> tuple[np.ndarray, np.ndarray, float, np.ndarray | None] | str:
-        """(q, v, force, tangential) or the reason the state is invalid."""
+    def state(
+        self, s: object
+    ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray | None] | InvalidInput:
+        """(q, v, force, tangential) or why the state is invalid."""
         if not isinstance(s, RobotState):
-            return f"state must be a kdtransfer RobotState, got {describe(s)}"
+            return InvalidInput(f"state must be a kdtransfer RobotState, got {describe(s)}")
         nv = self.nv
         q = _vector(s.q, nv)
         v = _vector(s.v, nv)
         for name, arr, given in (("q", q, s.q), ("v", v, s.v)):
             if arr is None or not _all_finite(arr.tolist()):
                 what = describe(given) if arr is None else "non-finite values"
-                return (
+                return InvalidInput(
                     f"RobotState.{name} must be a finite float array of shape ({nv},), got {what}"
                 )
         if q is None or v is None:  # (checked above; for the type checker)
-            return "q and v must be arrays"
+            return InvalidInput("q and v must be arrays")
         ql, vl = q.tolist(), v.tolist()
         if not _in_box(ql, self.q_lo, self.q_hi):
-            return _invalid("q is outside the joint limits", q, v)
+            return InvalidInput("q is outside the joint limits", q, v)
         if not _in_box(vl, self.v_lo, self.v_hi):
-            return _invalid("v exceeds 3x the joint speed limits", q, v)
+            return InvalidInput("v exceeds 3x the joint speed limits", q, v)
         # q and v are valid from here on: a reason carries them (the safe hold uses them)
         if np.ndim(s.force) != 0:
-            return _invalid(
+            return InvalidInput(
                 "RobotState.force must be a scalar normal force in N, got "
                 f"{describe(s.force)} (a tip force/torque vector goes in RobotState.wrench)",
                 q,
@@ -186,7 +189,7 @@ class InputChecker:
             )
         f = _scalar(s.force)
         if f is None or abs(f) > MAX_MEASURED_FORCE:
-            return _invalid(
+            return InvalidInput(
                 f"RobotState.force must be finite with |f| <= {MAX_MEASURED_FORCE:g} N, "
                 f"got {describe(s.force)}",
                 q,
@@ -197,7 +200,7 @@ class InputChecker:
             if w is None or not _in_box(
                 w.tolist(), [-MAX_MEASURED_FORCE] * 6, [MAX_MEASURED_FORCE] * 6
             ):
-                return _invalid(
+                return InvalidInput(
                     "RobotState.wrench must be None or a finite array of shape (6,) "
                     f"(force N, torque N·m, world frame at the tip), got {describe(s.wrench)}",
                     q,
@@ -207,7 +210,7 @@ class InputChecker:
         if s.tangential is not None:
             tan = _vector(s.tangential, 2)
             if tan is None or not _in_box(tan.tolist(), self._t_lo, self._t_hi):
-                return _invalid(
+                return InvalidInput(
                     "RobotState.tangential must be None or a finite array of shape (2,) with "
                     f"|f| <= 1000 N, got {describe(s.tangential)}",
                     q,
@@ -215,32 +218,36 @@ class InputChecker:
                 )
         return q, v, f, tan
 
-    def setpoint(self, sp: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | str:
-        """(p, v, a, force) or the reason the setpoint is invalid."""
+    def setpoint(
+        self, sp: object
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | InvalidInput:
+        """(p, v, a, force) or why the setpoint is invalid (q and v None)."""
         if not isinstance(sp, Setpoint):
-            return f"setpoint must be a kdtransfer Setpoint, got {describe(sp)}"
+            return InvalidInput(f"setpoint must be a kdtransfer Setpoint, got {describe(sp)}")
         p, v, a = _vector(sp.p, 2), _vector(sp.v, 2), _vector(sp.a, 2)
         for name, arr, given in (("p", p, sp.p), ("v", v, sp.v), ("a", a, sp.a)):
             if arr is None:
-                return (
+                return InvalidInput(
                     f"Setpoint.{name} must be a finite float array of shape (2,), "
                     f"got {describe(given)}"
                 )
         if p is None or v is None or a is None:  # (checked above; for the type checker)
-            return "p, v and a must be arrays"
+            return InvalidInput("p, v and a must be arrays")
         # written as `not (x <= bound)` so that NaN (and inf) fail
         px, py = p.tolist()
         if not (px * px + py * py <= MAX_TARGET_DISTANCE**2):
-            return "setpoint position must be finite and within 0.5 m of the surface origin"
+            return InvalidInput(
+                "setpoint position must be finite and within 0.5 m of the surface origin"
+            )
         vx, vy = v.tolist()
         if not (vx * vx + vy * vy <= MAX_SETPOINT_SPEED**2):
-            return "setpoint speed must be finite and at most 1 m/s"
+            return InvalidInput("setpoint speed must be finite and at most 1 m/s")
         ax, ay = a.tolist()
         if not (ax * ax + ay * ay <= MAX_SETPOINT_ACCELERATION**2):
-            return "setpoint acceleration must be finite and at most 20 m/s²"
+            return InvalidInput("setpoint acceleration must be finite and at most 20 m/s²")
         f = _scalar(sp.force)
         if f is None or f < 0.0 or f > MAX_FORCE_REQUEST:
-            return (
+            return InvalidInput(
                 f"Setpoint.force must be a finite number in [0, 1000] N, got {describe(sp.force)}"
             )
         return p, v, a, f

@@ -53,7 +53,9 @@ class SetpointClock:
         """None when the tick may go on, else the status and the reason to hold with."""
         if t is None:
             return None
-        if not isinstance(t, (int, float)) or isinstance(t, bool) or not math.isfinite(t):
+        if (
+            type(t) is not float and (not isinstance(t, (int, float)) or isinstance(t, bool))
+        ) or not math.isfinite(t):
             return ControllerStatus.INVALID_SETPOINT, "setpoint time not finite"
         last = self._last
         if last is not None and t < last:

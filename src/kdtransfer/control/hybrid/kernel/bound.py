@@ -27,7 +27,7 @@ from kdtransfer.control.hybrid.solvers.aligned import aligned_zeros
 from kdtransfer.control.hybrid.tasks import PlanePositionTask
 from kdtransfer.control.shared.bound_function import BoundFunction
 from kdtransfer.control.shared.contact_laws import STATE
-from kdtransfer.control.shared.input_checks import InputChecker
+from kdtransfer.control.shared.input_checks import InputChecker, InvalidInput
 from kdtransfer.interface.messages import RobotState, Setpoint
 from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.model import RobotModel
@@ -121,71 +121,66 @@ class TickKernel:
         )
         self.eval_tick, self.eval_output = (b.call for b in self._bound)
 
-    def load(self, state: Any, sp: Any) -> Loaded | str:
+    def load(self, state: Any, sp: Any) -> Loaded | InvalidInput:
         """Copy the state (q, v, measured forces) and the setpoint (the plane task's
         references, the requested force) into ``params``.
 
-        Returns (q, v, f_meas, f_des, setpoint_error) or, for an unusable state, the reason.
+        Returns (q, v, f_meas, f_des, setpoint_error) or, for an unusable state, why.
         Plain float64 arrays of the right shapes and float forces take the fast path (their
         *values* are checked by the tick kernel); anything else goes through
         :class:`~.safety.InputChecker`, which converts or says why not."""
         shape = self._shape
-        q, v = getattr(state, "q", None), getattr(state, "v", None)
         if (  # the fast path, checks inlined (a call each costs ~0.1 µs in the tick)
             type(state) is RobotState
-            and type(q) is _ND
-            and type(v) is _ND
-            and q.shape == shape
-            and v.shape == shape
-            and q.dtype == _F64
-            and v.dtype == _F64
-            and type(state.force) is float
-            and (state.tangential is None or _plain(state.tangential, (2,)))
+            and type(q := state.q) is _ND
+            and type(v := state.v) is _ND
+            and q.dtype is _F64
+            and v.dtype is _F64
+            and q.shape == shape == v.shape
+            and type(f := state.force) is float
+            and ((tan := state.tangential) is None or _plain(tan, _SHAPE2))
             and state.wrench is None
         ):
-            f, tan = state.force, state.tangential
+            pass
         else:
             parsed = self.checker.state(state)
-            if isinstance(parsed, str):
+            if isinstance(parsed, InvalidInput):
                 return parsed
             q, v, f, tan = parsed
         P = self.params
-        self._q_in[:] = q
-        self._v_in[:] = v
+        self._q_in[...] = q
+        self._v_in[...] = v
         P[self.i_force] = f
         if tan is None:
             P[self._i_has_tan] = 0.0
         else:
-            self._tan_in[:] = tan
+            self._tan_in[...] = tan
             P[self._i_has_tan] = 1.0
 
-        p, vr, ar = getattr(sp, "p", None), getattr(sp, "v", None), getattr(sp, "a", None)
         if (
             type(sp) is Setpoint
-            and type(p) is _ND
-            and type(vr) is _ND
-            and type(ar) is _ND
-            and p.shape == _SHAPE2
-            and vr.shape == _SHAPE2
-            and ar.shape == _SHAPE2
-            and p.dtype == _F64
-            and vr.dtype == _F64
-            and ar.dtype == _F64
-            and type(sp.force) is float
+            and type(p := sp.p) is _ND
+            and type(vr := sp.v) is _ND
+            and type(ar := sp.a) is _ND
+            and p.dtype is _F64
+            and vr.dtype is _F64
+            and ar.dtype is _F64
+            and p.shape == _SHAPE2 == vr.shape == ar.shape
+            and type(f_des := sp.force) is float
         ):
-            f_des = sp.force
+            pass
         else:
             parsed_sp = self.checker.setpoint(sp)
-            if isinstance(parsed_sp, str):
-                return q, v, f, 0.0, parsed_sp
+            if isinstance(parsed_sp, InvalidInput):
+                return q, v, f, 0.0, parsed_sp.reason
             p, vr, ar, f_des = parsed_sp
-        self._p_in[:] = p
-        self._pv_in[:] = vr
-        self._pa_in[:] = ar
+        self._p_in[...] = p
+        self._pv_in[...] = vr
+        self._pa_in[...] = ar
         P[self._i_sp_force] = f_des
         return q, v, f, f_des, None
 
 
 def _plain(a: object, shape: tuple[int, ...]) -> bool:
     """A float64 NumPy array of exactly this shape (the input fast path)."""
-    return type(a) is np.ndarray and a.shape == shape and a.dtype == _F64
+    return type(a) is np.ndarray and a.shape == shape and a.dtype is _F64
