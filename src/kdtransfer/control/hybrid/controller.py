@@ -318,7 +318,8 @@ class HybridForcePositionController(LawStateReadout):
         output.f_hold = f_cmd if in_contact else 0.0
         info = solved_info(
             vals, phase, f_cmd, f_meas if in_contact else None, self._x.item(-1) if solved else NAN,
-            sol, relaxed, self._soft.max_slack if relaxed else 0.0, active,
+            None if sol is self._closed else sol, relaxed,
+            self._soft.max_slack if relaxed else 0.0, active,
             (t_start, t_dyn, t_build, t_solve), mon.bias,
         )  # fmt: skip
         return ControlOutput(out, status, info, None, as_flag(flags) if flags else _NO_FLAGS)

@@ -75,7 +75,7 @@ class TorqueOutput:
         if self.tau_prev is None:
             self.torque_limit.set_previous(tau)  # switches the rate box on
         else:
-            prev[:] = tau  # the rate box is already on: only its centre moves
+            prev[...] = tau  # the rate box is already on: only its centre moves
         self.tau_prev = prev
         return tau.copy()
 

@@ -59,6 +59,13 @@ _NAN = float("nan")
 # 22-key literal, which grows its table as it is filled)
 _SOLVED: dict[str, Any] = dict.fromkeys(INFO_KEYS, _NAN)
 _SOLVED.update(braking=False, reason="")
+_CLOSED = _SOLVED | {
+    "iterations": 0,
+    "solve_us": 0.0,
+    "qp_status": CLOSED_FORM,
+    "relaxed": False,
+    "joint_slack": 0.0,
+}  # a tick the kernel's closed form solved
 _F_REF, _X, _Y, _Z = OUT.f_ref, OUT.x_s, OUT.y_s, OUT.z_s
 _HEIGHT, _HAS_HEIGHT, _GX, _GY = OUT.contact_height, OUT.has_contact_height, OUT.gx, OUT.gy
 _clock = time.perf_counter
@@ -70,7 +77,7 @@ def solved_info(
     f_cmd: float,
     f_meas: float | None,
     qp_force: float,
-    sol: QPSolution,
+    sol: QPSolution | None,
     relaxed: bool,
     slack: float,
     active: list[float],
@@ -81,20 +88,24 @@ def solved_info(
 
     ``vals``: the kernel's tick output as a list (:data:`OUT`: f_ref, tip, surface estimate);
     ``f_meas``: the tared measured force in contact, N (None in free space: force error 0);
+    ``sol``: the backend's solution (None: the closed form, 0 iterations, not relaxed);
     ``times``: perf_counter stamps (s) at the start, after dynamics, kernel and solve; the
     end is stamped here. The durations are reported in µs."""
-    info = _SOLVED.copy()
+    if sol is None:
+        info = _CLOSED.copy()
+    else:
+        info = _SOLVED.copy()
+        info["iterations"] = sol.iterations
+        info["solve_us"] = sol.solve_us
+        info["qp_status"] = sol.status
+        info["relaxed"] = relaxed
+        info["joint_slack"] = slack
     f_ref = vals[_F_REF]
     info["phase"] = phase
     info["f_ref"] = f_ref
     info["f_cmd"] = f_cmd
     info["force_error"] = 0.0 if f_meas is None else f_ref - f_meas
     info["qp_force"] = qp_force
-    info["iterations"] = sol.iterations
-    info["solve_us"] = sol.solve_us
-    info["qp_status"] = sol.status
-    info["relaxed"] = relaxed
-    info["joint_slack"] = slack
     info["active_limits"] = {
         "joint": active[0],
         "torque": active[1],

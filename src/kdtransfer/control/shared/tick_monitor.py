@@ -84,6 +84,7 @@ _TIMEOUT = int(ControlFlag.APPROACH_TIMEOUT)
 _SENSOR = int(ControlFlag.FORCE_SENSOR_IMPLAUSIBLE)
 _CHATTER = int(ControlFlag.CONTACT_CHATTER)
 _FLAG_OF: dict[int, ControlFlag] = {0: ControlFlag.NONE}
+_SPEED, _ACCEL = CARTESIAN_SPEED_LIMIT_M_S, CARTESIAN_ACCEL_LIMIT_M_S2
 
 
 def as_flag(bits: int) -> ControlFlag:
@@ -162,43 +163,39 @@ class TickMonitor:
         acceleration (m/s²) as given, the tip (x, y, z) in the believed surface frame (m),
         and whether a joint or torque bound is active at the solution. Returns the flags as
         an int bit set (:func:`as_flag` makes the :class:`ControlFlag`)."""
-        flags = 0
         dt = self.dt
         self._t = t = self._t + dt
-        if f_request > self.force_cap:
-            flags |= _CAPPED
-        if (
-            speed > CARTESIAN_SPEED_LIMIT_M_S
-            or accel > CARTESIAN_ACCEL_LIMIT_M_S2
-            or distance > REFERENCE_DISTANCE_M
-        ):
+        flags = _CAPPED if f_request > self.force_cap else 0
+        if speed > _SPEED or accel > _ACCEL or distance > REFERENCE_DISTANCE_M:
             flags |= _INFEASIBLE
         if phase is _APPROACH:
             self._approach_s += dt
             if self._approach_s > self.approach_timeout:
                 flags |= _TIMEOUT
-        else:
+        elif self._approach_s:
             self._approach_s = 0.0
-        drawing = phase is _DRAW
-        if drawing:
-            bad_force = abs(f_ref - f_meas) > max(FORCE_ERROR_N, FORCE_ERROR_REL * f_ref)
+        if phase is _DRAW:
+            tol = FORCE_ERROR_REL * f_ref
+            bad_force = abs(f_ref - f_meas) > (tol if tol > FORCE_ERROR_N else FORCE_ERROR_N)
             if bad_force or distance > PATH_ERROR_M or limit_active:
                 self._degraded_s += dt
                 if self._degraded_s > DEGRADED_AFTER_S:
                     flags |= _DEGRADED
-            else:
+            elif self._degraded_s:
                 self._degraded_s = 0.0
             if speed > FROZEN_MIN_SPEED_M_S and f_meas == self._last_f:
                 self._frozen_s += dt
                 if self._frozen_s > FROZEN_AFTER_S:
                     flags |= _SENSOR
-            else:
+            elif self._frozen_s:
                 self._frozen_s = 0.0
+            in_contact = True
         else:
-            self._degraded_s = 0.0
-            self._frozen_s = 0.0
-        if drawing or phase is _RAMP_UP:
-            gap = f_meas < max(NO_CONTACT_FORCE_N, CHATTER_FRACTION * f_ref)
+            self._degraded_s = self._frozen_s = 0.0
+            in_contact = phase is _RAMP_UP
+        if in_contact:  # RAMP_UP or DRAW
+            floor = CHATTER_FRACTION * f_ref
+            gap = f_meas < (floor if floor > NO_CONTACT_FORCE_N else NO_CONTACT_FORCE_N)
             if gap and not self._in_gap:
                 starts = self._gap_starts
                 starts.append(t)
@@ -216,7 +213,7 @@ class TickMonitor:
             self._implausible_s += dt
             if self._implausible_s > IMPLAUSIBLE_AFTER_S:
                 self.sensor_fault = True
-        else:
+        elif self._implausible_s:
             self._implausible_s = 0.0
         if self.sensor_fault or self.tare_outlier:
             flags |= _SENSOR
