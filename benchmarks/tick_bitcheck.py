@@ -16,11 +16,12 @@ Usage:
 and stores per tick the torque, the status, the flags and ``info`` written out as text (every
 key in order with its value's type and ``repr``; the wall-clock timers ``dynamics_us``,
 ``build_us``, ``solve_us``, ``tick_us`` and ``safety_us`` are left out; ``qp_force``, the
-unrounded force, and ``iterations`` are stored apart: on backend ticks ProxSuite's last bits,
-and on a rare tick its iteration count, differ between two processes of the same code).
-``compare`` reports ``np.array_equal`` for every array of the two files (``qp_force`` and
-``iterations``: NaN in the same places and within :data:`UNROUNDED`) and exits 1 on any
-difference: a change meant to leave the controller's behaviour alone must pass.
+unrounded force, and ``iterations`` are stored apart: on backend ticks ProxSuite's last bits
+and its iteration count differ between two processes of the same code).
+``compare`` reports ``np.array_equal`` for every array of the two files (``qp_force``: NaN in
+the same places and within 1e-9 N; ``iterations``: the ticks that differ, reported only, see
+:data:`UNROUNDED`) and exits 1 on any other difference: a change meant to leave the
+controller's behaviour alone must pass.
 """
 
 from __future__ import annotations
@@ -36,10 +37,12 @@ import kdtransfer as kd
 from kdtransfer.control import HybridForcePositionController, RobotState, Setpoint
 
 TIMERS = frozenset({"dynamics_us", "build_us", "solve_us", "tick_us", "safety_us"})
-# ProxSuite's solution differs between processes in its last bits (the torque is rounded to
-# 1e-9 N·m for this reason), and so, on a rare tick, does its iteration count: info["qp_force"]
-# and info["iterations"] are stored apart and compared within these tolerances
-UNROUNDED = {"qp_force": 1e-9, "iterations": 1}  # N, iterations
+# ProxSuite's solution differs between processes of the same code in its last bits (the torque
+# is rounded to 1e-9 N·m for this reason), and its iteration count on some ticks (on the random
+# ticks, several hundred differ by up to ~30 iterations between two runs of one version):
+# info["qp_force"] is stored apart and compared within a tolerance, info["iterations"] is
+# stored apart and only reported (None: no tolerance, never a failure)
+UNROUNDED: dict[str, float | None] = {"qp_force": 1e-9, "iterations": None}  # N, –
 
 
 def describe(value: Any) -> str:
@@ -212,13 +215,15 @@ def compare(a_path: str, b_path: str) -> int:
     bad = sorted(set(a.files) ^ set(b.files))
     for key in sorted(set(a.files) & set(b.files)):
         x, y = a[key], b[key]
-        tol = next((t for k, t in UNROUNDED.items() if key.endswith("_" + k)), None)
-        if tol is not None and x.shape == y.shape:
+        kind = next((k for k in UNROUNDED if key.endswith("_" + k)), None)
+        if kind is not None and x.shape == y.shape:
+            tol = UNROUNDED[kind]
             same = bool(np.array_equal(np.isnan(x), np.isnan(y)))
             diff = np.abs(x - y)[~np.isnan(x)] if same else np.array([math.inf])
             err, n = float(diff.max(initial=0.0)), int(np.count_nonzero(diff))
-            same = same and err <= tol
-            print(f"{key:18s} {x.shape!s:12s} {n} ticks differ, at most {err:.1e}: {same}")
+            verdict = "reported only" if tol is None else str(err <= tol)
+            same = same and (tol is None or err <= tol)
+            print(f"{key:18s} {x.shape!s:12s} {n} ticks differ, at most {err:.1e}: {verdict}")
         else:
             same = x.shape == y.shape and np.array_equal(x, y)
             print(f"{key:18s} {x.shape!s:12s} {'equal' if same else 'DIFFERENT'}")
