@@ -96,6 +96,9 @@ from kdtransfer.control.shared.touchdown import landing_speed
 NAME = "controller_tick"
 TARGET_MEDIAN_US = 60.0  # issue 5: median dynamics + build + solve
 TARGET_RATIO = 4.0  # issue 5: at least this much faster than the naive baseline
+# issue 18: the default step() 1.15x faster than at the start of its speed-up, judged by the
+# ratio to the naive baseline (17.83x then: benchmarks/results/controller_tick.md at f7da107)
+RATIO_BEFORE, TARGET_SPEEDUP = 17.83, 1.15
 PROXQP_OPTIONS = {"eps_abs": 1e-9, "eps_rel": 0.0}  # the controller's backend tolerance
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 OURS = "ours (closed form, else ProxSuite warm)"  # as shipped
@@ -786,6 +789,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         "Pieces of the tick timed alone (median µs over 2000 calls, first DRAW tick; in_contact)",
         ["piece", "median µs"],
         tick_pieces(robot, run),
+    )
+    target = RATIO_BEFORE * TARGET_SPEEDUP
+    report.table(
+        "Tick speed-up (issue 18): the default step()'s ratio to the naive baseline (wall p50) "
+        f"against {RATIO_BEFORE}× before it (at f7da107, load average 0.9)",
+        ["measure", "value", "target", "verdict"],
+        [
+            [
+                "baseline / default step() (wall p50)",
+                f"{fmt(ratio, 2)}×",
+                f"≥ {fmt(target, 1)}× ({TARGET_SPEEDUP} × {RATIO_BEFORE})",
+                verdict(ratio >= target),
+            ],
+            ["speed-up over f7da107 by this ratio", f"{fmt(ratio / RATIO_BEFORE, 2)}×", "–", "–"],
+        ],
     )
     n_prof = args.profile if args.profile is not None else (0 if args.quick else 15)
     if n_prof > 0:

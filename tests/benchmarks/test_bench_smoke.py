@@ -103,6 +103,8 @@ def test_controller_tick_script(tmp_path):
     assert targets.count("PASS") + targets.count("MISS") == 3
     users = text[text.index("User tasks (issue 18)") : text.index("Pieces of the tick")]
     assert users.count("PASS") + users.count("MISS") == 3  # per-task cost ×2, compile time
+    speed = text[text.index("Tick speed-up (issue 18)") : text.index("cProfile of one replay")]
+    assert speed.count("PASS") + speed.count("MISS") == 1
     assert "cProfile of one replay" in text
 
 
