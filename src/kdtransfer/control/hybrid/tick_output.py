@@ -5,6 +5,8 @@ closed-form flag, tip position, force command, reference measures, overspeed fla
 contact laws' next state :data:`~kdtransfer.control.shared.contact_laws.STATE`).
 :data:`OUT` gives each entry's index by name, so the controller reads ``vals[OUT.closed_form]``
 instead of unpacking positions by hand, and :data:`STATE_AT` is where the next state starts.
+:func:`solved_info` builds a solved tick's ``info`` from a template with every key (a fresh
+dict each tick: a caller may keep or edit it).
 """
 
 from __future__ import annotations
@@ -55,8 +57,8 @@ INFO_KEYS = (
 
 
 _NAN = float("nan")
-# info of a solved tick before this tick's values: every key, in order (a copy is cheaper than a
-# 22-key literal, which grows its table as it is filled)
+# info of a solved tick before this tick's values: every key, in order (copying it and setting
+# the values is cheaper than a 22-key dict literal)
 _SOLVED: dict[str, Any] = dict.fromkeys(INFO_KEYS, _NAN)
 _SOLVED.update(braking=False, reason="")
 _CLOSED = _SOLVED | {
