@@ -5,7 +5,10 @@ widened by ``Q_SLACK`` rad and |v| ≤ ``V_SLACK`` × the speed limit, and the m
 finite with |f| ≤ ``MAX_MEASURED_FORCE``. A setpoint is valid when p, v, a have shape (2,),
 are finite, |p| ≤ ``MAX_TARGET_DISTANCE``, |v| ≤ ``MAX_SETPOINT_SPEED``,
 |a| ≤ ``MAX_SETPOINT_ACCELERATION`` and 0 ≤ force ≤ ``MAX_FORCE_REQUEST``; forces above the
-controller's cap are valid but clipped to it.
+controller's cap are valid but clipped to it. :meth:`InputChecker.state` and
+:meth:`InputChecker.setpoint` return the parsed values as a tuple, or an :class:`InvalidInput`:
+the reason (naming the field, what was expected and what was got) and, for a state, the q and
+v that are still usable.
 """
 
 from __future__ import annotations
