@@ -130,12 +130,14 @@ class TickKernel:
         *values* are checked by the tick kernel); anything else goes through
         :class:`~.safety.InputChecker`, which converts or says why not."""
         shape = self._shape
-        if (  # the fast path, checks inlined (a call each costs ~0.1 µs in the tick)
+        # the fast path, checks inlined (a call each costs ~0.1 µs in the tick); `is` first:
+        # NumPy's own float64 dtype is one object, == is for equal ones (with metadata, say)
+        if (
             type(state) is RobotState
             and type(q := state.q) is _ND
             and type(v := state.v) is _ND
-            and q.dtype is _F64
-            and v.dtype is _F64
+            and (q.dtype is _F64 or q.dtype == _F64)
+            and (v.dtype is _F64 or v.dtype == _F64)
             and q.shape == shape == v.shape
             and type(f := state.force) is float
             and ((tan := state.tangential) is None or _plain(tan, _SHAPE2))
@@ -162,9 +164,9 @@ class TickKernel:
             and type(p := sp.p) is _ND
             and type(vr := sp.v) is _ND
             and type(ar := sp.a) is _ND
-            and p.dtype is _F64
-            and vr.dtype is _F64
-            and ar.dtype is _F64
+            and (p.dtype is _F64 or p.dtype == _F64)
+            and (vr.dtype is _F64 or vr.dtype == _F64)
+            and (ar.dtype is _F64 or ar.dtype == _F64)
             and p.shape == _SHAPE2 == vr.shape == ar.shape
             and type(f_des := sp.force) is float
         ):
@@ -183,4 +185,4 @@ class TickKernel:
 
 def _plain(a: object, shape: tuple[int, ...]) -> bool:
     """A float64 NumPy array of exactly this shape (the input fast path)."""
-    return type(a) is np.ndarray and a.shape == shape and a.dtype is _F64
+    return type(a) is np.ndarray and a.shape == shape and (a.dtype is _F64 or a.dtype == _F64)
