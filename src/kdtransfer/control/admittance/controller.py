@@ -55,6 +55,8 @@ from typing import Any
 
 import numpy as np
 
+from kdtransfer.control.admittance.arguments import check_arguments, check_posture
+from kdtransfer.control.admittance.contact_tick import ContactTick
 from kdtransfer.control.admittance.flags import (
     CAP_HEADROOM,
     TARGET_DISTANCE_LIMIT,
@@ -63,8 +65,8 @@ from kdtransfer.control.admittance.flags import (
 )
 from kdtransfer.control.admittance.force_sensor import ForceSensorCheck, admittance_tare
 from kdtransfer.control.admittance.ik import PenTipIK
-from kdtransfer.control.admittance.info import blank_info
-from kdtransfer.control.admittance.inputs import check_arguments, finite_or_none, usable_parts
+from kdtransfer.control.admittance.info import blank_info, surface_info
+from kdtransfer.control.admittance.inputs import Rejection, TickInputs
 from kdtransfer.control.admittance.law import AdmittanceGains
 from kdtransfer.control.admittance.limits import (
     PRE_CONTACT_REACH,
@@ -72,7 +74,6 @@ from kdtransfer.control.admittance.limits import (
     impact_speed_limit,
     pen_rotation,
     pen_tilt,
-    saturate,
 )
 from kdtransfer.control.admittance.safe_output import JointClip, Retreat, SafeOutput
 from kdtransfer.control.admittance.stages import (
@@ -82,19 +83,11 @@ from kdtransfer.control.admittance.stages import (
 )
 from kdtransfer.control.admittance.surface_estimate import EstimatedSurface
 from kdtransfer.control.admittance.tip_command import TipCommand
-from kdtransfer.control.admittance.tip_motion import (
-    height_speed,
-    phase_normal_speed,
-    plane_velocity,
-    pre_contact_velocity,
-)
+from kdtransfer.control.admittance.tip_motion import WantedTipVelocity
 from kdtransfer.control.shared.contact_law_function import ContactLaws
-from kdtransfer.control.shared.input_checks import InputChecker
 from kdtransfer.control.shared.limit_margins import check_force_cap
 from kdtransfer.control.shared.phases import PhaseSettings
-from kdtransfer.control.shared.setpoint_clock import SetpointClock
 from kdtransfer.control.shared.surface_law import SurfaceEstimateSettings
-from kdtransfer.exceptions import ParameterError
 from kdtransfer.interface.messages import (
     ContactPhase,
     ControlFlag,
@@ -148,20 +141,19 @@ class AdmittanceController:
         surface_estimate: SurfaceEstimateSettings | None = None,
         pen_follows_surface: bool = False,
     ) -> None:
-        check_arguments(robot, dt, surface, gains, phases, approach_timeout)
-        if surface_estimate is not None and not isinstance(
-            surface_estimate, SurfaceEstimateSettings
-        ):
-            raise ParameterError(
-                f"surface_estimate must be a SurfaceEstimateSettings or None, "
-                f"got {type(surface_estimate).__name__}"
-            )
-        if not isinstance(pen_follows_surface, bool):
-            raise ParameterError(
-                f"pen_follows_surface must be True or False, got {pen_follows_surface!r}"
-            )
+        check_arguments(
+            robot,
+            dt,
+            surface,
+            gains,
+            phases,
+            approach_timeout,
+            surface_estimate,
+            pen_follows_surface,
+        )
         self.approach_timeout = float(approach_timeout)
-        self.clock = SetpointClock(dt, stale_timeout, latch_timeout)
+        self.inputs = TickInputs(robot.limits, dt, stale_timeout, latch_timeout)
+        self.checker, self.clock = self.inputs.checker, self.inputs.clock
         self.robot = robot
         self.nv = nv = robot.nv
         self.dt = float(dt)
@@ -170,10 +162,8 @@ class AdmittanceController:
         self.f_max = (1.0 - CAP_HEADROOM) * self.force_cap  # ceiling of the force reference
         self.gains = AdmittanceGains.for_period(self.dt) if gains is None else gains
         self.approach_speed = min(self.gains.approach_speed, impact_speed_limit(self.force_cap))
-        self._plane_speed = min(self.gains.max_plane_speed, TIP_SPEED_LIMIT)
         self.stale_timeout = self.clock.stale_timeout
         self.latch_timeout = self.clock.latch_timeout
-        self.checker = InputChecker(robot.limits)
         self.machine = ContactLaws(phases or default_phases(self.dt), self.dt, f_cap=self.force_cap)
         self.ik = PenTipIK(robot, self.gains, solver, solver_options, 1.0)
         self.tare = admittance_tare(self.dt)
@@ -185,10 +175,7 @@ class AdmittanceController:
         self.solver = solver
         self._posture_given = posture is not None
         if posture is not None:
-            post = np.asarray(posture, dtype=float)
-            if post.shape != (nv,) or not np.all(np.isfinite(post)):
-                raise ParameterError(f"posture must be a finite vector of shape ({nv},)")
-            self.ik.set_posture(post)
+            self.ik.set_posture(check_posture(posture, nv))
         clip = JointClip(robot.limits, self.dt)
         self.motion = TipCommand(
             self.ik, self.surface, clip, robot.limits.velocity, self.gains.k_rot, self.dt
@@ -204,6 +191,11 @@ class AdmittanceController:
             self.machine.s.contact_floor,
             pen_follows_surface,
         )
+        self.contact = ContactTick(
+            self.machine, self.tare, self.stages, self.sensor, self.estimate, self.dt
+        )
+        plane_speed = min(self.gains.max_plane_speed, TIP_SPEED_LIMIT)
+        self.wanted = WantedTipVelocity(self.gains, self.machine, self.approach_speed, plane_speed)
         self._told_goal = np.eye(3)
         retreat = Retreat(robot, self._normal, clip)
         self.safe = SafeOutput(retreat, self.gains, self.machine.s, self.dt, self.f_max, solver)
@@ -212,18 +204,12 @@ class AdmittanceController:
     def reset(self) -> None:
         """Back to the state right after construction (phases, faults, posture, yaw, tare,
         stages, latched sensor fault, surface estimate)."""
-        self.machine.reset()
-        self.estimate.reset()
-        self.clock.reset()
+        self.contact.reset()
+        self.inputs.reset()
         self._posture_set = self._posture_given
         self._yaw_set = False
-        self._last_state_t: float | None = None
         self.safe.f_hold = 0.0
-        self._f_ref_prev = 0.0
         self.motion.reset()
-        self.tare.reset()
-        self.stages.reset()
-        self.sensor.reset()
         self.tracking.reset()
 
     @property
@@ -245,33 +231,21 @@ class AdmittanceController:
 
     def _step(self, state: Any, setpoint: Any) -> ControlOutput:
         t_start = time.perf_counter()
-        parsed = self.checker.state(state)
-        if isinstance(parsed, str):
-            return self._safe(
-                ControllerStatus.INVALID_STATE, *usable_parts(self.checker, state, parsed), parsed
-            )
+        parsed = self.inputs.state(state)
+        if isinstance(parsed, Rejection):
+            return self._safe(parsed.status, parsed.q, parsed.force, parsed.reason)
         q, v, f_raw, tan = parsed
-        st = finite_or_none(getattr(state, "t", None))
-        if st is not None and self._last_state_t is not None and st < self._last_state_t:
-            return self._safe(ControllerStatus.INVALID_STATE, q, f_raw, "state time went back")
-        self._last_state_t = st
         if not self._posture_set:
             self.ik.set_posture(q)
             self._posture_set = True
-        if self.latched:
-            return self._safe(ControllerStatus.FAULT_LATCHED, q, f_raw, "latched: call reset()")
-        sp = self.checker.setpoint(setpoint)
-        if isinstance(sp, str):
-            return self._safe(ControllerStatus.INVALID_SETPOINT, q, f_raw, sp)
+        sp = self.inputs.setpoint(setpoint)
+        if isinstance(sp, Rejection):
+            return self._safe(sp.status, q, f_raw, sp.reason)
         p_ref, v_ref, a_ref, f_req = sp
-        stale = self.clock.check(setpoint.t)
-        if stale is not None:
-            return self._safe(stale[0], q, f_raw, stale[1])
         flags = request_flags(f_req, self.f_max, v_ref, a_ref)
         f_des = min(f_req, self.f_max)
         est = self.estimate
         p_xy, v_xy = est.reference(p_ref, v_ref)  # on the estimated plane (map_reference)
-        v_ref_x, v_ref_y, _ = saturate(float(v_xy[0]), float(v_xy[1]), TIP_SPEED_LIMIT)
 
         # kinematics, stage, phase
         pos, xmat = self.ik.update(q)
@@ -282,52 +256,25 @@ class AdmittanceController:
         if not self._yaw_set:
             self._told_goal = pen_rotation(self.surface, rot)
             self._yaw_set = True
-        mach, g, dt = self.machine, self.gains, self.dt
+        mach, dt = self.machine, self.dt
         ex, ey = float(p_xy[0]) - x, float(p_xy[1]) - y
         dist = math.hypot(ex, ey)
-        f_meas = f_raw - self.tare.bias
         tilt = pen_tilt(rot, est.pen_normal_w)
-        stages = self.stages
         speed_sq = float(self.motion.v_prev @ self.motion.v_prev)
-        approaching = stages.stage == "approach"  # the last tick's stage
-        in_contact = mach.in_contact
-        if self.sensor.update(f_meas, x, y, h, stages.contacted, in_contact, approaching, speed_sq):
+        ticked = self.contact.step(f_des, f_raw, tan, (x, y, h), v_tip, tilt, dist, speed_sq)
+        if ticked is None:
             flags |= ControlFlag.FORCE_SENSOR_IMPLAUSIBLE
             return self._safe(
                 ControllerStatus.SAFE_HOLD, q, None, "force sensor implausible", flags, h
             )
-        stage = stages.update(f_des, mach.lost, in_contact, tilt, dist, h)
-        phase, stage, f_meas = stages.step_laws(
-            stage, mach, self.tare, f_des, f_raw, f_meas, h, lambda f: est.measure(v_tip, f, tan)
-        )
-        est.step(mach.in_contact, self._f_ref_prev, mach.f_ref)
+        phase, stage, f_meas, f_rate = ticked
         self.motion.goal_rot = est.pen_goal(self._told_goal)
         if (dist > TARGET_DISTANCE_LIMIT and mach.in_contact) or dist > PRE_CONTACT_REACH:
             flags |= ControlFlag.REFERENCE_INFEASIBLE
-        rate = mach.s.force_rate  # ḟ_ref, bounded: f_ref jumps when contact is found or lost
-        f_rate = max(-rate, min(rate, (mach.f_ref - self._f_ref_prev) / dt))
-        self._f_ref_prev = mach.f_ref
 
         # wanted tip velocity (surface frame), then its Cartesian bounds (world)
-        limited = False
-        if stage == "pre_contact":
-            vx, vy, v_n = pre_contact_velocity(ex, ey, stages.h_pre - h)
-        else:
-            vx, vy, limited = plane_velocity(ex, ey, v_ref_x, v_ref_y, g.k_xy, self._plane_speed)
-            if stage == "timeout":  # back up to the pre-contact height and wait there
-                v_n = height_speed(stages.h_pre - h, g)
-            else:
-                v_n = phase_normal_speed(
-                    phase,
-                    mach.f_ref,
-                    f_meas,
-                    f_rate,
-                    h,
-                    mach.lift_height,
-                    mach.s.contact_threshold,
-                    self.approach_speed,
-                    g,
-                )
+        h_pre = self.stages.h_pre
+        vx, vy, v_n, limited = self.wanted(stage, phase, ex, ey, h, h_pre, v_xy, f_meas, f_rate)
         contact = stage == "contact"
         v_s = est.tip_velocity(vx, vy, v_n, contact)
         v_w, v_s, bounded = self.motion.set_targets(v_s, contact, pos, rot, est.normal_w)
@@ -345,7 +292,7 @@ class AdmittanceController:
         self.safe.f_hold = mach.f_ref if mach.in_contact else 0.0
         limit_active = limited or clipped or at_limit
         flags |= self.tracking.flags(
-            stage, phase, mach.f_ref, f_meas, dist, limit_active, stages.pre_incomplete
+            stage, phase, mach.f_ref, f_meas, dist, limit_active, self.stages.pre_incomplete
         )
         status = ControllerStatus.CONTACT_LOST if mach.lost else ControllerStatus.OK
         t_end = time.perf_counter()
@@ -370,16 +317,9 @@ class AdmittanceController:
             tick_us=(t_end - t_start) * 1e6,
             tip=ps.tolist(),
             flags=flags,
-            **self._surface_info(),
+            **surface_info(mach.contact_height, est.slope),
         )
         return ControlOutput(np.zeros(self.nv), status, info, out, flags)
-
-    def _surface_info(self) -> dict[str, Any]:
-        c_h = self.machine.contact_height
-        return {
-            "surface_height": math.nan if c_h is None else c_h,
-            "surface_slope": self.estimate.slope,
-        }
 
     def _safe(
         self,
@@ -395,5 +335,5 @@ class AdmittanceController:
             status, q, f_meas, reason, flags, height, self.machine.phase, self.tare.bias
         )
         self.motion.hold(out.qdot)
-        out.info.update(self._surface_info())
+        out.info.update(surface_info(self.machine.contact_height, self.estimate.slope))
         return out

@@ -2,7 +2,8 @@
 
 Every ``ControlOutput.info`` of :class:`~kdtransfer.control.admittance.controller.
 AdmittanceController` has exactly the keys of :data:`INFO_KEYS`; a key that does not apply to
-a tick holds its not-applicable value (NaN, None, ``"hold"``, False) from :func:`blank_info`.
+a tick holds its not-applicable value (NaN, None, ``"hold"``, False) from :func:`blank_info`;
+the two surface keys are on every tick, hold ticks too (:func:`surface_info`).
 """
 
 from __future__ import annotations
@@ -65,4 +66,13 @@ def blank_info(solver: str) -> dict[str, Any]:
         "flags": ControlFlag.NONE,
         "surface_height": nan,
         "surface_slope": (nan, nan),
+    }
+
+
+def surface_info(contact_height: float | None, slope: tuple[float, float]) -> dict[str, Any]:
+    """The surface keys: the phase machine's ``contact_height`` (m above the told plane, NaN
+    while it has none) and the slope estimate (g_x, g_y) (told frame, m/m)."""
+    return {
+        "surface_height": math.nan if contact_height is None else contact_height,
+        "surface_slope": slope,
     }

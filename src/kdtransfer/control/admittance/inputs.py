@@ -1,48 +1,91 @@
-"""What the admittance controller takes from its inputs: the constructor's arguments checked,
-and what of a rejected state the safe output can still use."""
+"""What of a tick's state and setpoint the admittance controller acts on, checked in order.
+
+:meth:`TickInputs.state` then :meth:`TickInputs.setpoint` reject, with the first reason found:
+
+1. a state the shared :class:`~kdtransfer.control.shared.input_checks.InputChecker` rejects,
+   or whose time ``t`` (s, when finite) is earlier than the last accepted state's
+   (``INVALID_STATE``);
+2. any tick after the latched fault, until ``reset()`` (``FAULT_LATCHED``);
+3. a setpoint the checker rejects (``INVALID_SETPOINT``);
+4. the setpoint's time stamp by :class:`~kdtransfer.control.shared.setpoint_clock.SetpointClock`
+   (not finite or going back: ``INVALID_SETPOINT``; repeated for ``stale_timeout``:
+   ``STALE_SETPOINT``; for ``latch_timeout``: ``FAULT_LATCHED``).
+
+Between the two calls the controller takes its posture reference from the first accepted q
+(so a latched or rejected setpoint still sets it). A rejected tick gets the safe output, fed
+with what of the state is still usable (:func:`usable_parts`).
+"""
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from kdtransfer.control.admittance.law import AdmittanceGains
 from kdtransfer.control.shared.input_checks import MAX_MEASURED_FORCE, InputChecker
-from kdtransfer.control.shared.phases import PhaseSettings
-from kdtransfer.exceptions import ParameterError
-from kdtransfer.interface.messages import RobotState
-from kdtransfer.interface.surface import SurfaceFrame
-from kdtransfer.robot.model import RobotModel
+from kdtransfer.control.shared.setpoint_clock import SetpointClock
+from kdtransfer.interface.arrays import FloatArray
+from kdtransfer.interface.messages import ControllerStatus, RobotState
+from kdtransfer.robot.limits import JointLimits
+
+StateParts = tuple[FloatArray, FloatArray, float, FloatArray | None]  # q, v, force, tangential
+SetpointParts = tuple[FloatArray, FloatArray, FloatArray, float]  # p, v, a, force
 
 
-def check_arguments(
-    robot: Any, dt: Any, surface: Any, gains: Any, phases: Any, approach_timeout: Any
-) -> None:
-    """Raise :class:`~kdtransfer.exceptions.ParameterError` naming the first bad argument of
-    :class:`~kdtransfer.control.admittance.controller.AdmittanceController`: ``robot`` a
-    :class:`RobotModel`, ``dt`` in [1e-3, 0.05] s, ``surface`` a :class:`SurfaceFrame` or
-    None, ``gains`` an :class:`AdmittanceGains` or None, ``phases`` a :class:`PhaseSettings`
-    or None, ``approach_timeout`` in [0.1, 60] s."""
-    if not isinstance(robot, RobotModel):
-        raise ParameterError("robot must be a kdtransfer RobotModel (kd.robot.kinova_gen2())")
-    if robot.tool_axis != "z":
-        raise ParameterError(
-            f"robot.tool_axis must be 'z' for the admittance controller (it keeps the tip's z "
-            f"axis along −n̂), got {robot.tool_axis!r}: use the hybrid controller"
-        )
-    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and 1e-3 <= dt <= 0.05):
-        raise ParameterError(f"dt must be in [1e-3, 0.05] s, got {dt}")
-    if surface is not None and not isinstance(surface, SurfaceFrame):
-        raise ParameterError("surface must be a SurfaceFrame or None")
-    if gains is not None and not isinstance(gains, AdmittanceGains):
-        raise ParameterError("gains must be an AdmittanceGains or None")
-    if phases is not None and not isinstance(phases, PhaseSettings):
-        raise ParameterError("phases must be a PhaseSettings or None")
-    ok_timeout = isinstance(approach_timeout, (int, float)) and math.isfinite(approach_timeout)
-    if not (ok_timeout and 0.1 <= approach_timeout <= 60.0):
-        raise ParameterError(f"approach_timeout must be in [0.1, 60] s, got {approach_timeout!r}")
+class Rejection(NamedTuple):
+    """Why a tick is not acted on: its ``status`` and ``reason``, and for a rejected state the
+    usable ``q`` (rad) and ``force`` (N), None when unusable."""
+
+    status: ControllerStatus
+    reason: str
+    q: FloatArray | None = None
+    force: float | None = None
+
+
+class TickInputs:
+    """The checks of the module docstring for a robot with ``limits``, at period ``dt`` (s),
+    with the setpoint clock's ``stale_timeout`` and ``latch_timeout`` (s)."""
+
+    def __init__(
+        self, limits: JointLimits, dt: float, stale_timeout: float, latch_timeout: float
+    ) -> None:
+        self.checker = InputChecker(limits)
+        self.clock = SetpointClock(dt, stale_timeout, latch_timeout)
+        self.reset()
+
+    def reset(self) -> None:
+        """No state seen yet; the setpoint clock reset (fault cleared)."""
+        self.clock.reset()
+        self._last_state_t: float | None = None
+
+    def state(self, state: Any) -> StateParts | Rejection:
+        """Check 1: (q, v, force, tangential) of an accepted ``state``, else the rejection."""
+        parsed = self.checker.state(state)
+        if isinstance(parsed, str):
+            return Rejection(
+                ControllerStatus.INVALID_STATE, parsed, *usable_parts(self.checker, state, parsed)
+            )
+        st = finite_or_none(getattr(state, "t", None))
+        if st is not None and self._last_state_t is not None and st < self._last_state_t:
+            return Rejection(
+                ControllerStatus.INVALID_STATE, "state time went back", parsed[0], parsed[2]
+            )
+        self._last_state_t = st
+        return parsed
+
+    def setpoint(self, setpoint: Any) -> SetpointParts | Rejection:
+        """Checks 2 to 4: (p, v, a, force) of an accepted ``setpoint``, else the rejection
+        (without q and force: the state's are usable)."""
+        if self.clock.latched:
+            return Rejection(ControllerStatus.FAULT_LATCHED, "latched: call reset()")
+        sp = self.checker.setpoint(setpoint)
+        if isinstance(sp, str):
+            return Rejection(ControllerStatus.INVALID_SETPOINT, sp)
+        stale = self.clock.check(setpoint.t)
+        if stale is not None:
+            return Rejection(*stale)
+        return sp
 
 
 def finite_or_none(x: Any) -> float | None:

@@ -1,5 +1,9 @@
 """The tip velocity the admittance controller wants, in the told surface frame, before its bounds.
 
+**By stage** (:class:`WantedTipVelocity`): ``"pre_contact"`` the pre-contact pose's P-law;
+``"timeout"`` the in-plane law with :func:`height_speed` back to the pre-contact height;
+every other stage the in-plane law with the phase's normal speed.
+
 **In the plane** (:func:`plane_velocity`): v_xy = v_ref + k_xy·sat(p_ref − p_xy,
 ``PLANE_ERROR_LIMIT``), the sum bounded in norm by the plane speed (sat scales a vector to a
 norm; v_ref is already saturated at ``TIP_SPEED_LIMIT``).
@@ -32,8 +36,11 @@ from kdtransfer.control.admittance.limits import (
     PLANE_ERROR_LIMIT,
     PRE_CONTACT_GAIN,
     PRE_CONTACT_SPEED,
+    TIP_SPEED_LIMIT,
     saturate,
 )
+from kdtransfer.control.shared.contact_law_function import ContactLaws
+from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.interface.messages import ContactPhase
 
 LIFT_BAND_M = 0.002  # below hover − this, LIFT moves up at full lift speed
@@ -89,3 +96,52 @@ def phase_normal_speed(
     if f_meas < contact_threshold and phase is not ContactPhase.RAMP_DOWN:
         v_n = min(v_n, -approach_speed)  # the force has not built up (yet): approach
     return v_n
+
+
+class WantedTipVelocity:
+    """The wanted tip velocity by stage (module docstring) with ``gains``, the contact ``laws``
+    (their force reference, hover height and contact threshold), the impact-limited
+    ``approach_speed`` and the in-plane speed bound ``plane_speed`` (m/s)."""
+
+    def __init__(
+        self, gains: AdmittanceGains, laws: ContactLaws, approach_speed: float, plane_speed: float
+    ) -> None:
+        self.gains, self.laws = gains, laws
+        self.approach_speed, self.plane_speed = approach_speed, plane_speed
+
+    def __call__(
+        self,
+        stage: str,
+        phase: ContactPhase,
+        ex: float,
+        ey: float,
+        h: float,
+        h_pre: float,
+        v_ref: FloatArray,
+        f_meas: float,
+        f_rate: float,
+    ) -> tuple[float, float, float, bool]:
+        """(vx, vy, v_n) m/s, told frame, and whether an in-plane saturation was active, for
+        the tick's ``stage`` and ``phase``: (ex, ey) the in-plane error (m), ``h`` the height
+        and ``h_pre`` the pre-contact height (m), ``v_ref`` the in-plane reference velocity
+        (m/s, saturated here at ``TIP_SPEED_LIMIT``), ``f_meas`` the normal force (N) and
+        ``f_rate`` ḟ_ref (N/s)."""
+        if stage == "pre_contact":
+            return (*pre_contact_velocity(ex, ey, h_pre - h), False)
+        g, laws = self.gains, self.laws
+        v_ref_x, v_ref_y, _ = saturate(float(v_ref[0]), float(v_ref[1]), TIP_SPEED_LIMIT)
+        vx, vy, limited = plane_velocity(ex, ey, v_ref_x, v_ref_y, g.k_xy, self.plane_speed)
+        if stage == "timeout":  # back up to the pre-contact height and wait there
+            return vx, vy, height_speed(h_pre - h, g), limited
+        v_n = phase_normal_speed(
+            phase,
+            laws.f_ref,
+            f_meas,
+            f_rate,
+            h,
+            laws.lift_height,
+            laws.s.contact_threshold,
+            self.approach_speed,
+            g,
+        )
+        return vx, vy, v_n, limited
