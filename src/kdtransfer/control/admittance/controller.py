@@ -2,25 +2,26 @@
 
 For arms driven through joint-velocity commands (the real Gen2's 100 Hz interface). Each tick:
 
-1. the state and setpoint pass the same
-   :class:`~kdtransfer.control.shared.input_checks.InputChecker` as the torque controller;
-   the requested force is capped at f_max = (1 − ``CAP_HEADROOM``)·cap
-   (:mod:`~kdtransfer.control.admittance.flags`) and the force reading tared and checked
-   (:mod:`~kdtransfer.control.admittance.force_sensor`);
-2. the *stage* (:mod:`~kdtransfer.control.admittance.stages`): before a stroke's first
-   contact, a pen off the told normal or a tip away from the first setpoint is first re-posed
-   (``"pre_contact"``), then ``"approach"`` (``"timeout"`` after ``approach_timeout``); from
-   contact on the contact-phase machine decides (``"contact"``, ``"lift"``): the shared
-   contact laws (:class:`~kdtransfer.control.shared.contact_law_function.ContactLaws`, the
-   hybrid controller's own compiled expressions) turn the desired and measured forces into a
+1. the state and setpoint pass the checks of :mod:`~kdtransfer.control.admittance.inputs`
+   (the same :class:`~kdtransfer.control.shared.input_checks.InputChecker` as the torque
+   controller, then the time stamps); the requested force is capped at
+   f_max = (1 − ``CAP_HEADROOM``)·cap (:mod:`~kdtransfer.control.admittance.flags`);
+2. the contact side (:mod:`~kdtransfer.control.admittance.contact_tick`): the force reading
+   tared and checked (:mod:`~kdtransfer.control.admittance.force_sensor`), then the *stage*
+   (:mod:`~kdtransfer.control.admittance.stages`: before a stroke's first contact, a pen off
+   the told normal or a tip away from the first setpoint is first re-posed (``"pre_contact"``),
+   then ``"approach"`` (``"timeout"`` after ``approach_timeout``); from contact on the
+   contact-phase machine decides (``"contact"``, ``"lift"``)) and the shared contact laws
+   (:class:`~kdtransfer.control.shared.contact_law_function.ContactLaws`, the hybrid
+   controller's own compiled expressions), which turn the desired and measured forces into a
    phase and a rate-limited force reference;
-3. the tip velocity wanted in the surface frame is, in the plane,
-   v_xy = sat(v_ref) + k_xy·sat(p_ref − p_xy) (errors and feed-forward saturated, the sum bounded
-   by min(``max_plane_speed``, 0.2 m/s)) and, along the normal, by phase
-   (:mod:`~kdtransfer.control.admittance.tip_motion`; in contact the admittance law of
-   :mod:`~kdtransfer.control.admittance.law`); in ``"pre_contact"`` a bounded P-law to the
-   pre-contact pose. In contact the in-plane command is lifted onto the *estimated* surface and
-   the admittance speed is along its normal n̂(g)
+3. the tip velocity wanted in the surface frame, by stage
+   (:class:`~kdtransfer.control.admittance.tip_motion.WantedTipVelocity`): in the plane
+   v_xy = sat(v_ref) + k_xy·sat(p_ref − p_xy) (errors and feed-forward saturated, the sum
+   bounded by min(``max_plane_speed``, 0.2 m/s)) and, along the normal, by phase (in contact
+   the admittance law of :mod:`~kdtransfer.control.admittance.law`); in ``"pre_contact"`` a
+   bounded P-law to the pre-contact pose. In contact the in-plane command is lifted onto the
+   *estimated* surface and the admittance speed is along its normal n̂(g)
    (:mod:`~kdtransfer.control.admittance.surface_estimate`: the hybrid controller's online
    slope estimate, which also gives the normal force f·n̂, the pen-axis target, the contact
    height contact loss is decided against, and ``info["surface_slope"]``); the whole tip
