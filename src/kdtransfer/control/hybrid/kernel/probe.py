@@ -28,7 +28,14 @@ from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.model import RobotModel
 
-DECISIONS = {"contact": 0.0, "free": 1.0, "z_ref": 0.0, "zdot_ref": 0.0, "a_bias": 0.0}
+DECISIONS = {
+    "contact": 0.0,
+    "free": 1.0,
+    "z_ref": 0.0,
+    "zdot_ref": 0.0,
+    "a_bias": 0.0,
+    "a_escape": 0.0,
+}
 
 
 def evaluate_task(
