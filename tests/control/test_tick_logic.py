@@ -136,12 +136,13 @@ def test_contact_laws_class_equals_the_python_references_bit_for_bit(seed):
     laws = ContactLaws(settings, DT, *gains)
     assert len(LAW_STATE) == 8
     f_des, f_meas, h = _sequence(rng, 6000)
+    rise = rng.normal(0.0, 2e-5, len(h))  # the surface's predicted rise under the pen, m/tick
     seen = set()
     for k in range(len(h)):
         fd, fm, hk = min(float(f_des[k]), 15.0), float(f_meas[k]), float(h[k])
-        phase = ref.update(fd, fm, hk)
+        phase = ref.update(fd, fm, hk, float(rise[k]))
         u_ref = ref_pi.step(ref.f_ref, fm, active=ref.in_contact)
-        assert laws.update(fd, fm, hk) is phase, k
+        assert laws.update(fd, fm, hk, float(rise[k])) is phase, k
         assert laws.phase is phase and laws.in_contact == ref.in_contact, k
         assert laws.f_ref == ref.f_ref, k
         assert laws.contact_height == ref.contact_height, k

@@ -52,9 +52,12 @@ class ContactPhaseMachine:
     ) -> ContactPhase:
         """Advance one tick. ``f_des`` desired force (N), ``f_meas`` measured (N), ``height``
         tip height above the nominal plane (m), ``advance`` the predicted change of the
-        surface height under the pen this tick (m, in contact; the controller's slope estimate
-        times the in-plane step)."""
+        surface height under the pen this tick (m; the controller's slope estimate times the
+        in-plane step): the contact height moves with it in every phase but RAMP_DOWN."""
         s, ph = self.s, self.phase
+        free = ph in (ContactPhase.APPROACH, ContactPhase.LIFT)
+        if (self.lost or free) and self.contact_height is not None:
+            self.contact_height += advance  # a lifted pen's hover height follows the surface
         if self.lost:
             self.f_ref = 0.0
             self.phase = ContactPhase.LIFT

@@ -127,7 +127,8 @@ def phase_step(
     measured normal force (N); ``height`` tip height above the believed plane (m); ``s``: the
     settings of :data:`PHASE_SETTINGS` (``dt`` in s). ``advance`` (m) is the predicted change
     of the surface height under the pen this tick (the slope estimate times the in-plane step,
-    :mod:`.surface_law`), added to the contact height in contact."""
+    :mod:`.surface_law`), added to the contact height in every phase (in contact it is what
+    contact loss is decided against; lifted, the hover height above it)."""
     ie = ca.if_else
     ph, f_ref, lost = st["phase"], st["f_ref"], st["lost"]
     above, below, c_h, has_h = (
@@ -137,6 +138,9 @@ def phase_step(
         st["has_contact_height"],
     )
     dt = s["dt"]
+    # the surface under the pen moves with it (in every phase: a lifted pen's hover height
+    # follows a rising surface, so the lift clears it)
+    c_a = ie(has_h > 0.5, c_h + advance, c_h)
 
     # latched loss: stay lifted until the stroke ends
     lost_br = {
@@ -145,7 +149,7 @@ def phase_step(
         "lost": ie(f_des <= 0.0, 0.0, 1.0),
         "above": above,
         "below_time": below,
-        "contact_height": c_h,
+        "contact_height": c_a,
         "has_contact_height": has_h,
     }
 
@@ -161,7 +165,7 @@ def phase_step(
         "lost": ie(gave_up, 1.0, lost),
         "above": ie(wanted, above_new, above),
         "below_time": ie(found, 0.0, below),
-        "contact_height": ie(found, height, c_h),
+        "contact_height": ie(found, height, c_a),
         "has_contact_height": ie(found, 1.0, has_h),
     }
 
@@ -178,7 +182,6 @@ def phase_step(
     floor = ca.fmax(s["loss_floor"], s["loss_fraction"] * f1)
     is_below = ca.logic_and(f_meas < floor, f1 > 2.0 * s["loss_floor"])
     below1 = ie(is_below, below + dt, 0.0)
-    c_a = ie(has_h > 0.5, c_h + advance, c_h)  # the surface under the pen moves with it
     sunk = ca.logic_and(has_h > 0.5, height < c_a - s["max_sink"])
     lose = ca.logic_or(below1 >= s["loss_time"], sunk)
     track = ca.fmin(1.0, dt / s["surface_track_time"])
