@@ -48,7 +48,7 @@ from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.robot.limits import JointLimits
 
 BRAKING_ACCELERATION_RAD_S2 = 8.0  # ā: our choice, well inside what the Gen2's torques give
-SPEED_MARGIN = 0.97  # v̄ = SPEED_MARGIN × the joint speed limit
+SPEED_MARGIN = 0.93  # v̄ = SPEED_MARGIN × the joint speed limit
 RETURN_SPEED_FRACTION = 0.1  # v_ret / v̄: back into the range from outside it
 
 
