@@ -1,9 +1,11 @@
-"""A contact lost on a steep untold tilt: the lifting pen meets the rising surface again.
+"""A contact lost on a steep untold tilt: the lifted pen must not meet the surface again.
 
 On a −22.5° untold tilt at friction 0.23 the 12 cm, 8 N stroke loses contact about a third of
-the way and lifts, while the in-plane reference runs on uphill; the surface catches the pen in
-LIFT. Out of contact a force above the cap is turned into a lift (``a_escape``), so the press
-stays near the cap (21.6 N for a 15 N cap without it)."""
+the way, on an uphill stretch. Before this was mended, the lifting pen ran on along the path
+while the surface rose under it faster than it lifted, and the surface caught it: 21.6 N for a
+15 N cap in LIFT, with the wrist at 1.04 × its speed limit for 0.8 s. Now the pen stops in the
+plane once the loss is latched, its hover height follows the estimated surface, and a force
+above the cap out of contact becomes a lift (``a_escape``)."""
 
 from __future__ import annotations
 
@@ -15,10 +17,15 @@ from kdtransfer.sim.result import PHASE_CODE
 
 
 @pytest.mark.slow
-def test_a_surface_met_while_lifting_is_not_pressed_far_past_the_cap():
+def test_a_pen_lifted_after_a_loss_on_a_rising_surface_stays_off_it():
+    robot = kd.robot.kinova_gen2()
     scn = kd.sim.Scenario.line_drawing(8.0, friction=0.2285714285714286, surface_tilt_deg=-22.5)
     res = kd.sim.simulate(scn)
+    assert res.metrics["contact_losses"] >= 1  # the case happens: the stroke is lost
     lift = np.asarray(res.phase) == PHASE_CODE[kd.control.ContactPhase.LIFT]
     f_lift = np.nan_to_num(np.asarray(res.measured_force)[lift])
-    assert f_lift.max() > 15.0  # the case happens: the surface presses the lifting pen
-    assert f_lift.max() <= 15.0 + 2.0
+    assert f_lift.max() <= 1.0  # lifted means off the surface
+    # the lift itself keeps the speed limits; the wrist's 1.05 × for the 23 ticks around the
+    # loss itself (carried from DRAW, under the braking hold's 1.05 ×) is not mended yet
+    ratio = np.abs(np.asarray(res.v)[lift]) / robot.limits.velocity
+    assert ratio[50:].max() <= 1.0

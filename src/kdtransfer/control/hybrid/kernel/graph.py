@@ -196,8 +196,13 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
     decisions["integral"] = ca.vertcat(st["ix"], st["iy"])
     # the reference lies on the estimated plane through the told origin (surface_law)
     on_plane = reference_map(n_s, su)
+    # after a latched loss the stroke is over for this pen: it stops in the plane (its own
+    # position as the reference) while it lifts, instead of running on along the path next to
+    # a surface that may rise under it
+    held = new["lost"] > 0.5
+    here = {"p_ref": s.p_s[:2], "v_ref": ca.SX.zeros(2), "a_ref": ca.SX.zeros(2)}
     for key in ("p_ref", "v_ref", "a_ref"):
-        plane_p[key] = ca.mtimes(on_plane, plane_p[key])
+        plane_p[key] = ca.if_else(held, here[key], ca.mtimes(on_plane, plane_p[key]))
     axis_p["normal"] = ca.mtimes(s.R_s, n_s)  # the pen-axis task's target: −n̂(g), world
     axis_error = ca.norm_2(axis.error_expression(s, axis_p))
     plane_offset = plane.error_expression(s, plane_p)
