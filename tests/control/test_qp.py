@@ -22,7 +22,7 @@ def test_solution_matches_independent_solver_on_random_ticks(robot, q_draw, clos
     other = QpSolversBackend(ctrl.layout.n, robot.nv, solver=solver)
     rng = np.random.default_rng(7)
     lay = ctrl.layout
-    worst_eq = worst_bound = worst_diff = 0.0
+    worst_eq = worst_bound = worst_diff = worst_gap = 0.0
     relaxed = 0
     for k in range(1000):
         state, sp = random_tick(rng, q_draw, k)
@@ -33,10 +33,16 @@ def test_solution_matches_independent_solver_on_random_ticks(robot, q_draw, clos
             continue  # a safe-hold tick: no QP
         x = ctrl.solution
         if out.info["relaxed"]:
-            # joint bounds soft: dynamics exact, torque and force boxes hard
-            np.testing.assert_allclose(ctrl.A_eq @ x, ctrl.b_eq, rtol=0, atol=1e-8)
+            # joint bounds soft: dynamics exact (to DAQP's accuracy, relative to the largest
+            # torque term), torque and force boxes hard
+            scale = max(1.0, float(np.abs(ctrl.b_eq).max()))
+            np.testing.assert_allclose(ctrl.A_eq @ x, ctrl.b_eq, rtol=0, atol=1e-8 * scale)
             box = slice(robot.nv, None)
-            assert np.all(x[box] >= ctrl.lb[box] - 1e-8) and np.all(x[box] <= ctrl.ub[box] + 1e-8)
+            # the solution meets the hard boxes to DAQP's primal tolerance, the emitted torque
+            # exactly (the output clips it to this tick's box last)
+            assert np.all(x[box] >= ctrl.lb[box] - 1e-7) and np.all(x[box] <= ctrl.ub[box] + 1e-7)
+            tau_box = lay.tau
+            assert np.all(out.tau >= ctrl.lb[tau_box]) and np.all(out.tau <= ctrl.ub[tau_box])
             relaxed += 1
             continue
         H, g, A, b, lb, ub = ctrl.H, ctrl.g, ctrl.A_eq, ctrl.b_eq, ctrl.lb, ctrl.ub
@@ -45,13 +51,19 @@ def test_solution_matches_independent_solver_on_random_ticks(robot, q_draw, clos
         ref = other.solve(H, g, A, b, lb, ub)
         assert ref.success, ref.status
         worst_diff = max(worst_diff, float(np.abs(ref.x - x).max() / max(1.0, np.abs(x).max())))
+        # optimal, not just close: H is ε-regularised (cond ≈ 1e8), so along its flattest
+        # directions two exact solvers may differ by more than the objective does
+        cost = float(g @ x + 0.5 * x @ H @ x)
+        cost_ref = float(g @ ref.x + 0.5 * ref.x @ H @ ref.x)
+        worst_gap = max(worst_gap, (cost - cost_ref) / max(1.0, abs(cost_ref)))
         # the emitted torque is the QP's, rounded to 1e-9 N·m (it already satisfies the box)
         np.testing.assert_allclose(
             out.tau, np.clip(x[lay.tau], lb[lay.tau], ub[lay.tau]), rtol=0, atol=1e-9
         )
     assert worst_eq <= 1e-8
     assert worst_bound <= 1e-8
-    assert worst_diff <= 1e-6
+    assert worst_gap <= 1e-9
+    assert worst_diff <= 1e-5
     assert relaxed > 0
 
 
