@@ -10,7 +10,9 @@ motion-controlled or force-controlled, and so is every rotation about them.
   :class:`~.tasks.plane_position.PlanePositionTask`); one of them may instead be
   force-controlled (``force=("n", "x")``): explicit force control on the measured tangential
   force (:class:`~.tasks.wrench.WrenchTask`; needs ``RobotState.tangential`` or ``wrench``, i.e.
-  the wrist F/T). The path is then tracked along the other axis only.
+  the wrist F/T), in contact only. The path is then tracked along the other axis; out of
+  contact, and beyond ``release_band`` off the path, along both (a push the contact cannot hold
+  is taken back).
 * Rotations: about x̂ and ŷ the tool's ``tool_axis`` is held along −n̂ by default
   (:class:`~.tasks.pen_axis.PenAxisTask`); ``torque=("rx", "ry")`` leaves them to the measured
   torques instead (the tool complies, e.g. a flat pad settling on the surface; needs
