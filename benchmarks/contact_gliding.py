@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 import kdtransfer as kd
-from benchmarks.common import RESULTS_DIR, machine_description
+from benchmarks.common import Report
 from kdtransfer.control.shared.start_posture import start_posture
 from kdtransfer.sim.drake import DrakeContact
 from kdtransfer.sim.metrics import CONTACT_EPS_N
@@ -49,6 +49,7 @@ CASES: list[tuple[str, str, dict[str, Any], DrakeContact | None]] = [
     ("Drake point 3e4 N/m, TAMSI", "drake", {}, replace(STIFF, approximation="tamsi")),
     ("Drake point 6e3 N/m (default), SAP τ_r 5 ms", "drake", {}, DrakeContact()),
 ]  # fmt: skip
+TABLE = "sink, speed, gap and lift of the pen per engine and push"
 HEADERS = [
     "engine, contact",
     "push (N)",
@@ -96,8 +97,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--no-write", action="store_true", help="do not write results/")
     args = parser.parse_args(argv)
-    lines = ["| " + " | ".join(HEADERS) + " |", "|" + "---|" * len(HEADERS)]
-    print("\n".join(lines), flush=True)
+    report = Report(
+        "contact_gliding", "A sliding pen under a constant push, no controller (engine check)", argv
+    )
+    rows: list[list[str]] = []
     for label, engine, fields, contact in CASES:
         for push in PUSHES:
             sink, speed, gap, top = slide(engine, fields, contact, push)
@@ -109,16 +112,11 @@ def main(argv: list[str] | None = None) -> int:
                 f"{100 * gap:.0f} %",
                 f"{1e3 * top:+.3f}",
             ]
-            lines.append("| " + " | ".join(row) + " |")
-            print(lines[-1], flush=True)
+            rows.append(row)
+            print(" | ".join(row), flush=True)  # progress: the table follows
+    report.table(TABLE, HEADERS, rows)
     if not args.no_write:
-        RESULTS_DIR.mkdir(exist_ok=True)
-        info = "\n".join(f"- {k}: {v}" for k, v in machine_description().items())
-        text = (
-            "# A sliding pen under a constant push, no controller (engine check)\n\n"
-            f"`python -m benchmarks.contact_gliding`\n\n{info}\n\n" + "\n".join(lines) + "\n"
-        )
-        (RESULTS_DIR / "contact_gliding.md").write_text(text)
+        report.write()
     return 0
 
 

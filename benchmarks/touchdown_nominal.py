@@ -17,7 +17,7 @@ import argparse
 from typing import Any
 
 import kdtransfer as kd
-from benchmarks.common import RESULTS_DIR, machine_description
+from benchmarks.common import Report
 from kdtransfer.control import HybridForcePositionController, TouchdownSettings
 
 ROWS: list[tuple[str, dict[str, Any]]] = [
@@ -28,6 +28,7 @@ ROWS: list[tuple[str, dict[str, Any]]] = [
 ]
 ENGINES = ("mujoco", "drake")
 OFF = TouchdownSettings(h_land=0.0, ramp_end_time=0.0)
+TABLE = "touch-down law on / off, per engine and stroke"
 HEADERS = [
     "engine",
     "row",
@@ -52,8 +53,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--no-write", action="store_true", help="do not write results/")
     args = parser.parse_args(argv)
-    lines = ["| " + " | ".join(HEADERS) + " |", "|" + "---|" * len(HEADERS)]
-    print("\n".join(lines), flush=True)
+    report = Report(
+        "touchdown_nominal",
+        "Nominal strokes with the touch-down law on and off (12 cm in 3 s, seed 0)",
+        argv,
+    )
+    rows: list[list[str]] = []
     for engine in ENGINES:
         for label, fields in ROWS:
             on, off = run(engine, fields, TouchdownSettings()), run(engine, fields, OFF)
@@ -68,16 +73,11 @@ def main(argv: list[str] | None = None) -> int:
                 f"{a['path_rmse'] / b['path_rmse']:.3f}",
                 f"{on.stroke_start:.2f} / {off.stroke_start:.2f}",
             ]
-            lines.append("| " + " | ".join(row) + " |")
-            print(lines[-1], flush=True)
+            rows.append(row)
+            print(" | ".join(row), flush=True)  # progress: the table follows
+    report.table(TABLE, HEADERS, rows)
     if not args.no_write:
-        RESULTS_DIR.mkdir(exist_ok=True)
-        info = "\n".join(f"- {k}: {v}" for k, v in machine_description().items())
-        text = (
-            "# Nominal strokes with the touch-down law on and off (12 cm in 3 s, seed 0)\n\n"
-            f"`python -m benchmarks.touchdown_nominal`\n\n{info}\n\n" + "\n".join(lines) + "\n"
-        )
-        (RESULTS_DIR / "touchdown_nominal.md").write_text(text)
+        report.write()
     return 0
 
 
