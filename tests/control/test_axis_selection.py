@@ -309,3 +309,10 @@ def test_torque_axis_damping_acts_on_the_surface_frame_rate(posture):
     omega = (ROBOT.tip_jacobian(posture) @ v)[3:]
     assert out["desired"][0] == pytest.approx(-7.0 * (frame.rotation.T @ omega)[0], rel=1e-9)
     np.testing.assert_allclose(out["selection"][0, 3:], frame.rotation[:, 0], atol=1e-12)
+
+
+def test_a_wrench_task_evaluates_without_decisions_as_an_unmeasured_damper(posture):
+    v = np.full(ROBOT.nv, 0.1)
+    out = evaluate_task(WrenchTask(("y",), kd=3.0), ROBOT, posture, v, SURFACE)
+    twist_y = (ROBOT.tip_jacobian(posture) @ v)[1]
+    assert out["desired"][0] == pytest.approx(-3.0 * twist_y)

@@ -109,14 +109,14 @@ def test_task_errors_point_towards_the_target(robot, q_draw):
     free = {"free": 1.0, "z_ref": p_s[2] + 0.01, "zdot_ref": 0.0}
     ev = evaluate_tip_task(normal, robot, q_draw, zero, surface, free)
     np.testing.assert_allclose(ev["desired"], [0.25], atol=1e-9)
-    contact = {"free": 0.0, "z_ref": p_s[2] + 0.01, "a_bias": 0.7, "a_escape": 5.0}
+    contact = {"free": 0.0, "z_ref": p_s[2] + 0.01, "a_bias": 0.7}
     np.testing.assert_allclose(
         evaluate_tip_task(normal, robot, q_draw, zero, surface, contact)["desired"],
         [0.7],
         atol=1e-12,
     )
-    # out of contact a force above the cap lifts: a_escape adds to the height law
-    escape = {**free, "a_escape": 1.5}
+    # out of contact a force above the cap lifts: a_bias adds to the height law there too
+    escape = {**free, "a_bias": 1.5}
     np.testing.assert_allclose(
         evaluate_tip_task(normal, robot, q_draw, zero, surface, escape)["desired"],
         [0.25 + 1.5],

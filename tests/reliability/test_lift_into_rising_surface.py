@@ -2,10 +2,10 @@
 
 On a −22.5° untold tilt at friction 0.23 the 12 cm, 8 N stroke loses contact about a third of
 the way, on an uphill stretch. Before this was mended, the lifting pen ran on along the path
-while the surface rose under it faster than it lifted, and the surface caught it: 21.6 N for a
-15 N cap in LIFT, with the wrist at 1.04 × its speed limit for 0.8 s. Now the pen stops in the
+while the surface rose under it faster than it lifted, and the surface caught it (pressed past
+the cap, the wrist past its speed limit; README gives the numbers). Now the pen stops in the
 plane once the loss is latched, its hover height follows the estimated surface, and a force
-above the cap out of contact becomes a lift (``a_escape``)."""
+above the cap out of contact becomes a lift (the a_bias law)."""
 
 from __future__ import annotations
 

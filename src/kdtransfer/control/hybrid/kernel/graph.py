@@ -224,10 +224,14 @@ def _graph(parts: TaskSet, nv: int) -> tuple[ParameterLayout, list[ca.Function]]
         free=free,
         z_ref=z_ref,
         zdot_ref=zdot_ref,
-        a_bias=ca.if_else(ca.logic_and(contact, u < 0.0), mo["excess_to_accel"] * -u, 0.0),
-        # out of contact (approach, lift) a force above the cap is a surface the laws do not
-        # expect (a rising untold one met while lifting): turned into a lift the same way
-        a_escape=ca.if_else(contact, 0.0, mo["excess_to_accel"] * ca.fmax(f_meas - fl["cap"], 0.0)),
+        # excess force → a lift: in contact the PI's negative demand, out of contact (approach,
+        # lift) a measured force above the cap (a surface the laws do not expect, e.g. a rising
+        # untold one met while lifting)
+        a_bias=ca.if_else(
+            contact,
+            ca.if_else(u < 0.0, mo["excess_to_accel"] * -u, 0.0),
+            mo["excess_to_accel"] * ca.fmax(f_meas - fl["cap"], 0.0),
+        ),
         f_target=ca.if_else(contact, ca.fmax(u, 0.0), 0.0),
         **measured_wrench(s, inputs, f_vec),
     )

@@ -28,13 +28,14 @@ from kdtransfer.interface.arrays import FloatArray
 from kdtransfer.interface.surface import SurfaceFrame
 from kdtransfer.robot.model import RobotModel
 
-DECISIONS = {
+DECISIONS: dict[str, float | FloatArray] = {
     "contact": 0.0,
     "free": 1.0,
     "z_ref": 0.0,
     "zdot_ref": 0.0,
     "a_bias": 0.0,
-    "a_escape": 0.0,
+    "wrench": np.zeros(6),  # no wrench measured: a wrench task's rows only damp
+    "wrench_measured": np.zeros(6),
 }
 
 

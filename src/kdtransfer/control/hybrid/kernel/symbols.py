@@ -86,7 +86,7 @@ class TickSymbols:
     J_s: ca.SX
     # this tick's decisions of the contact laws (set by the kernel before the tasks are
     # asked for their rows): "contact" (1 in RAMP_UP, DRAW, RAMP_DOWN), "free" (1: height
-    # target active), "z_ref", "zdot_ref" (m, m/s), "a_bias", "a_escape" (m/s²), "f_target" (N),
+    # target active), "z_ref", "zdot_ref" (m, m/s), "a_bias" (m/s²), "f_target" (N),
     # "integral" (the in-plane path integral, m·s), "wrench" (the measured wrench on the tool,
     # surface frame, N and N·m) and "wrench_measured" (1 for each component measured)
     decisions: dict[str, ca.SX] = field(default_factory=dict)

@@ -2,16 +2,16 @@
 
 Desired normal acceleration a_n* (m/s²), with z the tip height above the plane and ż its rate:
 
-* free space (approach, lift):  a_n* = Kp (z_ref − z) + Kd (ż_ref − ż) + a_escape
+* free space (approach, lift):  a_n* = Kp (z_ref − z) + Kd (ż_ref − ż) + a_bias
 * in contact:                   a_n* = Kc (ż_ref − ż) + a_bias
 
 Which one applies, z_ref, ż_ref and a_bias are this tick's decisions of the contact laws
 (``s.decisions``: "free", "z_ref", "zdot_ref", "a_bias";
 :mod:`kdtransfer.control.shared.contact_laws`):
-the height target of the approach and lift, a_escape (m/s², ≥ 0: out of contact, a measured
-force above the cap, e.g. an untold surface rising under a lifting pen, turned into a lift at
-``excess_to_accel`` per N, like a_bias) and a_bias (m/s², ≥ 0, away from the surface) when
-the arm presses harder than wanted even with zero push (the force PI's negative demand). In
+the height target of the approach and lift, and a_bias (m/s², ≥ 0, away from the surface,
+``excess_to_accel`` per N of excess force): out of contact a measured force above the cap
+(e.g. an untold surface rising under a lifting pen), in contact the arm pressing harder than
+wanted even with zero push (the force PI's negative demand). In
 contact ż_ref is the rate at which the estimated surface rises under the sliding pen, g·v_xy
 (:mod:`kdtransfer.control.shared.surface_law`; 0 on the told plane).
 
@@ -49,7 +49,7 @@ class NormalMotionTask(TipTask):
     def expressions(self, s: TickSymbols, p: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
         d = s.decisions
         z, zd = s.p_s[2], s.v_s[2]
-        position = p["kp"] * (d["z_ref"] - z) + p["kd"] * (d["zdot_ref"] - zd) + d["a_escape"]
+        position = p["kp"] * (d["z_ref"] - z) + p["kd"] * (d["zdot_ref"] - zd) + d["a_bias"]
         damping = d["a_bias"] + p["kc"] * (d["zdot_ref"] - zd)
         a_star = ca.if_else(d["free"] > 0.5, position, damping)
         S = ca.horzcat(s.normal.T, ca.SX.zeros(1, 3))
